@@ -1,0 +1,100 @@
+"""Exception hierarchy of selftrig.
+
+Every class subclasses :class:`SelfTrigError` and the built-in exception a user would
+naturally catch, so ``except ValueError`` keeps working for bad input.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "DimensionMismatchError",
+    "EmptySetError",
+    "InfeasibleProblemError",
+    "InvalidInputError",
+    "NotFinitelyDeterminedError",
+    "NumericalWarning",
+    "ProblemFileError",
+    "SelfTrigError",
+    "SolverError",
+    "UnboundedSetError",
+]
+
+
+class SelfTrigError(Exception):
+    """Base class of every error raised by selftrig."""
+
+
+class InvalidInputError(SelfTrigError, ValueError):
+    """An argument has a wrong value (NaN/inf, wrong dtype, out of range)."""
+
+
+class DimensionMismatchError(SelfTrigError, ValueError):
+    """Array shapes or set dimensions do not agree."""
+
+
+class EmptySetError(SelfTrigError, ValueError):
+    """A set that must be non-empty is empty.
+
+    Parameters
+    ----------
+    message : str
+        What is empty and why.
+    step : int, optional
+        The time step at which the set became empty (reachability).
+    """
+
+    def __init__(self, message: str, *, step: int | None = None) -> None:
+        super().__init__(message)
+        self.step = step
+
+
+class UnboundedSetError(SelfTrigError, ValueError):
+    """A set that must be compact is unbounded."""
+
+
+class ProblemFileError(SelfTrigError, ValueError):
+    """A problem file is malformed (unknown key, wrong type, inconsistent data)."""
+
+
+class NotFinitelyDeterminedError(SelfTrigError, RuntimeError):
+    """An iterative set computation did not converge within its iteration bound."""
+
+
+class SolverError(SelfTrigError, RuntimeError):
+    """An optimisation backend did not return a usable answer.
+
+    Parameters
+    ----------
+    message : str
+        Human-readable description.
+    status : object, optional
+        The :class:`selftrig.optim.Status` reported.
+    backend : str, optional
+        Name of the backend that failed.
+    """
+
+    def __init__(self, message: str, *, status: object = None, backend: str = "") -> None:
+        super().__init__(message)
+        self.status = status
+        self.backend = backend
+
+
+class InfeasibleProblemError(SolverError):
+    """A control problem has no feasible solution (a domain event, not a crash)."""
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        status: object = None,
+        backend: str = "",
+        step: int | None = None,
+        margin: float | None = None,
+    ) -> None:
+        super().__init__(message, status=status, backend=backend)
+        self.step = step
+        self.margin = margin
+
+
+class NumericalWarning(RuntimeWarning):
+    """A computation finished but its numerical quality is doubtful."""

@@ -1,0 +1,204 @@
+"""Conversions between H- and V-representations (the only module that talks to qhull/cdd).
+
+Two independent vertex-enumeration backends:
+
+* ``"qhull"`` -- SciPy's ``HalfspaceIntersection`` + ``ConvexHull`` (BSD, always present),
+  run in intrinsic coordinates of the affine hull so degenerate sets work;
+* ``"cdd"`` -- cddlib's double description through ``pycddlib`` (GPL-2+, optional extra
+  ``selftrig[cdd]``), which handles degenerate input natively.
+
+Every result is re-verified against the H-representation before it is returned; a failed
+verification raises :class:`selftrig.errors.SolverError` instead of returning a wrong set.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
+
+from selftrig.errors import SolverError
+from selftrig.sets._lp import lp_chebyshev, lp_feasible_point
+from selftrig.sets._redundancy import dedupe_rows, normalise_rows
+from selftrig.optim import Status, solve_lp
+from selftrig.tolerance import Tolerance
+
+#: thickness below which a set is handled as lower-dimensional (absolute, in state units)
+FLAT_WIDTH = 1e-8
+
+
+def have_cdd() -> bool:
+    """Return whether the optional cdd backend can be imported."""
+    try:
+        import cdd  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def affine_hull(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance
+                ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Return ``(x0, N)``: the affine hull of the non-empty {A x <= b} is x0 + range(N).
+
+    Notes
+    -----
+    Implicit equalities are the rows whose minimum over the set is within ``FLAT_WIDTH`` of
+    their right-hand side (one LP per row); only called for sets whose Chebyshev radius is
+    below ``FLAT_WIDTH``. Cost: m LPs and one SVD.
+    """
+    n = A.shape[1]
+    x0 = lp_feasible_point(A, b)
+    if x0 is None:
+        raise SolverError("affine_hull called on an empty set")
+    eq_rows = []
+    for i in range(A.shape[0]):
+        res = solve_lp(A[i], A, b)
+        if res.status is Status.OPTIMAL and res.fun >= b[i] - FLAT_WIDTH:
+            eq_rows.append(i)
+        elif res.status not in (Status.OPTIMAL, Status.UNBOUNDED):
+            raise SolverError(f"affine-hull LP failed: {res.status.value}", status=res.status,
+                              backend=res.backend)
+    if not eq_rows:
+        return x0, np.eye(n)
+    E = A[eq_rows]
+    _, s, vt = np.linalg.svd(E)
+    rank = int(np.sum(s > 1e-9))
+    N = vt[rank:].T
+    return x0, N
+
+
+def _verify(V: NDArray[np.float64], A: NDArray[np.float64], b: NDArray[np.float64],
+            tol: Tolerance, backend: str) -> None:
+    if V.shape[0] == 0:
+        raise SolverError(f"{backend} vertex enumeration returned no vertex for a non-empty set",
+                          backend=backend)
+    viol = (V @ A.T - b[None, :]).max(initial=-np.inf)
+    scale = 1.0 + np.abs(b).max(initial=0.0)
+    if viol > 1e3 * tol.feas * scale:
+        raise SolverError(
+            f"{backend} vertex enumeration produced a point violating the H-representation "
+            f"by {viol:.3g}", backend=backend)
+
+
+def _unique_points(P: NDArray[np.float64], tol: float) -> NDArray[np.float64]:
+    if P.shape[0] <= 1:
+        return P
+    key = np.round(P / tol).astype(np.int64)
+    _, idx = np.unique(key, axis=0, return_index=True)
+    return P[np.sort(idx)]
+
+
+def extreme_points(P: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Return the extreme points among ``P`` (any dimension, degenerate allowed)."""
+    P = _unique_points(P, 1e-11)
+    k, n = P.shape
+    if k <= 1:
+        return P
+    c = P.mean(axis=0)
+    _, s, vt = np.linalg.svd(P - c, full_matrices=False)
+    scale = max(1.0, float(np.abs(P).max()))
+    r = int(np.sum(s > 1e-10 * scale))
+    if r == 0:
+        return P[:1]
+    Z = (P - c) @ vt[:r].T
+    if r == 1:
+        return P[[int(np.argmin(Z[:, 0])), int(np.argmax(Z[:, 0]))]]
+    try:
+        hull = ConvexHull(Z)
+    except QhullError as exc:
+        raise SolverError(f"qhull failed on {k} points in dimension {r}: {exc}",
+                          backend="qhull") from exc
+    return P[np.sort(hull.vertices)]
+
+
+def vertices_qhull(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance
+                   ) -> NDArray[np.float64]:
+    """Vertices of the bounded non-empty {A x <= b} with qhull, in intrinsic coordinates."""
+    n = A.shape[1]
+    center, radius = lp_chebyshev(A, b)
+    if radius > FLAT_WIDTH:
+        x0, N = center, np.eye(n)
+    else:
+        x0, N = affine_hull(A, b, tol)
+    r = N.shape[1]
+    if r == 0:
+        return x0[None, :]
+    Ar = A @ N
+    br = b - A @ x0
+    Ar, br, _ = normalise_rows(Ar, br, tol)
+    Ar, br = dedupe_rows(Ar, br, tol)
+    if r == 1:
+        a = Ar[:, 0]
+        hi = np.min(br[a > 0] / a[a > 0])
+        lo = np.max(br[a < 0] / a[a < 0])
+        Z = np.array([[lo], [hi]]) if hi - lo > 1e-12 else np.array([[0.5 * (lo + hi)]])
+    else:
+        cz, rz = lp_chebyshev(Ar, br)
+        try:
+            hs = HalfspaceIntersection(np.hstack([Ar, -br[:, None]]), cz)
+        except QhullError as exc:
+            raise SolverError(f"qhull halfspace intersection failed: {exc}",
+                              backend="qhull") from exc
+        Z = extreme_points(hs.intersections)
+    V = x0[None, :] + Z @ N.T
+    _verify(V, A, b, tol, "qhull")
+    return V
+
+
+def vertices_cdd(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance
+                 ) -> NDArray[np.float64]:
+    """Vertices of the bounded non-empty {A x <= b} with cddlib (double description)."""
+    import cdd
+
+    mat = cdd.matrix_from_array(np.hstack([b[:, None], -A]).tolist(),
+                                rep_type=cdd.RepType.INEQUALITY)
+    poly = cdd.polyhedron_from_matrix(mat)
+    gen = np.array(cdd.copy_generators(poly).array, dtype=float)
+    if gen.size == 0:
+        raise SolverError("cdd returned no generator for a non-empty set", backend="cdd")
+    if np.any(np.abs(gen[:, 0]) < 0.5):
+        raise SolverError("cdd found rays: the set is unbounded", backend="cdd")
+    V = extreme_points(gen[:, 1:] / gen[:, :1])
+    _verify(V, A, b, tol, "cdd")
+    return V
+
+
+def hrep_of_points(V: NDArray[np.float64], tol: Tolerance
+                   ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Return ``(A, b, extreme)``: an H-representation of conv(V) and its extreme points.
+
+    Degenerate point sets get equality rows (as pairs of inequalities) for their affine hull.
+    Cost: one SVD and one qhull call in the intrinsic dimension.
+    """
+    k, n = V.shape
+    c = V.mean(axis=0)
+    _, s, vt = np.linalg.svd(V - c, full_matrices=True)
+    scale = max(1.0, float(np.abs(V).max()))
+    r = int(np.sum(s > 1e-10 * scale))
+    U = vt[:r].T
+    N = vt[r:].T
+    rows = []
+    rhs = []
+    if r >= 1:
+        Z = (V - c) @ U
+        if r == 1:
+            Ar = np.array([[1.0], [-1.0]])
+            br = np.array([Z[:, 0].max(), -Z[:, 0].min()])
+        else:
+            try:
+                hull = ConvexHull(Z)
+            except QhullError as exc:
+                raise SolverError(f"qhull failed on {k} points in dimension {r}: {exc}",
+                                  backend="qhull") from exc
+            Ar = hull.equations[:, :-1]
+            br = -hull.equations[:, -1]
+        rows.append(Ar @ U.T)
+        rhs.append(br + (Ar @ U.T) @ c)
+    if N.shape[1]:
+        rows.extend([N.T, -N.T])
+        rhs.extend([N.T @ c, -(N.T @ c)])
+    A = np.vstack(rows)
+    b = np.concatenate(rhs)
+    A, b, _ = normalise_rows(A, b, tol)
+    A, b = dedupe_rows(A, b, tol)
+    return A, b, extreme_points(V)
