@@ -8,11 +8,11 @@ work is a data update plus a solve.
 Backends (chosen by ``benchmarks/bench_qp.py``, see the numbers there):
 
 * ``"daqp"`` (default): DAQP, a dual active-set solver for small dense strictly convex
-  QPs (MIT licence). Its workspace is set up once; each solve updates ``f`` and the upper
-  bounds only. About 5-10 us per solve on the Example 1 QPs.
-* ``"highspy"``: HiGHS's active-set QP solver through a dedicated ``Highs`` instance whose
-  costs and row bounds are changed per solve. About 30x slower per solve on the same
-  QPs; the fallback when ``daqp`` is not installed.
+  QPs (MIT licence), called one-shot with the fixed H and G. About 8-13 us per solve on
+  the Example 1 QPs (N = 10, 7-10 variables, about 80 rows).
+* ``"highspy"``: HiGHS's QP solver through a dedicated ``Highs`` instance whose costs
+  and row bounds are changed per solve. About 1.0-1.3 ms per solve on the same QPs
+  (about 100x slower); the fallback when ``daqp`` is not installed.
 
 Each backend translates its status exactly once into :class:`selftrig.optim.Status`;
 callers decide what ``INFEASIBLE`` means. Nothing here turns a failed solve into a value.
@@ -83,9 +83,9 @@ class ParametricQP:
 
     Notes
     -----
-    Cost: set-up once (lazily, on the first solve, so the object stays picklable: the
-    workspace is dropped by ``__getstate__`` and rebuilt after unpickling); one
-    active-set solve per :meth:`solve`. Positive definiteness is checked once with a
+    Cost: one active-set solve per :meth:`solve`; the HiGHS model is set up once, lazily
+    (the object stays picklable: ``__getstate__`` drops the solver handle, rebuilt on the
+    next solve). Positive definiteness is checked once with a
     Cholesky factorisation: both backends would otherwise report a non-convex or
     ill-posed problem only at solve time.
     """
@@ -151,6 +151,15 @@ class ParametricQP:
             raise DimensionMismatchError(f"`h` must have length {self.m}; got {hv.size}")
         if np.any(np.isnan(hv)):
             raise InvalidInputError("`h` contains NaN")
+        return self.solve_unchecked(fv, hv)
+
+    def solve_unchecked(self, f: NDArray[np.float64], h: NDArray[np.float64]) -> OptResult:
+        """Solve like :meth:`solve`, skipping the input validation (hot path).
+
+        ``f`` and ``h`` must be float64 vectors of lengths n and m, without NaN; the RSTMPC
+        baseline builds them from validated offline matrices and a validated state.
+        """
+        fv, hv = f, h
         if self.m == 0:
             z = -np.linalg.solve(self.H, fv)
             return OptResult(Status.OPTIMAL, z, float(0.5 * z @ self.H @ z + fv @ z),
@@ -163,18 +172,14 @@ class ParametricQP:
     def _solve_daqp(self, f: NDArray[np.float64], h: NDArray[np.float64]) -> OptResult:
         import daqp
 
-        hu = np.minimum(h, _DAQP_INF)
-        hl = np.full(self.m, -_DAQP_INF)
         if self._work is None:
-            work = daqp.Model()
-            work.setup(self.H, f, self.G, hu, hl)
-            settings = work.settings
-            settings["primal_tol"] = self.primal_tol
-            work.settings = settings
-            self._work = work
-        else:
-            self._work.update(f=f, bupper=hu, blower=hl)
-        x, fval, flag, _info = self._work.solve()
+            # Constant lower bounds, built once; DAQP reads 1e30 as "no bound".
+            self._work = np.full(self.m, -_DAQP_INF)
+        hu = np.minimum(h, _DAQP_INF)
+        # One-shot call: measured faster than daqp.Model.update + solve on these QPs
+        # (benchmarks/bench_qp.py), and it keeps no C workspace between solves.
+        x, fval, flag, _info = daqp.solve(self.H, f, self.G, hu, self._work,
+                                          primal_tol=self.primal_tol)
         status = _DAQP_STATUS.get(int(flag), Status.NUMERICAL_ERROR)
         msg = f"daqp exitflag {int(flag)}"
         if status is Status.OPTIMAL:

@@ -169,7 +169,7 @@ def _run_dask(worker_fn: WorkerFn, jobs: Sequence[dict[str, Any]], scheduler: An
         nthreads = sum(client.nthreads().values()) or 1
         window = 2 * nthreads
         todo = iter(jobs)
-        by_key: dict[str, tuple[dict[str, Any], float]] = {}
+        by_key: dict[Any, tuple[dict[str, Any], float]] = {}
 
         def submit(job: dict[str, Any]) -> Any:
             fut = client.submit(execute_job, worker_fn, job, pure=False)

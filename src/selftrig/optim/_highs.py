@@ -1,12 +1,34 @@
 """Adapter to HiGHS through highspy (direct models, low per-call overhead).
 
-One ``Highs`` instance per thread is reused: constructing a new one costs more than
-solving a tiny LP. The adapter reads the *model* status, never only the call status.
+Where the time goes (2-variable LP, measured with ``benchmarks/bench_optim.py``): building a
+``HighsLp`` attribute by attribute, ``clearModel`` and re-setting options cost about as much as
+the solve itself, and the Python subclass ``highspy.Highs`` adds callback machinery. This
+adapter therefore
+
+* uses the C++ binding ``highspy._core._Highs`` (no Python callback layer; it also logs
+  nothing before ``output_flag`` is switched off, so no "Running HiGHS ..." banner reaches
+  stdout),
+* passes the model through the array overload of ``passModel`` (one call, row-wise nonzeros
+  taken straight from the dense C-ordered matrix),
+* sets an option only when its value changes (:class:`Session`), and
+* runs LPs single-threaded without presolve: for the small dense LPs of this library
+  presolve and the worker-thread hand-off cost more than the simplex iterations.
+
+What remains is HiGHS's own fixed cost per ``run()`` (in HiGHS 1.16 ``run()`` re-reads the CPU
+topology from sysfs on every call), so a tiny LP costs a few tens of microseconds.
+
+The adapter reads the *model* status, never only the call status, and maps every
+``HighsModelStatus`` explicitly (:data:`STATUS`).
 """
 
 from __future__ import annotations
 
+import contextlib
+import os
+import sys
 import threading
+from collections.abc import Iterator
+from typing import Any
 
 import highspy
 import numpy as np
@@ -14,38 +36,186 @@ from numpy.typing import NDArray
 
 from selftrig.optim.result import OptResult, Status
 
-_INF = highspy.kHighsInf
-_local = threading.local()
+__all__ = ["STATUS", "Session", "map_status", "session", "solve"]
+
 _MS = highspy.HighsModelStatus
-_STATUS = {
+_HS = highspy.HighsStatus
+_ROWWISE = int(highspy.MatrixFormat.kRowwise)
+_COLWISE = int(highspy.MatrixFormat.kColwise)
+_TRIANGULAR = int(highspy.HessianFormat.kTriangular)
+_MINIMIZE = int(highspy.ObjSense.kMinimize)
+
+#: Every HiGHS model status and what it means here. ``kUnboundedOrInfeasible`` is
+#: provisional: :func:`solve` and ``LPModel`` decide it by a zero-objective feasibility solve.
+STATUS: dict[Any, Status] = {
+    _MS.kNotset: Status.NUMERICAL_ERROR,
+    _MS.kLoadError: Status.NUMERICAL_ERROR,
+    _MS.kModelError: Status.NUMERICAL_ERROR,
+    _MS.kPresolveError: Status.NUMERICAL_ERROR,
+    _MS.kSolveError: Status.NUMERICAL_ERROR,
+    _MS.kPostsolveError: Status.NUMERICAL_ERROR,
+    _MS.kModelEmpty: Status.NUMERICAL_ERROR,  # inputs are validated non-empty: HiGHS lost it
     _MS.kOptimal: Status.OPTIMAL,
     _MS.kInfeasible: Status.INFEASIBLE,
+    _MS.kUnboundedOrInfeasible: Status.INFEASIBLE,
     _MS.kUnbounded: Status.UNBOUNDED,
-    _MS.kUnboundedOrInfeasible: Status.INFEASIBLE,  # resolved below by a feasibility re-solve
-    _MS.kTimeLimit: Status.LIMIT,
-    _MS.kIterationLimit: Status.LIMIT,
-    _MS.kSolutionLimit: Status.LIMIT,
     _MS.kObjectiveBound: Status.LIMIT,
     _MS.kObjectiveTarget: Status.LIMIT,
+    _MS.kTimeLimit: Status.LIMIT,
+    _MS.kIterationLimit: Status.LIMIT,
+    _MS.kUnknown: Status.NUMERICAL_ERROR,
+    _MS.kSolutionLimit: Status.LIMIT,
+    _MS.kInterrupt: Status.LIMIT,
+    _MS.kMemoryLimit: Status.LIMIT,
+    _MS.kHighsInterrupt: Status.LIMIT,
+}
+
+#: MILP optimality gap. HiGHS's default relative gap (1e-4) would let "optimal" mean
+#: "within 0.01 % of optimal"; the controller compares MILP values with LP values, so the
+#: gap is tightened for both backends (see ``_scipy.MIP_REL_GAP``).
+MIP_REL_GAP = 1e-6
+
+# Options every session starts from; per-call options are changed through Session.set.
+_BASE_OPTIONS: dict[str, Any] = {
+    "output_flag": False,  # first: nothing may log (and print the banner) before it
+    "threads": 1,
+    "presolve": "off",
+    "time_limit": float("inf"),
+    "mip_rel_gap": MIP_REL_GAP,
 }
 
 
-def _solver() -> highspy.Highs:
-    h = getattr(_local, "highs", None)
-    if h is None:
+def map_status(model_status: Any) -> Status:
+    """Translate a ``HighsModelStatus``; an unknown value is a numerical error."""
+    return STATUS.get(model_status, Status.NUMERICAL_ERROR)
+
+
+@contextlib.contextmanager
+def _stdout_silenced() -> Iterator[None]:
+    # Only for the fallback constructor (highspy.Highs logs its banner while constructing).
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):
+        yield
+        return
+    sys.stdout.flush()
+    saved = os.dup(fd)
+    try:
+        with open(os.devnull, "wb") as null:
+            os.dup2(null.fileno(), fd)
+        yield
+    finally:
+        os.dup2(saved, fd)
+        os.close(saved)
+
+
+def _new_highs() -> Any:
+    core = getattr(highspy, "_Highs", None)
+    if core is not None:
+        h = core()
+        h.setOptionValue("output_flag", False)
+        return h
+    with _stdout_silenced():  # pragma: no cover - older highspy without _Highs
         h = highspy.Highs()
         h.setOptionValue("output_flag", False)
-        _local.highs = h
-    return h
+    return h  # pragma: no cover
 
 
-def _colwise(A: NDArray[np.float64]) -> tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.float64]]:
-    mask = A != 0.0
-    counts = mask.sum(axis=0)
-    start = np.zeros(A.shape[1] + 1, dtype=np.int32)
-    np.cumsum(counts, out=start[1:])
-    rows, cols = np.nonzero(mask.T)  # column-major order
-    return start, cols.astype(np.int32), A.T[mask.T].astype(np.float64)
+class Session:
+    """One HiGHS instance plus the option values currently set on it.
+
+    Not thread-safe: use one per thread (:func:`session`) or one per ``LPModel``.
+    """
+
+    __slots__ = ("highs", "options")
+
+    def __init__(self) -> None:
+        self.highs = _new_highs()
+        self.options: dict[str, Any] = {}
+        for name, value in _BASE_OPTIONS.items():
+            self.set(name, value)
+
+    def set(self, name: str, value: Any) -> None:
+        """Set a HiGHS option unless it already has this value."""
+        if self.options.get(name) != value:
+            self.highs.setOptionValue(name, value)
+            self.options[name] = value
+
+    def run(self) -> None:
+        """Run HiGHS; fall back to the thread's scheduler if ``threads=1`` is refused."""
+        h = self.highs
+        status = h.run()
+        if status == _HS.kError and h.getModelStatus() == _MS.kNotset and (
+            self.options.get("threads") != 0
+        ):
+            # HiGHS's scheduler is per OS thread; if other code on this thread already
+            # started it with another thread count, HiGHS refuses threads=1. Accept the
+            # existing scheduler (threads=0) from now on.
+            self.set("threads", 0)
+            h.run()
+
+
+_local = threading.local()
+
+
+def session() -> Session:
+    """Return this thread's shared session (constructed on first use)."""
+    s: Session | None = getattr(_local, "session", None)
+    if s is None:
+        s = Session()
+        _local.session = s
+    return s
+
+
+def _rowwise(A: NDArray[np.float64]) -> tuple[NDArray[np.int32], NDArray[np.int32],
+                                             NDArray[np.float64]]:
+    rows, cols = np.nonzero(A)
+    start = np.zeros(A.shape[0] + 1, dtype=np.int32)
+    np.cumsum(np.bincount(rows, minlength=A.shape[0]), out=start[1:])
+    return start, cols.astype(np.int32), A[rows, cols]
+
+
+def _lower_triangle_colwise(H: NDArray[np.float64]) -> tuple[NDArray[np.int32],
+                                                             NDArray[np.int32],
+                                                             NDArray[np.float64]]:
+    # HiGHS's triangular Hessian format is the lower triangle stored column-wise; the
+    # upper triangle of a C-ordered matrix read row-wise is exactly that (H symmetric).
+    U = np.triu(H)
+    return _rowwise(U)
+
+
+def pass_model(
+    s: Session,
+    c: NDArray[np.float64],
+    A: NDArray[np.float64],
+    row_lower: NDArray[np.float64],
+    row_upper: NDArray[np.float64],
+    col_lower: NDArray[np.float64],
+    col_upper: NDArray[np.float64],
+    integrality: NDArray[np.bool_] | None = None,
+    hessian: NDArray[np.float64] | None = None,
+) -> bool:
+    """Load a model into ``s`` in one ``passModel`` call; return whether HiGHS accepted it."""
+    n = c.size
+    m = A.shape[0]
+    if m:
+        fmt = _ROWWISE
+        start, index, value = _rowwise(A)
+    else:
+        fmt = _COLWISE
+        start, index, value = np.zeros(n + 1, np.int32), np.zeros(0, np.int32), np.zeros(0)
+    # HiGHS reads n integrality entries even for an LP: never pass an empty array.
+    integ = (np.zeros(n, np.int32) if integrality is None
+             else integrality.astype(np.int32))
+    if hessian is None:
+        status = s.highs.passModel(n, m, int(value.size), fmt, _MINIMIZE, 0.0, c, col_lower,
+                                   col_upper, row_lower, row_upper, start, index, value, integ)
+    else:
+        hs, hi, hv = _lower_triangle_colwise(hessian)
+        status = s.highs.passModel(n, m, int(value.size), int(hv.size), fmt, _TRIANGULAR,
+                                   _MINIMIZE, 0.0, c, col_lower, col_upper, row_lower,
+                                   row_upper, start, index, value, hs, hi, hv, integ)
+    return bool(status != _HS.kError)
 
 
 def solve(
@@ -60,53 +230,56 @@ def solve(
     hessian: NDArray[np.float64] | None = None,
     time_limit: float | None = None,
 ) -> OptResult:
-    """Solve ``min c'x (+ x'Hx/2)  s.t.  row_lower <= A x <= row_upper, bounds``."""
-    h = _solver()
-    h.clearModel()
-    h.setOptionValue("time_limit", float(time_limit) if time_limit else _INF)
-    lp = highspy.HighsLp()
-    n = c.size
-    m = A.shape[0]
-    lp.num_col_ = n
-    lp.num_row_ = m
-    lp.col_cost_ = c
-    lp.col_lower_ = np.where(np.isfinite(col_lower), col_lower, -_INF)
-    lp.col_upper_ = np.where(np.isfinite(col_upper), col_upper, _INF)
-    lp.row_lower_ = np.where(np.isfinite(row_lower), row_lower, -_INF)
-    lp.row_upper_ = np.where(np.isfinite(row_upper), row_upper, _INF)
-    start, index, value = _colwise(A) if m else (np.zeros(n + 1, dtype=np.int32),
-                                                  np.zeros(0, dtype=np.int32), np.zeros(0))
-    lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
-    lp.a_matrix_.start_ = start
-    lp.a_matrix_.index_ = index
-    lp.a_matrix_.value_ = value
-    lp.a_matrix_.num_col_ = n
-    lp.a_matrix_.num_row_ = m
-    if integrality is not None and integrality.any():
-        lp.integrality_ = [highspy.HighsVarType.kInteger if i else highspy.HighsVarType.kContinuous
-                           for i in integrality]
-    h.passModel(lp)
-    if hessian is not None:
-        Hl = np.tril(hessian)
-        hs, hi, hv = _colwise(Hl)
-        h.passHessian(n, int(hv.size), highspy.HessianFormat.kTriangular, hs, hi, hv)
-    h.run()
+    """Solve ``min c'x (+ x'Hx/2)  s.t.  row_lower <= A x <= row_upper, bounds``.
+
+    Inputs are validated by the caller (finite data, consistent shapes, ``inf`` bounds).
+    """
+    s = session()
+    is_mip = integrality is not None and bool(integrality.any())
+    s.set("time_limit", float("inf") if time_limit is None else float(time_limit))
+    # Presolve matters for branch and bound; for LPs and QPs it is pure overhead here.
+    s.set("presolve", "on" if is_mip else "off")
+    if not pass_model(s, c, A, row_lower, row_upper, col_lower, col_upper,
+                      integrality if is_mip else None, hessian):
+        return OptResult(Status.NUMERICAL_ERROR, None, float("nan"), "highspy",
+                         "HiGHS rejected the model (a coefficient above its "
+                         "large_matrix_value / infinite_bound limits?)")
+    h = s.highs
+    s.run()
     ms = h.getModelStatus()
-    status = _STATUS.get(ms, Status.NUMERICAL_ERROR)
+    status = map_status(ms)
+    message = h.modelStatusToString(ms)
     if ms == _MS.kUnboundedOrInfeasible:
-        status = _resolve_unbounded_or_infeasible(A, row_lower, row_upper, col_lower, col_upper)
+        status = feasibility_status(s, A, row_lower, row_upper, col_lower, col_upper,
+                                    integrality if is_mip else None)
+        message += f"; feasibility re-solve says {status.value}"
     if status is Status.OPTIMAL:
         x = np.array(h.getSolution().col_value, dtype=np.float64)
-        fun = float(h.getInfo().objective_function_value)
-        return OptResult(Status.OPTIMAL, x, fun, "highspy", h.modelStatusToString(ms))
-    return OptResult(status, None, float("nan"), "highspy", h.modelStatusToString(ms))
+        return OptResult(Status.OPTIMAL, x, float(h.getObjectiveValue()), "highspy", message)
+    return OptResult(status, None, float("nan"), "highspy", message)
 
 
-def _resolve_unbounded_or_infeasible(A: NDArray[np.float64], rl: NDArray[np.float64],
-                                     ru: NDArray[np.float64], cl: NDArray[np.float64],
-                                     cu: NDArray[np.float64]) -> Status:
-    # HiGHS may say "unbounded or infeasible" after presolve; a zero-objective solve decides.
-    res = solve(np.zeros(A.shape[1]), A, rl, ru, cl, cu)
-    if res.status is Status.OPTIMAL:
+def feasibility_status(
+    s: Session,
+    A: NDArray[np.float64],
+    row_lower: NDArray[np.float64],
+    row_upper: NDArray[np.float64],
+    col_lower: NDArray[np.float64],
+    col_upper: NDArray[np.float64],
+    integrality: NDArray[np.bool_] | None,
+) -> Status:
+    """Decide HiGHS's "unbounded or infeasible" by a zero-objective solve (replaces the model).
+
+    With a zero objective the problem cannot be unbounded, so a feasible point means the
+    original problem was unbounded; "unbounded or infeasible" again can only mean infeasible.
+    """
+    if not pass_model(s, np.zeros(A.shape[1]), A, row_lower, row_upper, col_lower, col_upper,
+                      integrality):
+        return Status.NUMERICAL_ERROR
+    s.run()
+    ms = s.highs.getModelStatus()
+    if ms == _MS.kOptimal:
         return Status.UNBOUNDED
-    return res.status
+    if ms in (_MS.kInfeasible, _MS.kUnboundedOrInfeasible):
+        return Status.INFEASIBLE
+    return map_status(ms)

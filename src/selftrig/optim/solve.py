@@ -15,7 +15,7 @@ into a value.
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -23,12 +23,84 @@ from numpy.typing import ArrayLike, NDArray
 from selftrig._validate import as_matrix, as_vector
 from selftrig.errors import DimensionMismatchError, InvalidInputError
 from selftrig.optim import _highs, _scipy
-from selftrig.optim.result import OptResult
+from selftrig.optim.result import OptResult, Status
 
 __all__ = ["Backend", "solve_lp", "solve_milp", "solve_qp"]
 
 Backend = Literal["highspy", "scipy"]
 _BACKENDS = {"highspy": _highs.solve, "scipy": _scipy.solve}
+
+
+def constraints(
+    n: int,
+    A_ub: ArrayLike | None,
+    b_ub: ArrayLike | None,
+    A_eq: ArrayLike | None,
+    b_eq: ArrayLike | None,
+    bounds: tuple[ArrayLike, ArrayLike] | None,
+) -> tuple[NDArray[np.float64], ...]:
+    """Validate the constraints of an ``n``-variable problem; return ``(A, rl, ru, lb, ub)``.
+
+    Rows are stacked as ``[A_ub; A_eq]`` with ``rl <= A x <= ru``. Matrices and right-hand
+    sides must be finite; bounds may be infinite (``-inf`` lower, ``+inf`` upper) but not NaN.
+    """
+    blocks, lower, upper = [], [], []
+    for A_name, b_name, Am, bv, eq in (("A_ub", "b_ub", A_ub, b_ub, False),
+                                        ("A_eq", "b_eq", A_eq, b_eq, True)):
+        if Am is None:
+            if bv is not None:
+                raise InvalidInputError(f"`{b_name}` was given without `{A_name}`")
+            continue
+        if bv is None:
+            raise InvalidInputError(f"`{A_name}` was given without `{b_name}`")
+        M = as_matrix(Am, A_name, cols=n)
+        rhs = as_vector(bv, b_name, size=M.shape[0]) if M.shape[0] else _empty_rhs(bv, b_name)
+        blocks.append(M)
+        lower.append(rhs if eq else np.full(M.shape[0], -np.inf))
+        upper.append(rhs)
+    A = (blocks[0] if len(blocks) == 1 else np.vstack(blocks)) if blocks else np.zeros((0, n))
+    rl = (lower[0] if len(lower) == 1 else np.concatenate(lower)) if lower else np.zeros(0)
+    ru = (upper[0] if len(upper) == 1 else np.concatenate(upper)) if upper else np.zeros(0)
+    lb, ub = _bounds(bounds, n)
+    return A, rl, ru, lb, ub
+
+
+def _empty_rhs(value: ArrayLike, name: str) -> NDArray[np.float64]:
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.size:
+        raise DimensionMismatchError(f"`{name}` must have length 0; got {arr.size}")
+    return np.zeros(0)
+
+
+def _bounds(bounds: tuple[ArrayLike, ArrayLike] | None,
+            n: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    if bounds is None:
+        return np.full(n, -np.inf), np.full(n, np.inf)
+    try:
+        lo, hi = bounds
+    except (TypeError, ValueError):
+        raise InvalidInputError("`bounds` must be a pair (lower, upper)") from None
+    out = []
+    for name, value in (("bounds[0] (lower)", lo), ("bounds[1] (upper)", hi)):
+        try:
+            arr = np.asarray(value, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise InvalidInputError(f"`{name}` must be numeric") from None
+        try:
+            arr = np.broadcast_to(arr, (n,)).copy()
+        except ValueError:
+            raise DimensionMismatchError(
+                f"`{name}` must be a scalar or have length {n}; got shape {arr.shape}"
+            ) from None
+        if np.isnan(arr).any():
+            raise InvalidInputError(f"`{name}` contains NaN")
+        out.append(arr)
+    lb, ub = out
+    if np.isposinf(lb).any():
+        raise InvalidInputError("`bounds[0] (lower)` contains +inf")
+    if np.isneginf(ub).any():
+        raise InvalidInputError("`bounds[1] (upper)` contains -inf")
+    return lb, ub
 
 
 def _assemble(
@@ -40,39 +112,28 @@ def _assemble(
     bounds: tuple[ArrayLike, ArrayLike] | None,
 ) -> tuple[NDArray[np.float64], ...]:
     cv = as_vector(c, "c")
-    n = cv.size
-    blocks, lower, upper = [], [], []
-    if A_ub is not None:
-        Aub = as_matrix(A_ub, "A_ub", cols=n)
-        bub = as_vector(b_ub if b_ub is not None else [], "b_ub", size=Aub.shape[0])
-        blocks.append(Aub)
-        lower.append(np.full(Aub.shape[0], -np.inf))
-        upper.append(bub)
-    if A_eq is not None:
-        Aeq = as_matrix(A_eq, "A_eq", cols=n)
-        beq = as_vector(b_eq if b_eq is not None else [], "b_eq", size=Aeq.shape[0])
-        blocks.append(Aeq)
-        lower.append(beq)
-        upper.append(beq)
-    A = np.vstack(blocks) if blocks else np.zeros((0, n))
-    rl = np.concatenate(lower) if lower else np.zeros(0)
-    ru = np.concatenate(upper) if upper else np.zeros(0)
-    if bounds is None:
-        lb, ub = np.full(n, -np.inf), np.full(n, np.inf)
-    else:
-        lb = np.broadcast_to(np.asarray(bounds[0], dtype=np.float64), (n,)).copy()
-        ub = np.broadcast_to(np.asarray(bounds[1], dtype=np.float64), (n,)).copy()
-        if np.any(np.isnan(lb)) or np.any(np.isnan(ub)):
-            raise InvalidInputError("`bounds` contain NaN")
-    return cv, A, rl, ru, lb, ub
+    if cv.size == 0:
+        raise DimensionMismatchError("`c` must have at least one entry")
+    return (cv, *constraints(cv.size, A_ub, b_ub, A_eq, b_eq, bounds))
 
 
-def _backend(name: str):  # type: ignore[no-untyped-def]
+def _crossed_bounds(lb: NDArray[np.float64], ub: NDArray[np.float64],
+                    backend: str) -> OptResult | None:
+    # lower > upper is an infeasible problem, not bad input; answered here so that both
+    # backends agree (scipy raises on it, HiGHS reports infeasible).
+    bad = np.flatnonzero(lb > ub)
+    if bad.size:
+        return OptResult(Status.INFEASIBLE, None, float("nan"), backend,
+                         f"bounds cross (lower > upper) at variable {int(bad[0])}")
+    return None
+
+
+def _backend(name: object) -> Any:
     try:
-        return _BACKENDS[name]
-    except KeyError:
+        return _BACKENDS[name]  # type: ignore[index]
+    except (KeyError, TypeError):
         raise InvalidInputError(
-            f"unknown backend {name!r}; choose one of {sorted(_BACKENDS)}"
+            f"unknown `backend` {name!r}; choose one of {sorted(_BACKENDS)}"
         ) from None
 
 
@@ -86,15 +147,48 @@ def solve_lp(
     *,
     backend: Backend = "highspy",
 ) -> OptResult:
-    """Solve a linear program; variables are free unless ``bounds`` are given.
+    """Solve ``min c'x  s.t.  A_ub x <= b_ub, A_eq x = b_eq, lb <= x <= ub``.
+
+    Variables are free unless ``bounds`` are given.
+
+    Parameters
+    ----------
+    c : array_like, shape (n,)
+        Objective; finite.
+    A_ub, b_ub : array_like, shapes (m, n) and (m,), optional
+        Inequality rows; finite. Each needs the other.
+    A_eq, b_eq : array_like, shapes (p, n) and (p,), optional
+        Equality rows; finite.
+    bounds : (lower, upper), optional
+        Scalars or length-``n`` arrays; ``-inf``/``+inf`` allowed, NaN not.
+    backend : {"highspy", "scipy"}
+        ``"highspy"`` is the fast path; ``"scipy"`` is the cross-check.
+
+    Returns
+    -------
+    OptResult
+        ``x`` and ``fun`` only when ``status is Status.OPTIMAL``. ``x`` satisfies the
+        constraints to HiGHS's primal feasibility tolerance (1e-7, absolute, on the unscaled
+        rows): callers that need a guarantee must re-check against exact right-hand sides.
+
+    Raises
+    ------
+    InvalidInputError, DimensionMismatchError
+        On NaN/inf data, wrong shapes or an unknown backend (never on an infeasible problem).
 
     Notes
     -----
-    Cost: one HiGHS simplex solve plus the model set-up (tens of microseconds for tiny LPs
-    with ``highspy``; see ``benchmarks/bench_optim.py``).
+    Cost: one dual simplex solve plus set-up. For a 2-variable LP about 40-70 us with
+    ``highspy`` (most of it HiGHS's fixed per-``run`` cost) and about 1 ms with ``"scipy"``;
+    see ``benchmarks/bench_optim.py``. For many LPs over the same constraints use
+    :class:`selftrig.optim.LPModel`.
     """
+    solver = _backend(backend)
     parts = _assemble(c, A_ub, b_ub, A_eq, b_eq, bounds)
-    return _backend(backend)(*parts)
+    crossed = _crossed_bounds(parts[4], parts[5], backend)
+    if crossed is not None:
+        return crossed
+    return solver(*parts)  # type: ignore[no-any-return]
 
 
 def solve_milp(
@@ -109,20 +203,42 @@ def solve_milp(
     backend: Backend = "highspy",
     time_limit: float | None = None,
 ) -> OptResult:
-    """Solve a mixed-integer linear program; ``integrality`` marks the integer variables.
+    """Solve a mixed-integer LP; ``integrality`` (length n, bool or 0/1) marks integer variables.
+
+    Returns
+    -------
+    OptResult
+        ``OPTIMAL`` means proven optimal to a relative gap of ``1e-6`` (tighter than HiGHS's
+        default 1e-4). A MILP stopped by ``time_limit`` (seconds, > 0) is ``Status.LIMIT``
+        with ``x=None`` even if an incumbent exists: an unproven incumbent is never reported
+        as optimal.
 
     Notes
     -----
-    Cost: branch and bound in HiGHS; exponential in the worst case. ``time_limit`` gives
-    ``Status.LIMIT`` rather than a made-up incumbent.
+    Cost: branch and bound in HiGHS (with presolve); exponential in the worst case.
     """
+    solver = _backend(backend)
     parts = _assemble(c, A_ub, b_ub, A_eq, b_eq, bounds)
-    integ = np.asarray(integrality, dtype=bool).reshape(-1)
-    if integ.size != parts[0].size:
-        raise DimensionMismatchError(
-            f"`integrality` must have length {parts[0].size}; got {integ.size}"
-        )
-    return _backend(backend)(*parts, integrality=integ, time_limit=time_limit)
+    n = parts[0].size
+    try:
+        raw = np.asarray(integrality)
+    except (TypeError, ValueError):  # pragma: no cover - numpy accepts nearly anything
+        raise InvalidInputError("`integrality` must be an array of bool or 0/1") from None
+    raw = raw.reshape(-1)
+    if raw.size != n:
+        raise DimensionMismatchError(f"`integrality` must have length {n}; got {raw.size}")
+    if raw.dtype != np.bool_ and not (
+        np.issubdtype(raw.dtype, np.number) and np.isin(raw, (0, 1)).all()
+    ):
+        raise InvalidInputError("`integrality` must contain only bool or 0/1 values")
+    integ = raw.astype(bool)
+    if time_limit is not None and not (np.isfinite(time_limit) and time_limit > 0):
+        raise InvalidInputError(f"`time_limit` must be a positive finite number; got {time_limit!r}")
+    crossed = _crossed_bounds(parts[4], parts[5], backend)
+    if crossed is not None:
+        return crossed
+    return solver(*parts, integrality=integ,  # type: ignore[no-any-return]
+                  time_limit=time_limit)
 
 
 def solve_qp(
@@ -134,14 +250,28 @@ def solve_qp(
     b_eq: ArrayLike | None = None,
     bounds: tuple[ArrayLike, ArrayLike] | None = None,
 ) -> OptResult:
-    """Solve a convex QP ``min 1/2 x'Hx + c'x`` with HiGHS's QP solver (H symmetric PSD).
+    """Solve the convex QP ``min 1/2 x'Hx + c'x`` (same constraints as :func:`solve_lp`).
+
+    ``H`` must be symmetric positive semidefinite; only its symmetric part enters the
+    objective, so ``(H + H')/2`` is used. A matrix with an eigenvalue below
+    ``-1e-9 * max(1, |H|_2)`` is rejected, since HiGHS's active-set method would otherwise
+    return a local point of a non-convex problem.
 
     Notes
     -----
-    Cost: one active-set QP solve in HiGHS. Only the ``highspy`` backend solves QPs.
+    Cost: an eigenvalue check (O(n^3)) and one active-set QP solve in HiGHS. Only the
+    ``highspy`` backend solves QPs.
     """
     parts = _assemble(c, A_ub, b_ub, A_eq, b_eq, bounds)
     n = parts[0].size
     Hm = as_matrix(H, "H", rows=n, cols=n)
     Hm = 0.5 * (Hm + Hm.T)
+    eig = np.linalg.eigvalsh(Hm)
+    if eig[0] < -1e-9 * max(1.0, float(np.abs(eig).max())):
+        raise InvalidInputError(
+            f"`H` must be positive semidefinite; smallest eigenvalue is {eig[0]:.3g}"
+        )
+    crossed = _crossed_bounds(parts[4], parts[5], "highspy")
+    if crossed is not None:
+        return crossed
     return _highs.solve(*parts, hessian=Hm)

@@ -25,6 +25,7 @@ Models
 
 from __future__ import annotations
 
+import itertools
 import logging
 import math
 from collections.abc import Callable as _CallableT
@@ -62,6 +63,8 @@ logger = logging.getLogger(__name__)
 # Largest affine-hull dimension for which Uniform triangulates (Delaunay's simplex count grows
 # like m^{ceil(d/2)}); above it Uniform falls back to rejection, then hit-and-run.
 _MAX_TRIANGULATION_DIM = 6
+# Boxes up to this dimension get their 2^n corners in closed form.
+_MAX_BOX_CORNER_DIM = 16
 
 
 @dataclass(frozen=True)
@@ -138,7 +141,13 @@ class _Geometry:
     # The V-representation is enumerated only when a method needs it (a box never does).
     @cached_property
     def V(self) -> NDArray[np.float64]:
-        V = np.asarray(self.W.vertices(), dtype=np.float64).reshape(-1, self.dim)
+        if self.box is not None and self.dim <= _MAX_BOX_CORNER_DIM:
+            # Exact corners: enumerated vertices of a box can be off by an ulp (outside W).
+            lower, upper = self.box
+            V = np.array(list(itertools.product(*zip(lower, upper, strict=True))),
+                         dtype=np.float64)
+        else:
+            V = np.asarray(self.W.vertices(), dtype=np.float64).reshape(-1, self.dim)
         if V.shape[0] == 0:
             raise InvalidInputError("the disturbance set `W` has no vertices (is it empty?)")
         return _dedup_sorted(V, self.scale_of(V))

@@ -1,0 +1,372 @@
+"""Problem files: TOML descriptions of a user's problem, parsed into a :class:`Scenario`.
+
+Layout (every table but ``[system]`` and ``[sets]`` is optional)::
+
+    name = "my-problem"
+    description = "..."
+    notes = ["anything the output should say about the data"]
+
+    [problem]
+    horizon = 10              # or "minimal" (Remark 3.2) with max_horizon
+    max_horizon = 100
+
+    [system]                  # time-invariant shorthand ...
+    A = [[1, 1], [0, 1]]
+    B = [[0.5], [1]]
+    # ... or per-interval data (steps are inclusive, cover 0..N-1):
+    # [[system.segments]]
+    # steps = [0, 5]
+    # A = ...; B = ...; input = {...}; disturbance = {...}; state = {...}
+
+    [sets]                    # a set is one of
+    state = { box = { lower = [-20, -8], upper = [20, 8] } }   # box
+    input = { hrep = { A = [[1], [-1]], b = [4.5, 4.5] } }      # H-representation
+    disturbance = { vertices = [[...], ...] }                  # convex hull of points
+    terminal = { mrpi = { epsilon = 1e-3 } }                   # or max_rpi = {}, or a set
+    initial = { point = [10, 6] }                               # optional X_0; zero = true is {0}
+
+    [initial]
+    x0 = [10, 6]              # or states = [[...], [...]]
+
+    [cost]                    Q = ..., R = ...
+    [controller]              solver = "exact", input_rule = "least-cost"
+    [simulation]              runs, seed, disturbance, stop, figure_trajectories
+    [comparison]              methods = ["algorithm1-exact", "rstmpc", ...]
+    [rstmpc]                  options of the reconstructed baseline
+    [planning]                workspace/obstacles/stages (Example 3), validated by the planner
+"""
+
+from __future__ import annotations
+
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from selftrig.errors import ProblemFileError
+from selftrig.scenarios.schema import Field, check_table, matrix, number, vector
+from selftrig.sets import Polytope
+
+__all__ = ["Scenario", "SetSpec", "load_file", "parse_scenario"]
+
+SOLVERS = ("exact", "exact-milp", "paper-milp")
+INPUT_RULES = ("least-cost", "closest-to-feedback", "max-margin", "solver")
+DISTURBANCES = ("uniform", "vertices", "worst-case", "gaussian")
+STOPS = ("terminal", "horizon")
+
+_ROOT: dict[str, Field] = {
+    "name": Field("str", required=True), "description": Field("str"), "notes": Field("any"),
+    "problem": Field("table"), "system": Field("table", required=True),
+    "sets": Field("table", required=True), "initial": Field("table"), "cost": Field("table"),
+    "controller": Field("table"), "simulation": Field("table"), "comparison": Field("table"),
+    "rstmpc": Field("table"), "planning": Field("table"), "variants": Field("table"),
+}
+_PROBLEM = {"horizon": Field("any", required=True), "max_horizon": Field("int")}
+_SYSTEM = {"A": Field("matrix"), "B": Field("matrix"), "segments": Field("list-of-tables")}
+_SEGMENT = {"steps": Field("any", required=True), "A": Field("matrix", required=True),
+            "B": Field("matrix", required=True), "input": Field("table"),
+            "disturbance": Field("table"), "state": Field("table")}
+_SETS = {"state": Field("table"), "input": Field("table"), "disturbance": Field("table"),
+         "terminal": Field("table"), "initial": Field("table")}
+_SET = {"box": Field("table"), "hrep": Field("table"), "vertices": Field("any"),
+        "point": Field("any"), "zero": Field("bool"), "mrpi": Field("table"),
+        "max_rpi": Field("table")}
+_INITIAL = {"x0": Field("any"), "states": Field("any")}
+_COST = {"Q": Field("matrix"), "R": Field("matrix")}
+_CONTROLLER = {"solver": Field("str", choices=SOLVERS),
+               "input_rule": Field("str", choices=INPUT_RULES)}
+_SIMULATION = {"runs": Field("int"), "seed": Field("int"),
+               "disturbance": Field("str", choices=DISTURBANCES),
+               "stop": Field("str", choices=STOPS), "figure_trajectories": Field("int"),
+               "sigma": Field("float")}
+_COMPARISON = {"methods": Field("any", required=True)}
+_RSTMPC = {"horizon": Field("int"), "M_max": Field("int"),
+           "input_mode": Field("str", choices=("zoh", "sequence")),
+           "rule": Field("str", choices=("A", "B")), "beta": Field("float"),
+           "tradeoff_betas": Field("any")}
+_VARIANT = {"description": Field("str"), "sets": Field("table"), "notes": Field("any"),
+            "expect_infeasible": Field("bool")}
+
+
+@dataclass(frozen=True)
+class SetSpec:
+    """A set as written in a problem file; ``build`` turns it into a Polytope.
+
+    ``kind`` is one of box, hrep, vertices, point, zero, mrpi, max_rpi. The last two are
+    computed from the closed loop of the LQR gain (terminal sets only).
+    """
+
+    kind: str
+    params: Mapping[str, Any]
+    where: str
+    source: str
+
+    @property
+    def is_invariant_kind(self) -> bool:
+        """Whether the set must be computed as an invariant set (mrpi, max_rpi)."""
+        return self.kind in ("mrpi", "max_rpi")
+
+    def build(self, dim: int) -> Polytope:
+        """Return the Polytope (for box, hrep, vertices, point, zero)."""
+        p, w, s = self.params, self.where, self.source
+        if self.kind == "box":
+            check_table(p, {"lower": Field("any", True), "upper": Field("any", True)}, w, s)
+            lo = vector(p["lower"], f"{w}.lower", s, size=dim)
+            hi = vector(p["upper"], f"{w}.upper", s, size=dim)
+            if np.any(lo > hi):
+                raise ProblemFileError(f"{s}: `{w}` is empty: lower > upper in some coordinate")
+            return Polytope.box(lo, hi)
+        if self.kind == "hrep":
+            check_table(p, {"A": Field("any", True), "b": Field("any", True)}, w, s)
+            A = matrix(p["A"], f"{w}.A", s, cols=dim)
+            b = vector(p["b"], f"{w}.b", s, size=A.shape[0])
+            return Polytope(A, b)
+        if self.kind == "vertices":
+            V = matrix(p["value"], w, s, cols=dim)
+            return Polytope.from_vertices(V)
+        if self.kind == "point":
+            return Polytope.point(vector(p["value"], w, s, size=dim))
+        if self.kind == "zero":
+            return Polytope.point(np.zeros(dim))
+        raise ProblemFileError(f"{s}: `{w}` of kind {self.kind!r} must be computed by the "
+                               "problem builder (terminal sets only)")
+
+
+def _set_spec(data: Any, where: str, source: str) -> SetSpec:
+    check_table(data, _SET, where, source)
+    keys = [k for k in data if k in _SET]
+    if len(keys) != 1:
+        raise ProblemFileError(f"{source}: `{where}` must have exactly one of "
+                               f"{', '.join(_SET)}; got {keys or 'none'}")
+    kind = keys[0]
+    value = data[kind]
+    if kind == "zero" and value is not True:
+        raise ProblemFileError(f"{source}: `{where}.zero` must be true")
+    params = value if isinstance(value, Mapping) else {"value": value}
+    return SetSpec(kind, params, f"{where}.{kind}", source)
+
+
+@dataclass(frozen=True)
+class Segment:
+    """Data that holds on the steps ``first..last`` (inclusive)."""
+
+    first: int
+    last: int
+    A: NDArray[np.float64]
+    B: NDArray[np.float64]
+    input: SetSpec | None = None
+    disturbance: SetSpec | None = None
+    state: SetSpec | None = None
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A parsed, validated problem file (plain data; the builder makes the Problem)."""
+
+    name: str
+    source: str
+    description: str
+    notes: tuple[str, ...]
+    horizon: int | str
+    max_horizon: int
+    segments: tuple[Segment, ...]
+    sets: Mapping[str, SetSpec]
+    x0: tuple[NDArray[np.float64], ...]
+    Q: NDArray[np.float64] | None
+    R: NDArray[np.float64] | None
+    controller: Mapping[str, Any]
+    simulation: Mapping[str, Any]
+    methods: tuple[str, ...]
+    rstmpc: Mapping[str, Any]
+    planning: Mapping[str, Any] | None
+    variants: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    raw: Mapping[str, Any] = field(default_factory=dict, repr=False)
+
+    @property
+    def nx(self) -> int:
+        """State dimension."""
+        return int(self.segments[0].A.shape[0])
+
+    @property
+    def nu(self) -> int:
+        """Input dimension."""
+        return int(self.segments[0].B.shape[1])
+
+    @property
+    def is_time_invariant(self) -> bool:
+        """Whether one segment covers every step."""
+        return len(self.segments) == 1
+
+    def with_variant(self, variant: str) -> Scenario:
+        """Return the scenario with the ``[variants.NAME]`` set overrides applied."""
+        if variant not in self.variants:
+            raise ProblemFileError(f"{self.source}: unknown variant {variant!r}; available: "
+                                   f"{', '.join(self.variants) or 'none'}")
+        raw = {k: v for k, v in self.raw.items() if k != "variants"}
+        over = self.variants[variant]
+        sets = dict(raw.get("sets", {}))
+        sets.update(over.get("sets", {}))
+        raw["sets"] = sets
+        # a variant's notes replace the base notes (they describe different data)
+        if "notes" in over:
+            raw["notes"] = list(_notes(over["notes"], f"variants.{variant}.notes", self.source))
+        if "description" in over:
+            raw["description"] = over["description"]
+        raw["name"] = f"{self.name}-{variant}"
+        return parse_scenario(raw, self.source)
+
+
+def _notes(value: Any, where: str, source: str) -> tuple[str, ...]:
+    if value is None:
+        return ()
+    if isinstance(value, str):
+        return (value,)
+    if isinstance(value, list) and all(isinstance(v, str) for v in value):
+        return tuple(value)
+    raise ProblemFileError(f"{source}: `{where}` must be a string or a list of strings")
+
+
+def _steps(value: Any, where: str, source: str) -> tuple[int, int]:
+    if (not isinstance(value, list) or len(value) != 2
+            or not all(isinstance(v, int) and not isinstance(v, bool) for v in value)
+            or value[0] < 0 or value[1] < value[0]):
+        raise ProblemFileError(f"{source}: `{where}` must be [first, last] with "
+                               f"0 <= first <= last; got {value!r}")
+    return int(value[0]), int(value[1])
+
+
+def _segments(system: Mapping[str, Any], source: str) -> tuple[Segment, ...]:
+    check_table(system, _SYSTEM, "system", source)
+    has_ti = "A" in system or "B" in system
+    if has_ti == ("segments" in system):
+        raise ProblemFileError(f"{source}: `system` needs either A and B (time-invariant) or "
+                               "segments (time-varying), not both")
+    if has_ti:
+        if "A" not in system or "B" not in system:
+            raise ProblemFileError(f"{source}: `system` needs both A and B")
+        A = matrix(system["A"], "system.A", source)
+        if A.shape[0] != A.shape[1]:
+            raise ProblemFileError(f"{source}: `system.A` must be square; got {A.shape}")
+        B = matrix(system["B"], "system.B", source, rows=A.shape[0])
+        return (Segment(0, -1, A, B),)
+    segs = []
+    nx = nu = None
+    expected = 0
+    for i, seg in enumerate(system["segments"]):
+        where = f"system.segments[{i}]"
+        check_table(seg, _SEGMENT, where, source)
+        first, last = _steps(seg["steps"], f"{where}.steps", source)
+        if first != expected:
+            raise ProblemFileError(f"{source}: `{where}.steps` must start at {expected} "
+                                   f"(segments must cover 0..N-1 in order); got {first}")
+        expected = last + 1
+        A = matrix(seg["A"], f"{where}.A", source, rows=nx, cols=nx)
+        if A.shape[0] != A.shape[1]:
+            raise ProblemFileError(f"{source}: `{where}.A` must be square; got {A.shape}")
+        nx = A.shape[0]
+        B = matrix(seg["B"], f"{where}.B", source, rows=nx, cols=nu)
+        nu = B.shape[1]
+        segs.append(Segment(
+            first, last, A, B,
+            *(_set_spec(seg[k], f"{where}.{k}", source) if k in seg else None
+              for k in ("input", "disturbance", "state"))))
+    return tuple(segs)
+
+
+def parse_scenario(data: Mapping[str, Any], source: str) -> Scenario:
+    """Validate a parsed TOML document and return the Scenario (no set is computed)."""
+    check_table(data, _ROOT, "", source)
+    segments = _segments(data["system"], source)
+    nx = int(segments[0].A.shape[0])
+    check_table(data["sets"], _SETS, "sets", source)
+    sets = {k: _set_spec(v, f"sets.{k}", source) for k, v in data["sets"].items()}
+    for key in ("state", "input", "disturbance", "terminal"):
+        covered = all(getattr(s, key, None) is not None for s in segments) if key in (
+            "state", "input", "disturbance") else False
+        if key not in sets and not covered:
+            raise ProblemFileError(f"{source}: missing required key `sets.{key}`")
+    problem = data.get("problem", {"horizon": None})
+    check_table(problem, _PROBLEM, "problem", source) if "problem" in data else None
+    horizon = problem.get("horizon")
+    if len(segments) > 1:
+        n_steps = segments[-1].last + 1
+        if horizon is None:
+            horizon = n_steps
+        if horizon != n_steps:
+            raise ProblemFileError(f"{source}: `problem.horizon` = {horizon!r} but the system "
+                                   f"segments cover {n_steps} steps")
+    if horizon is None:
+        raise ProblemFileError(f"{source}: missing required key `problem.horizon` "
+                               "(an integer >= 1 or \"minimal\")")
+    if not ((isinstance(horizon, int) and not isinstance(horizon, bool) and horizon >= 1)
+            or horizon == "minimal"):
+        raise ProblemFileError(f"{source}: `problem.horizon` must be an integer >= 1 or "
+                               f"\"minimal\"; got {horizon!r}")
+    max_horizon = int(problem.get("max_horizon", 200))
+    initial = data.get("initial", {})
+    check_table(initial, _INITIAL, "initial", source)
+    if "x0" in initial and "states" in initial:
+        raise ProblemFileError(f"{source}: `initial` takes x0 or states, not both")
+    if "x0" in initial:
+        x0s: tuple[NDArray[np.float64], ...] = (vector(initial["x0"], "initial.x0", source,
+                                                       size=nx),)
+    elif "states" in initial:
+        S = matrix(initial["states"], "initial.states", source, cols=nx)
+        x0s = tuple(S)
+    else:
+        x0s = ()
+    cost = data.get("cost", {})
+    check_table(cost, _COST, "cost", source)
+    nu = int(segments[0].B.shape[1])
+    Q = matrix(cost["Q"], "cost.Q", source, rows=nx, cols=nx) if "Q" in cost else None
+    R = matrix(cost["R"], "cost.R", source, rows=nu, cols=nu) if "R" in cost else None
+    controller = dict(data.get("controller", {}))
+    check_table(controller, _CONTROLLER, "controller", source)
+    simulation = dict(data.get("simulation", {}))
+    check_table(simulation, _SIMULATION, "simulation", source)
+    if "sigma" in simulation:
+        number(simulation["sigma"], "simulation.sigma", source)
+    comparison = data.get("comparison", {"methods": ["algorithm1-exact"]})
+    check_table(comparison, _COMPARISON, "comparison", source)
+    methods = comparison["methods"]
+    if not isinstance(methods, list) or not all(isinstance(m, str) for m in methods) or not methods:
+        raise ProblemFileError(f"{source}: `comparison.methods` must be a non-empty list of names")
+    from selftrig.scenarios.methods import check_method_name
+
+    for m in methods:
+        check_method_name(m, source)
+    rstmpc = dict(data.get("rstmpc", {}))
+    check_table(rstmpc, _RSTMPC, "rstmpc", source)
+    variants_raw = data.get("variants", {})
+    variants: dict[str, Mapping[str, Any]] = {}
+    for name, var in variants_raw.items():
+        check_table(var, _VARIANT, f"variants.{name}", source)
+        for k, v in var.get("sets", {}).items():
+            if k not in _SETS:
+                check_table({k: v}, _SETS, f"variants.{name}.sets", source)
+            _set_spec(v, f"variants.{name}.sets.{k}", source)
+        variants[name] = var
+    planning = data.get("planning")
+    return Scenario(
+        name=data["name"], source=source, description=data.get("description", ""),
+        notes=_notes(data.get("notes"), "notes", source), horizon=horizon,
+        max_horizon=max_horizon, segments=segments, sets=sets, x0=x0s, Q=Q, R=R,
+        controller=controller, simulation=simulation, methods=tuple(methods), rstmpc=rstmpc,
+        planning=planning, variants=variants, raw=dict(data))
+
+
+def load_file(path: str | Path) -> Scenario:
+    """Read and validate a TOML problem file (pure data: nothing in it is executed)."""
+    p = Path(path)
+    if not p.is_file():
+        raise ProblemFileError(f"problem file not found: {p}")
+    try:
+        with p.open("rb") as fh:
+            data = tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        raise ProblemFileError(f"{p}: not valid TOML: {exc}") from exc
+    return parse_scenario(data, str(p))

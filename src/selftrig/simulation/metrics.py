@@ -1,0 +1,164 @@
+"""Metrics of closed-loop runs and common random numbers for method comparisons.
+
+The indexes are those of the paper's Example 1: number of samplings, average
+inter-sampling time, performance ``J = sum_k ||x_k||_Q^2 + ||u_k||_R^2`` up to the stopping
+time, and online solve time per sampling instant -- plus violations and failures.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from selftrig.errors import InvalidInputError
+from selftrig.simulation.closed_loop import RunRecord
+from selftrig.simulation.disturbances import DisturbanceModel, Fixed, WorstCase
+
+if TYPE_CHECKING:
+    from selftrig.systems import Problem
+
+__all__ = ["aggregate", "common_disturbances", "run_metrics", "solve_time_stats"]
+
+
+def solve_time_stats(times: Sequence[float]) -> dict[str, float | None]:
+    """Return median, 95th percentile (linear interpolation) and max of ``times``, seconds.
+
+    All three are None for an empty sequence.
+    """
+    t = np.asarray(list(times), dtype=np.float64)
+    if t.size == 0:
+        return {"solve_time_median_s": None, "solve_time_p95_s": None, "solve_time_max_s": None}
+    return {"solve_time_median_s": float(np.median(t)),
+            "solve_time_p95_s": float(np.percentile(t, 95)),
+            "solve_time_max_s": float(np.max(t))}
+
+
+def run_metrics(record: RunRecord) -> dict[str, Any]:
+    """Return the metrics of one run.
+
+    Keys: ``samplings``, ``steps`` (stopping time K), ``mean_inter_sampling_time``
+    (``steps / samplings``, None without samplings), ``cost`` (J), ``violations`` (count),
+    ``failed``, and the solve-time statistics of :func:`solve_time_stats` over the run's
+    sampling instants (controller-reported ``Decision.solve_time``).
+
+    Notes
+    -----
+    ``steps / samplings`` counts the time actually simulated, so a hold cut short by the
+    stop rule counts only its applied steps.
+    """
+    n = record.n_samplings
+    out: dict[str, Any] = {
+        "samplings": n,
+        "steps": record.steps,
+        "mean_inter_sampling_time": record.steps / n if n else None,
+        "cost": float(record.cost),
+        "violations": len(record.violations),
+        "failed": bool(record.failed),
+    }
+    out.update(solve_time_stats(record.solve_times))
+    return out
+
+
+def aggregate(records: Iterable[RunRecord], *, include_failed: bool = False) -> dict[str, Any]:
+    """Aggregate metrics over runs.
+
+    Parameters
+    ----------
+    records : iterable of RunRecord
+    include_failed : bool
+        Whether failed runs enter the performance indexes (default False: a failed run stops
+        early, so its cost and samplings are not comparable). ``violations`` and
+        ``failures`` always count every run.
+
+    Returns
+    -------
+    dict
+        ``runs``, ``failures`` (failed runs), ``violations`` (total violation entries),
+        ``runs_with_violations``, ``included_runs``, ``mean_inter_sampling_time``
+        (total steps / total samplings over included runs -- a ratio of sums, not a mean of
+        ratios), ``mean_samplings``, ``mean_cost``, ``solve_time_median_s``,
+        ``solve_time_p95_s``, ``solve_time_max_s`` (pooled over the sampling instants of the
+        included runs). Means are None when no run is included.
+    """
+    recs = list(records)
+    used = [r for r in recs if include_failed or not r.failed]
+    steps = sum(r.steps for r in used)
+    samplings = sum(r.n_samplings for r in used)
+    out: dict[str, Any] = {
+        "runs": len(recs),
+        "failures": sum(1 for r in recs if r.failed),
+        "violations": sum(len(r.violations) for r in recs),
+        "runs_with_violations": sum(1 for r in recs if r.violations),
+        "included_runs": len(used),
+        "mean_inter_sampling_time": steps / samplings if samplings else None,
+        "mean_samplings": samplings / len(used) if used else None,
+        "mean_cost": float(np.mean([r.cost for r in used])) if used else None,
+    }
+    out.update(solve_time_stats([t for r in used for t in r.solve_times]))
+    return out
+
+
+def common_disturbances(problem: Problem, model: DisturbanceModel, n_runs: int,
+                        seed: int, length: int | None = None) -> list[Fixed]:
+    """Pre-draw disturbance sequences so that every method sees the same realisations.
+
+    Parameters
+    ----------
+    problem : Problem
+        Provides ``W_0 .. W_{N-1}``; for ``k >= N`` the last set is reused (only for a
+        time-invariant problem).
+    model : DisturbanceModel
+        A state-independent model (uniform, vertices, gaussian, a callable that ignores the
+        context).
+    n_runs : int
+        Number of sequences.
+    seed : int
+        Root seed; run i uses ``SeedSequence(seed).spawn(n_runs)[i]`` (independent streams).
+    length : int, optional
+        Sequence length (default N). Use the longest run length of any method (e.g.
+        ``max_steps`` of an MPC baseline).
+
+    Returns
+    -------
+    list of Fixed
+        One model per run, its ``source`` recording the model, seed and run index.
+
+    Raises
+    ------
+    InvalidInputError
+        For :class:`WorstCase`: a worst-case disturbance depends on the closed-loop state and
+        on the certificate of the method being simulated, so there is no sequence that is
+        "the same" for two methods; run worst-case campaigns with the model itself.
+
+    Notes
+    -----
+    Common random numbers reduce the variance of *differences* between methods: the
+    comparison of two methods on run i is paired. The model is called with
+    ``context=None``, so a callable that needs the state fails here rather than silently.
+    """
+    if isinstance(model, WorstCase):
+        raise InvalidInputError(
+            "`model` worst-case cannot be pre-drawn: it depends on the state and the "
+            "certificate of the method being simulated; simulate it directly"
+        )
+    if isinstance(n_runs, bool) or int(n_runs) != n_runs or n_runs < 1:
+        raise InvalidInputError(f"`n_runs` must be an integer >= 1; got {n_runs!r}")
+    N = problem.N
+    L = N if length is None else length
+    if isinstance(L, bool) or int(L) != L or L < 1:
+        raise InvalidInputError(f"`length` must be an integer >= 1; got {length!r}")
+    L = int(L)
+    if L > N and not problem.is_time_invariant:
+        raise InvalidInputError(
+            f"`length` = {L} exceeds the horizon N = {N} of a time-varying problem"
+        )
+    children = np.random.SeedSequence(int(seed)).spawn(int(n_runs))
+    out: list[Fixed] = []
+    for i, child in enumerate(children):
+        gen = np.random.default_rng(child)
+        seq = np.array([model.sample(k, problem.W[min(k, N - 1)], gen, None)
+                        for k in range(L)], dtype=np.float64).reshape(L, problem.nx)
+        out.append(Fixed(seq, source={"model": model.to_dict(), "seed": int(seed), "run": i}))
+    return out

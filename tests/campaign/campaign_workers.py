@@ -1,0 +1,43 @@
+"""Top-level worker functions for the campaign tests (importable by spawned processes)."""
+
+from __future__ import annotations
+
+import os
+import time
+from typing import Any
+
+from selftrig.campaign import job_rng
+
+
+def square_worker(job: dict[str, Any]) -> dict[str, Any]:
+    """Return a value derived from the job's own seeded Generator and its parameters."""
+    rng = job_rng(job)
+    x0 = job["x0"]
+    return {
+        "value": float(sum(v * v for v in x0)) + float(rng.uniform()),
+        "draw": float(rng.uniform()),
+        "pid": os.getpid(),
+        "ok": True,
+    }
+
+
+def flaky_worker(job: dict[str, Any]) -> dict[str, Any]:
+    """Raise for odd seeds, succeed otherwise."""
+    if job["seed"] % 2 == 1:
+        raise ValueError(f"odd seed {job['seed']}")
+    return square_worker(job)
+
+
+def bad_result_worker(job: dict[str, Any]) -> Any:
+    """Return an unserialisable result for seed 0 and a non-dict for seed 1."""
+    if job["seed"] == 0:
+        return {"obj": object()}
+    if job["seed"] == 1:
+        return [1, 2]
+    return {"value": 1.0}
+
+
+def slow_worker(job: dict[str, Any]) -> dict[str, Any]:
+    """Sleep a little so that a campaign can be killed midway."""
+    time.sleep(float(job.get("sleep", 0.15)))
+    return square_worker(job)
