@@ -33,7 +33,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "baselines"))
 
 import daqp  # noqa: E402
-from _example1 import A, B, Q, R, U, W, W_VERTICES, X, X0, lqr_gain, mrpi_outer  # noqa: E402
+from baselines_example1 import A, B, Q, R, U, W, W_VERTICES, X, X0, lqr_gain, mrpi_outer  # noqa: E402
 
 from selftrig.baselines import RobustSelfTriggeredMPC  # noqa: E402
 from selftrig.baselines.qp import ParametricQP  # noqa: E402

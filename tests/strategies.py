@@ -123,5 +123,7 @@ def same_points(X: NDArray[np.float64], Y: NDArray[np.float64], tol: float = 1e-
     Y = unique_points(np.asarray(Y, dtype=float), tol)
     if X.shape != Y.shape:
         return False
+    if X.shape[0] == 0:
+        return True
     D = np.abs(X[:, None, :] - Y[None, :, :]).max(axis=2)
     return bool(np.all(D.min(axis=1) <= tol) and np.all(D.min(axis=0) <= tol))

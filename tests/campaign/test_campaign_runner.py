@@ -110,6 +110,7 @@ def test_argument_checks(tmp_path):
         run_campaign(jobs, cw.square_worker, tmp_path / "w.jsonl", workers=0, progress=False)
     with pytest.raises(InvalidInputError, match="`scheduler` must be"):
         run_campaign(jobs, cw.square_worker, tmp_path / "s.jsonl", scheduler=3, progress=False)
+    assert not (tmp_path / "s.jsonl").exists()
 
 
 def test_resume_after_truncated_last_line(tmp_path, caplog):
@@ -200,6 +201,8 @@ def test_dask_local_cluster(tmp_path, dask_client):
     assert (summary.n_skipped, summary.n_run) == (10, len(jobs) - 10)
     recs = _assert_once_each(out, jobs)
     assert all(r["failed"] == bool(r["params"]["seed"] % 2) for r in recs.values())
+    meta = json.loads(summary.meta_path.read_text())
+    assert meta["runs"][1]["scheduler"] == dask_client.scheduler.address
     addr = dask_client.scheduler.address
     out2 = tmp_path / "d2.jsonl"
     run_campaign(jobs[:3], cw.square_worker, out2, scheduler=addr, progress=False)

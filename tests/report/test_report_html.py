@@ -201,12 +201,14 @@ def test_report_renders_in_headless_chromium(tmp_path):
     img = mpimg.imread(shot)
     assert img.shape[:2] == (2000, 1200)
     pixels = (img[..., :3] * 255).round().astype(np.uint8).reshape(-1, 3)
-    n_colours = len(np.unique(pixels, axis=0))
+    packed = (pixels[:, 0].astype(np.uint32) << 16) | (pixels[:, 1].astype(np.uint32) << 8) \
+        | pixels[:, 2]
+    n_colours = len(np.unique(packed))
     non_white = np.mean(np.any(pixels < 245, axis=1))
     assert n_colours > 100, n_colours
     assert non_white > 0.02, non_white
     # the notice box background (#fff4ce) must be on screen: the notice is visible
-    assert np.any(np.all(pixels == [0xFF, 0xF4, 0xCE], axis=1))
+    assert np.any(packed == 0xFFF4CE)
     res = _chromium(tmp_path, "--dump-dom", out.as_uri())
     assert res.returncode == 0, res.stderr.decode(errors="replace")[-2000:]
     dom = res.stdout.decode()

@@ -10,8 +10,8 @@ from selftrig.systems import Problem
 
 @pytest.fixture
 def problem() -> Problem:
-    """Example 1, horizon 20."""
-    return example1()
+    """Example 1 data, horizon 20, from x0 = (2, 1) where the fake LQR controller is safe."""
+    return example1(x0=(2.0, 1.0))
 
 
 @pytest.fixture

@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
+
 from selftrig.control.base import Certificate, Decision
 from selftrig.sets import Polytope
 from selftrig.systems import Problem
@@ -43,7 +44,8 @@ class FeedbackController:
                         certificate=self.certificate, solve_time=1e-3 * (k + 1))
 
 
-def example1(horizon: int = 20, W: Polytope | None = None) -> Problem:
+def example1(horizon: int = 20, W: Polytope | None = None,
+             x0: tuple[float, float] = (10.0, 6.0)) -> Problem:
     """Example 1 data as a time-invariant problem (terminal set: a box around 0)."""
     return Problem.time_invariant(
         np.array([[1.0, 1.0], [0.0, 1.0]]), np.array([[0.5], [1.0]]),
@@ -51,5 +53,5 @@ def example1(horizon: int = 20, W: Polytope | None = None) -> Problem:
         W=Polytope.box([-0.25, -0.25], [0.25, 0.25]) if W is None else W,
         X=Polytope.box([-20.0, -8.0], [20.0, 8.0]),
         terminal=Polytope.box([-2.0, -2.0], [2.0, 2.0]),
-        horizon=horizon, x0=[10.0, 6.0], name="example1",
+        horizon=horizon, x0=list(x0), name="example1",
     )

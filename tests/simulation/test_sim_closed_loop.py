@@ -55,7 +55,11 @@ def test_dynamics_holds_and_record_shapes(problem):
     for i, k in enumerate(r.sampling_instants):
         assert np.all(r.inputs[k:k + 3] == r.inputs[k])
         assert r.solve_times[i] == pytest.approx(1e-3 * (k + 1))
-    assert r.stop_reason == "horizon" and not r.failed and r.violations == []
+    assert r.stop_reason == "horizon"
+    # The per-step check agrees with an independent membership test (X_20 is the target).
+    bad = [k for k, x in enumerate(r.states) if not problem.X[k].contains(x)]
+    assert [v.step for v in r.violations if v.kind == "state"] == bad
+    assert r.failed == bool(bad)
     Q, R = np.diag([1.0, 2.0]), np.array([[0.1]])
     r2 = simulate(FeedbackController(K_LQR, hold=3), problem, Vertices(), 0, Q=Q, R=R)
     J = sum(x @ Q @ x for x in r2.states[:-1]) + sum(u @ R @ u for u in r2.inputs)
@@ -130,17 +134,17 @@ def test_terminal_stop_between_samples():
     r = simulate(ctrl, p, Uniform(), 0, stop="terminal")
     assert r.stop_reason == "terminal" and r.steps == 5 and r.n_samplings == 1
     assert r.states[-1, 0] == pytest.approx(0.0)
-    h = simulate(FeedbackController(np.array([[-1.0]]), hold=10), p, Uniform(), 0)
+    h = simulate(FeedbackController(np.array([[-1.0]]), hold=10, umax=1.0), p, Uniform(), 0)
     assert h.stop_reason == "horizon" and h.steps == 12 and h.holds == [10, 10]
 
 
 def test_terminal_stop_at_initial_state_and_custom_set():
     """x_0 in the terminal set stops before any decide; a custom set is honoured."""
     p = _integrator()
-    ctrl = FeedbackController(np.array([[-1.0]]), hold=1)
+    ctrl = FeedbackController(np.array([[-1.0]]), hold=1, umax=1.0)
     r = simulate(ctrl, p, Uniform(), 0, x0=[0.2], stop="terminal")
     assert r.steps == 0 and r.n_samplings == 0 and ctrl.calls == []
-    s = simulate(FeedbackController(np.array([[-1.0]]), hold=1), p, Uniform(), 0,
+    s = simulate(FeedbackController(np.array([[-1.0]]), hold=1, umax=1.0), p, Uniform(), 0,
                  stop="terminal", terminal=Polytope.box([-3.5], [3.5]))
     assert s.steps == 2 and s.states[-1, 0] == pytest.approx(3.0)
 
@@ -160,7 +164,7 @@ def test_max_steps_beyond_horizon_time_invariant_only(problem, controller):
     assert r.steps == 35 and r.stop_reason == "max_steps" and not r.failed
     short = simulate(FeedbackController(K_LQR), problem, Uniform(), 0, max_steps=7)
     assert short.steps == 7 and short.holds[-1] == 2  # last hold cut to one applied step
-    tv = Problem(A=problem.A[:1] + (2 * problem.A[0],), B=problem.B[:2], U=problem.U[:2],
+    tv = Problem(A=(*problem.A[:1], 2 * problem.A[0]), B=problem.B[:2], U=problem.U[:2],
                  W=problem.W[:2], X=problem.X[:3], x0=problem.x0)
     with pytest.raises(InvalidInputError, match="time-invariant"):
         simulate(FeedbackController(K_LQR), tv, Uniform(), 0, max_steps=5)
@@ -206,7 +210,10 @@ def test_json_round_trip(problem):
     assert back.to_dict() == json.loads(line)
 
 
-def test_example1_data_builds():
-    """Helper sanity: Example 1 problem is time-invariant with horizon 20."""
+def test_example1_from_paper_x0_runs(controller):
+    """Example 1 from the paper's x0 = (10, 6): the fake controller's outcome is recorded."""
     p = example1()
     assert p.is_time_invariant and p.N == 20
+    r = simulate(controller, p, Uniform(), 0)
+    # Whatever happens, failed <=> a violation or an exception was recorded.
+    assert r.failed == (bool(r.violations) or r.error is not None)

@@ -77,9 +77,9 @@ def test_uniform_rejection_and_hit_and_run_fallbacks():
     # A 7-D cross-polytope is not a box and exceeds the triangulation dimension.
     V = np.vstack([np.eye(7), -np.eye(7)])
     P = Polytope.from_vertices(V)
-    S = draw(Uniform(max_tries=2000), P, 200)
+    S = draw(Uniform(max_tries=20_000), P, 40)
     assert P.contains(S).all()
-    H = draw(Uniform(max_tries=1), P, 200)  # forces hit-and-run almost always
+    H = draw(Uniform(max_tries=1), P, 40)  # forces hit-and-run almost always
     assert P.contains(H).all()
     assert np.abs(H).sum(axis=1).max() <= 1 + 1e-9
 

@@ -18,7 +18,7 @@ import pickle
 import sys
 import time
 import traceback
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Generator, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from itertools import islice
@@ -115,13 +115,13 @@ def _failed_record(job: dict[str, Any], exc: BaseException, elapsed: float) -> d
 
 
 def _run_serial(worker_fn: WorkerFn, jobs: Sequence[dict[str, Any]]
-                ) -> Iterator[dict[str, Any]]:
+                ) -> Generator[dict[str, Any], None, None]:
     for job in jobs:
         yield execute_job(worker_fn, job)
 
 
 def _run_processes(worker_fn: WorkerFn, jobs: Sequence[dict[str, Any]], workers: int
-                   ) -> Iterator[dict[str, Any]]:
+                   ) -> Generator[dict[str, Any], None, None]:
     # A bounded window of in-flight jobs keeps memory flat for large campaigns and makes an
     # interruption lose at most `window` running jobs (which resume reruns).
     window = 2 * workers
@@ -149,7 +149,7 @@ def _run_processes(worker_fn: WorkerFn, jobs: Sequence[dict[str, Any]], workers:
 
 
 def _run_dask(worker_fn: WorkerFn, jobs: Sequence[dict[str, Any]], scheduler: Any
-              ) -> Iterator[dict[str, Any]]:
+              ) -> Generator[dict[str, Any], None, None]:
     try:
         import distributed
     except ImportError as exc:  # pragma: no cover - depends on the environment
@@ -195,6 +195,14 @@ def _run_dask(worker_fn: WorkerFn, jobs: Sequence[dict[str, Any]], scheduler: An
     finally:
         if own:
             client.close()
+
+
+def _scheduler_label(scheduler: Any) -> str | None:
+    """Scheduler address for the metadata (a Client reports its scheduler's address)."""
+    if scheduler is None or isinstance(scheduler, str):
+        return scheduler
+    address = getattr(getattr(scheduler, "scheduler", None), "address", None)
+    return str(address) if address is not None else type(scheduler).__name__
 
 
 def run_campaign(
@@ -258,6 +266,19 @@ def run_campaign(
         raise InvalidInputError(f"`worker_fn` must be callable; got {type(worker_fn).__name__}")
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise InvalidInputError(f"`workers` must be an int >= 1; got {workers!r}")
+    if scheduler is not None and not isinstance(scheduler, str):
+        try:
+            import distributed
+        except ImportError as exc:  # pragma: no cover - depends on the environment
+            raise InvalidInputError(
+                "`scheduler` needs dask.distributed; install it with "
+                "`pip install selftrig[dask]`"
+            ) from exc
+        if not isinstance(scheduler, distributed.Client):
+            raise InvalidInputError(
+                "`scheduler` must be a scheduler address string or a distributed.Client; "
+                f"got {type(scheduler).__name__}"
+            )
     parallel = scheduler is not None or workers > 1
     if parallel:
         try:
@@ -298,8 +319,8 @@ def run_campaign(
         "finished": None,
         "resumed": bool(done) or truncate_to is not None,
         "workers": workers if scheduler is None else None,
-        "scheduler": None if scheduler is None else str(getattr(scheduler, "scheduler",
-                                                                 scheduler)),
+        "scheduler": _scheduler_label(scheduler),
+        "n_jobs": len(spec.jobs),
         "versions": package_versions(),
         "host": host_info(),
         "n_pending": len(pending),
@@ -312,16 +333,16 @@ def run_campaign(
     n_run = n_failed = 0
     bar = tqdm(total=len(spec.jobs), initial=n_skipped, disable=not progress, file=sys.stderr,
                desc=spec.name or out.name, unit="job", dynamic_ncols=True)
+    if not pending:
+        stream: Generator[dict[str, Any], None, None] = _run_serial(worker_fn, [])
+    elif scheduler is not None:
+        stream = _run_dask(worker_fn, pending, scheduler)
+    elif workers > 1:
+        stream = _run_processes(worker_fn, pending, min(workers, len(pending)))
+    else:
+        stream = _run_serial(worker_fn, pending)
     try:
         with RecordWriter(out, truncate_to=truncate_to) as writer:
-            if not pending:
-                stream: Iterator[dict[str, Any]] = iter(())
-            elif scheduler is not None:
-                stream = _run_dask(worker_fn, pending, scheduler)
-            elif workers > 1:
-                stream = _run_processes(worker_fn, pending, min(workers, len(pending)))
-            else:
-                stream = _run_serial(worker_fn, pending)
             for record in stream:
                 writer.write(record)
                 n_run += 1
@@ -330,6 +351,8 @@ def run_campaign(
                     logger.info("job %s failed: %s", record["job_id"], record["cause"])
                 bar.update(1)
     finally:
+        # closing the generator shuts its pool or client down now, even when writing failed
+        stream.close()
         bar.close()
         elapsed = time.perf_counter() - t0
         run_info.update(finished=utc_now(), n_run=n_run, n_failed=n_failed,

@@ -152,7 +152,8 @@ def maximal_rpi(
         raise UnboundedSetError("`Y` must be bounded for the maximal RPI computation")
     VW = np.asarray(W.vertices(), dtype=np.float64)
     schur = float(np.max(np.abs(np.linalg.eigvals(Am)))) < 1.0
-    zero_in_w = bool(W.contains(np.zeros(n)))
+    # Exact test (no slack): the emptiness shortcut below relies on 0 ∈ W.
+    zero_in_w = bool(W.n_constraints == 0 or np.min(W.b) >= 0.0)
 
     def h_w(D: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.asarray(np.max(D @ VW.T, axis=1), dtype=np.float64)

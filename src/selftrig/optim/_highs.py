@@ -67,7 +67,7 @@ STATUS: dict[Any, Status] = {
     _MS.kSolutionLimit: Status.LIMIT,
     _MS.kInterrupt: Status.LIMIT,
     _MS.kMemoryLimit: Status.LIMIT,
-    _MS.kHighsInterrupt: Status.LIMIT,
+    _MS.kHighsInterrupt: Status.LIMIT,  # type: ignore[attr-defined]  # missing from the stubs
 }
 
 #: MILP optimality gap. HiGHS's default relative gap (1e-4) would let "optimal" mean
@@ -184,7 +184,7 @@ def _lower_triangle_colwise(H: NDArray[np.float64]) -> tuple[NDArray[np.int32],
     return _rowwise(U)
 
 
-def pass_model(
+def pass_model(  # noqa: PLR0917 - positional order mirrors scipy.optimize (public contract)
     s: Session,
     c: NDArray[np.float64],
     A: NDArray[np.float64],
@@ -218,7 +218,7 @@ def pass_model(
     return bool(status != _HS.kError)
 
 
-def solve(
+def solve(  # noqa: PLR0917 - positional order mirrors scipy.optimize (public contract)
     c: NDArray[np.float64],
     A: NDArray[np.float64],
     row_lower: NDArray[np.float64],
@@ -259,7 +259,7 @@ def solve(
     return OptResult(status, None, float("nan"), "highspy", message)
 
 
-def feasibility_status(
+def feasibility_status(  # noqa: PLR0917 - positional order mirrors scipy.optimize (public contract)
     s: Session,
     A: NDArray[np.float64],
     row_lower: NDArray[np.float64],

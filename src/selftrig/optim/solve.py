@@ -31,7 +31,7 @@ Backend = Literal["highspy", "scipy"]
 _BACKENDS = {"highspy": _highs.solve, "scipy": _scipy.solve}
 
 
-def constraints(
+def constraints(  # noqa: PLR0917 - positional order mirrors scipy.optimize (public contract)
     n: int,
     A_ub: ArrayLike | None,
     b_ub: ArrayLike | None,
@@ -103,7 +103,7 @@ def _bounds(bounds: tuple[ArrayLike, ArrayLike] | None,
     return lb, ub
 
 
-def _assemble(
+def _assemble(  # noqa: PLR0917 - positional order mirrors scipy.optimize (public contract)
     c: ArrayLike,
     A_ub: ArrayLike | None,
     b_ub: ArrayLike | None,
@@ -137,7 +137,7 @@ def _backend(name: object) -> Any:
         ) from None
 
 
-def solve_lp(
+def solve_lp(  # noqa: PLR0917 - positional order mirrors scipy.optimize (public contract)
     c: ArrayLike,
     A_ub: ArrayLike | None = None,
     b_ub: ArrayLike | None = None,
@@ -188,10 +188,10 @@ def solve_lp(
     crossed = _crossed_bounds(parts[4], parts[5], backend)
     if crossed is not None:
         return crossed
-    return solver(*parts)  # type: ignore[no-any-return]
+    return solver(*parts)
 
 
-def solve_milp(
+def solve_milp(  # noqa: PLR0917 - positional order mirrors scipy.optimize (public contract)
     c: ArrayLike,
     A_ub: ArrayLike | None = None,
     b_ub: ArrayLike | None = None,
@@ -233,15 +233,17 @@ def solve_milp(
         raise InvalidInputError("`integrality` must contain only bool or 0/1 values")
     integ = raw.astype(bool)
     if time_limit is not None and not (np.isfinite(time_limit) and time_limit > 0):
-        raise InvalidInputError(f"`time_limit` must be a positive finite number; got {time_limit!r}")
+        raise InvalidInputError(
+            f"`time_limit` must be a positive finite number; got {time_limit!r}"
+        )
     crossed = _crossed_bounds(parts[4], parts[5], backend)
     if crossed is not None:
         return crossed
-    return solver(*parts, integrality=integ,  # type: ignore[no-any-return]
+    return solver(*parts, integrality=integ,
                   time_limit=time_limit)
 
 
-def solve_qp(
+def solve_qp(  # noqa: PLR0917 - positional order mirrors scipy.optimize (public contract)
     H: ArrayLike,
     c: ArrayLike,
     A_ub: ArrayLike | None = None,

@@ -65,6 +65,8 @@ logger = logging.getLogger(__name__)
 _MAX_TRIANGULATION_DIM = 6
 # Boxes up to this dimension get their 2^n corners in closed form.
 _MAX_BOX_CORNER_DIM = 16
+# Rejection candidates drawn per vectorised batch.
+_REJECTION_BATCH = 512
 
 
 @dataclass(frozen=True)
@@ -206,6 +208,11 @@ class _Geometry:
         slack = DEFAULT_TOL.zero * (1.0 + np.abs(self.b)) * 100.0
         return bool(np.all(self.A @ w <= self.b + slack))
 
+    def inside_many(self, pts: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """Row-wise :meth:`inside` for points of shape (n, dim)."""
+        slack = DEFAULT_TOL.zero * (1.0 + np.abs(self.b)) * 100.0
+        return np.asarray(np.all(pts @ self.A.T <= self.b + slack, axis=1))
+
     def to_world(self, y: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.asarray(self.center + self.basis @ y, dtype=np.float64)
 
@@ -321,10 +328,17 @@ class Uniform:
             lam = rng.dirichlet(np.ones(g.r + 1))
             return g.to_world(lam @ g.Y[simplices[s]])
         lo, hi = g.Y.min(axis=0), g.Y.max(axis=0)
-        for _ in range(self.max_tries):
-            w = g.to_world(lo + (hi - lo) * rng.random(g.r))
-            if g.inside(w):
-                return w
+        tries = 0
+        while tries < self.max_tries:
+            # Candidates are drawn in batches and the first accepted one is returned: the
+            # accepted point is still the first success of an i.i.d. sequence, hence uniform.
+            n = min(self.max_tries - tries, _REJECTION_BATCH)
+            Yc = lo + (hi - lo) * rng.random((n, g.r))
+            Wc = g.center + Yc @ g.basis.T
+            ok = np.flatnonzero(g.inside_many(Wc))
+            if ok.size:
+                return np.asarray(Wc[ok[0]], dtype=np.float64)
+            tries += n
         return self._hit_and_run(g, rng)
 
     def _hit_and_run(self, g: _Geometry, rng: np.random.Generator) -> NDArray[np.float64]:

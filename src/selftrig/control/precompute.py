@@ -1,0 +1,314 @@
+"""Offline tables of the self-triggered conditions (Lemmas 4.2-4.4, erratum 3).
+
+For every sampling instant ``k`` (= k_i) and every later step ``j`` (k < j <= N) the
+condition ``r_j`` of (3d) -- "holding u from k to j-1 keeps the whole j-step tube inside
+X*_j and u in U_{j-1}" -- is linear in ``(x, u)``:
+
+* state rows (exact, erratum 3):
+  ``F_j (G_[k,j] x + H_[k,j] u) <= f_j - h_Z(F_j')`` with
+  ``h_Z(F_l) = sum_{m=k}^{j-1} h_{W_m}((prod_{l=m+1}^{j-1} A_l)' F_l')`` -- support values of
+  ``Z_[k,j]`` computed from the supports of the ``W_m``, never by building ``Z``;
+* input rows: ``E_{j-1} u <= e_{j-1}``.
+
+Everything that does not depend on the measured state is stored here, once, so that the
+online work is a matrix-vector product ``b(x) = b - G_x x`` plus the solver.
+
+The paper's conservative variant (Theorem 4.1) replaces ``h_Z(F_l)`` by ``(S v)_l`` with
+``S`` from LP (10) and ``Z = {z : V z <= v}``. By (8), ``S V = F_j``, so the rows
+``S (V (G x + H u))`` of (11b) are the rows ``F_j (G x + H u)`` used here; only the right-hand
+side ``f_j - S v`` differs. Using ``F_j`` directly avoids the LP's equality residual in ``S V``.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from selftrig.errors import DimensionMismatchError, InvalidInputError, SolverError
+from selftrig.optim import solve_lp
+from selftrig.sets import Polytope, support_of_vertices
+from selftrig.systems import Problem
+
+__all__ = ["KIND_INPUT", "KIND_STATE", "StepTable", "TriggerTables"]
+
+_LOG = logging.getLogger(__name__)
+
+KIND_STATE = 0
+KIND_INPUT = 1
+
+# Entries of F_j H_[k,j] below this (relative to the row scale) are round-off of exact
+# cancellations; they are set to 0 so that the closed form treats the row as u-independent,
+# identically for every solver (all solvers read the same tables).
+_ZERO_COEF = 1e-13
+
+
+@dataclass(frozen=True, eq=False)
+class StepTable:
+    """The stacked conditions of one sampling instant ``k`` (x-independent parts).
+
+    Rows are ordered by step ``j = k+1, ..., N``; within a step, the rows of ``U_{j-1}``
+    come first, then the facets of ``X*_j``. The condition for holding the input for ``t``
+    steps is ``A_u[:ends[t-1]] u <= b(x)[:ends[t-1]]`` with ``b(x) = b_exact - G_x x``.
+
+    Attributes
+    ----------
+    k : int
+        The sampling instant.
+    A_u : ndarray, shape (R, nu)
+        Coefficients of u (``F_j H_[k,j]`` or ``E_{j-1}``).
+    G_x : ndarray, shape (R, nx)
+        Coefficients of x (``F_j G_[k,j]``; zero for input rows).
+    b_exact : ndarray, shape (R,)
+        ``f_j - h_Z(F_j')`` (state rows) or ``e_{j-1}`` (input rows).
+    step : ndarray of int, shape (R,)
+        The step j whose condition r_j the row belongs to.
+    kind : ndarray of int, shape (R,)
+        ``KIND_STATE`` or ``KIND_INPUT``.
+    row : ndarray of int, shape (R,)
+        Index of the row in the H-representation of X*_j or of U_{j-1}.
+    ends : ndarray of int, shape (N - k,)
+        ``ends[t-1]`` = number of rows of steps k+1..k+t.
+    G, H : ndarray, shapes (N-k+1, nx, nx), (N-k+1, nx, nu)
+        ``G_[k,j]`` and ``H_[k,j]`` of Lemma 4.2 for j = k..N.
+    u_box : tuple of ndarray
+        Bounding box (lower, upper) of ``U_k`` (bounds of the MILP's u).
+    """
+
+    k: int
+    A_u: NDArray[np.float64]
+    G_x: NDArray[np.float64]
+    b_exact: NDArray[np.float64]
+    step: NDArray[np.int64]
+    kind: NDArray[np.int64]
+    row: NDArray[np.int64]
+    ends: NDArray[np.int64]
+    G: NDArray[np.float64]
+    H: NDArray[np.float64]
+    u_box: tuple[NDArray[np.float64], NDArray[np.float64]]
+    # closed-form helpers for scalar input (x-independent)
+    inv_a: NDArray[np.float64] = field(repr=False)
+    pos: NDArray[np.bool_] = field(repr=False)
+    neg: NDArray[np.bool_] = field(repr=False)
+    zero: NDArray[np.bool_] = field(repr=False)
+    b_paper: NDArray[np.float64] | None = field(default=None, repr=False)
+    gamma: dict[str, float] = field(default_factory=dict, repr=False)
+    milp: dict[float, NDArray[np.float64]] = field(default_factory=dict, repr=False)
+
+    @property
+    def horizon(self) -> int:
+        """The largest possible hold ``N - k``."""
+        return int(self.ends.size)
+
+    def rhs(self, x: NDArray[np.float64], variant: str = "exact") -> NDArray[np.float64]:
+        """Return ``b(x)`` for the exact (erratum 3) or the paper's (Theorem 4.1) rows."""
+        base = self.b_exact if variant == "exact" else self.b_paper
+        if base is None:
+            raise InvalidInputError(f"the {variant!r} right-hand side has not been computed")
+        return base - self.G_x @ x
+
+
+def _prepare_support(P: Polytope) -> None:
+    # Vertices (low dimension) make every later support evaluation a max over a small
+    # array instead of one LP per direction; a lower-dimensional W (a point) is fine.
+    if not P.is_box:
+        P.vertices()
+
+
+def _box_of(U: Polytope) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    n = U.dim
+    eye = np.eye(n)
+    hi = np.asarray(U.support(eye), dtype=np.float64)
+    lo = -np.asarray(U.support(-eye), dtype=np.float64)
+    return lo, hi
+
+
+class TriggerTables:
+    """All offline data of Algorithm 1 for a tube ``X*_0..X*_N`` and a problem.
+
+    Parameters
+    ----------
+    problem : Problem
+        Dynamics and the sets U_k, W_k.
+    sets : sequence of Polytope
+        ``X*_0, ..., X*_N`` (any compact polytopes; the solvers' agreement does not depend
+        on them being the true backward reachable sets).
+
+    Notes
+    -----
+    Cost: ``O(N^2)`` support evaluations of the ``W_m`` (batched over the facets of each
+    ``X*_j``) and ``O(N^2)`` small matrix products; memory ``O(N^2 m)`` rows. The paper's
+    ``S`` matrices (LP (10)) and the big-M constants (12) are computed lazily, only for the
+    MILP solvers.
+    """
+
+    def __init__(self, problem: Problem, sets: Sequence[Polytope]) -> None:
+        N = problem.N
+        if len(sets) != N + 1:
+            raise DimensionMismatchError(
+                f"`sets` must hold X*_0..X*_N ({N + 1} polytopes); got {len(sets)}")
+        for j, P in enumerate(sets):
+            if not isinstance(P, Polytope) or P.dim != problem.nx:
+                raise DimensionMismatchError(
+                    f"`sets[{j}]` must be a Polytope of dimension {problem.nx}")
+        self.problem = problem
+        self.sets = tuple(sets)
+        self.N, self.nx, self.nu = N, problem.nx, problem.nu
+        seen: set[int] = set()
+        for W in problem.W:
+            if id(W) not in seen:
+                _prepare_support(W)
+                seen.add(id(W))
+        self._hz = self._support_tables()
+        self._boxes: dict[int, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
+        self.tables = tuple(self._build(k) for k in range(N))
+        self._paper_done = False
+
+    # ------------------------------------------------------------------ exact tables
+    def _support_tables(self) -> list[NDArray[np.float64]]:
+        """``c[j][m] = h_{W_m}(Phi_{m,j}' F_j')`` for m < j (rows: facets of X*_j).
+
+        ``h_Z[k,j](F_j) = sum_{m=k}^{j-1} c[j][m]`` (Lemma 4.2 + additivity of supports).
+        """
+        p = self.problem
+        out: list[NDArray[np.float64]] = [np.zeros((0, self.sets[0].n_constraints))]
+        for j in range(1, self.N + 1):
+            F = self.sets[j].A
+            c = np.zeros((j, F.shape[0]))
+            D = F.copy()  # rows: (Phi_{m,j}' F_l')', starting with Phi_{j-1,j} = I
+            for m in range(j - 1, -1, -1):
+                c[m] = p.W[m].support(D) if D.shape[0] else np.zeros(0)
+                D = D @ p.A[m]
+            out.append(c)
+        return out
+
+    def _u_box(self, k: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        U = self.problem.U[k]
+        key = id(U)
+        if key not in self._boxes:
+            self._boxes[key] = _box_of(U)
+        return self._boxes[key]
+
+    def _build(self, k: int) -> StepTable:
+        p = self.problem
+        nx, nu = self.nx, self.nu
+        T = self.N - k
+        G = np.empty((T + 1, nx, nx))
+        H = np.empty((T + 1, nx, nu))
+        G[0], H[0] = np.eye(nx), np.zeros((nx, nu))
+        for t in range(1, T + 1):
+            m = k + t - 1
+            G[t] = p.A[m] @ G[t - 1]
+            H[t] = p.A[m] @ H[t - 1] + p.B[m]
+        A_blocks, G_blocks, b_blocks = [], [], []
+        step, kind, row, ends = [], [], [], []
+        total = 0
+        for t in range(1, T + 1):
+            j = k + t
+            U = p.U[j - 1]
+            Xj = self.sets[j]
+            mu, mx = U.n_constraints, Xj.n_constraints
+            hz = self._hz[j][k:j].sum(axis=0) if mx else np.zeros(0)
+            A_blocks += [U.A, Xj.A @ H[t]]
+            G_blocks += [np.zeros((mu, nx)), Xj.A @ G[t]]
+            b_blocks += [U.b, Xj.b - hz]
+            step += [np.full(mu + mx, j)]
+            kind += [np.full(mu, KIND_INPUT), np.full(mx, KIND_STATE)]
+            row += [np.arange(mu), np.arange(mx)]
+            total += mu + mx
+            ends.append(total)
+        A_u = np.vstack(A_blocks)
+        scale = np.maximum(1.0, np.abs(A_u).max(axis=1, keepdims=True))
+        A_u[np.abs(A_u) <= _ZERO_COEF * scale] = 0.0
+        a = A_u[:, 0]
+        pos, neg = a > 0, a < 0
+        with np.errstate(divide="ignore"):
+            inv_a = np.where(a != 0, 1.0 / np.where(a != 0, a, 1.0), 0.0)
+        return StepTable(
+            k=k, A_u=A_u, G_x=np.vstack(G_blocks), b_exact=np.concatenate(b_blocks),
+            step=np.concatenate(step).astype(np.int64),
+            kind=np.concatenate(kind).astype(np.int64),
+            row=np.concatenate(row).astype(np.int64),
+            ends=np.asarray(ends, dtype=np.int64), G=G, H=H, u_box=self._u_box(k),
+            inv_a=inv_a, pos=pos, neg=neg, zero=~(pos | neg),
+        )
+
+    # ------------------------------------------------------------------ paper variant
+    def ensure_paper(self) -> None:
+        """Compute ``f_j - S v`` (LP (10)) for every pair (k, j); idempotent.
+
+        Notes
+        -----
+        Builds ``Z_[k,j+1] = A_j Z_[k,j] ⊕ W_j`` as polytopes (vertex sums + hull, low
+        dimension) and solves one LP (10) per facet of every ``X*_j``: ``O(N^2 m)`` LPs.
+        ``S v >= h_Z(F)`` by weak duality; the stored value is ``max(S v, h_Z)`` so that the
+        paper's rows are never looser than the exact ones despite LP round-off.
+        """
+        if self._paper_done:
+            return
+        p = self.problem
+        for k, tab in enumerate(self.tables):
+            b_paper = tab.b_exact.copy()
+            Z: Polytope | None = None
+            for t in range(1, tab.horizon + 1):
+                j = k + t
+                m = j - 1
+                Z = p.W[m] if Z is None else p.A[m] @ Z + p.W[m]
+                Zm = Z.minimal()
+                sl = slice(tab.ends[t - 1] - self.sets[j].n_constraints, tab.ends[t - 1])
+                sv = _paper_support(Zm, self.sets[j].A)
+                hz = self._hz[j][k:j].sum(axis=0)
+                b_paper[sl] = self.sets[j].b - np.maximum(sv, hz)
+            object.__setattr__(tab, "b_paper", b_paper)
+        self._paper_done = True
+
+    # ------------------------------------------------------------------ big-M (12)
+    def gamma(self, k: int, variant: str, *, factor: float = 1.5, offset: float = 1.0) -> float:
+        """Big-M constant Γ of (12) for the MILP at sampling instant ``k``.
+
+        ``Γ = factor * max_r max_{u in box(U_k), x in X*_k} (A_u u + G_x x - b)_r + offset``,
+        computed from support functions (the LPs of Remark 4.5, via the vertices of X*_k and
+        the bounding box of U_k, which contains U_k so the bound is valid). With Γ above
+        this, a relaxed row (δ_j = 1) can never cut off an input the MILP may pick (its u is
+        bounded by box(U_k)). The safety factor and offset absorb a measured state that is
+        outside X*_k by the membership tolerance and the MILP's feasibility tolerance.
+        """
+        tab = self.tables[k]
+        key = f"{variant}:{factor}:{offset}"
+        if key in tab.gamma:
+            return tab.gamma[key]
+        lo, hi = tab.u_box
+        hu = np.where(tab.A_u > 0, tab.A_u * hi, tab.A_u * lo).sum(axis=1)
+        Vk = self.sets[k].vertices()
+        hx = support_of_vertices(Vk, tab.G_x) if Vk.shape[0] else np.zeros(tab.G_x.shape[0])
+        b = tab.b_exact if variant == "exact" else tab.b_paper
+        assert b is not None
+        worst = float(np.max(np.maximum(hu + hx - b, 0.0)))
+        value = factor * worst + offset
+        tab.gamma[key] = value
+        return value
+
+
+def _paper_support(Z: Polytope, F: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``(S v)_l`` with ``S_l = argmin {1'a : a'V = F_l, a >= 0}`` (LP (10)).
+
+    Raises
+    ------
+    SolverError
+        If LP (10) is infeasible for a facet: then ``F_l`` is not a non-negative
+        combination of Z's normals, which cannot happen for a bounded Z.
+    """
+    V, v = Z.A, Z.b
+    m = V.shape[0]
+    out = np.empty(F.shape[0])
+    for idx, Fl in enumerate(F):
+        res = solve_lp(np.ones(m), A_eq=V.T, b_eq=Fl, bounds=(np.zeros(m), np.full(m, np.inf)))
+        if not res.is_optimal or res.x is None:
+            raise SolverError(
+                f"LP (10) for facet {idx} failed: {res.status.value} ({res.message})",
+                status=res.status, backend=res.backend)
+        out[idx] = float(res.x @ v)
+    return out
