@@ -73,6 +73,57 @@ def brute_force_error_support(c, M, i):  # type: ignore[no-untyped-def]
     return best if i > 0 else 0.0
 
 
+def boundary_states(ctrl, n_dirs=8):  # type: ignore[no-untyped-def]
+    """States just inside the boundary of the feasible set of P_1, by bisection on rays."""
+    out = []
+    for ang in np.linspace(0.0, 2 * np.pi, n_dirs, endpoint=False):
+        d = np.array([20.0 * np.cos(ang), 8.0 * np.sin(ang)])
+        lo, hi = 0.0, 1.0
+        if ctrl.candidate_costs(d)[1][0] is Status.OPTIMAL:
+            out.append(d)
+            continue
+        for _ in range(30):
+            mid = 0.5 * (lo + hi)
+            if ctrl.candidate_costs(mid * d)[1][0] is Status.OPTIMAL:
+                lo = mid
+            else:
+                hi = mid
+        out.append(lo * d)
+    return out
+
+
+def exhaustive_hold_check(ctrl, k, x):  # type: ignore[no-untyped-def]
+    """Check one decision against every vertex disturbance sequence over its hold.
+
+    The states reached by vertex sequences include the vertices of the reachable sets, X
+    and the feasible set of P_1 are convex, so this is a complete check (not a sample) of
+    constraint satisfaction during the hold and of 1 in F(x) at the next sample.
+    """
+    d = ctrl.decide(k, x)
+    for u in d.inputs:
+        assert U.contains(u)
+    finals = set()
+    for seq in itertools.product(range(4), repeat=d.hold):
+        xi = np.array(x, dtype=float)
+        for u, w in zip(d.inputs, seq, strict=True):
+            xi = A @ xi + B @ u + W_VERTICES[w]
+            assert np.all(X.A @ xi <= X.b + 1e-9), f"x={xi} leaves X (seq {seq})"
+        finals.add(tuple(np.round(xi, 12)))
+    for xf in finals:
+        assert ctrl.candidate_costs(np.array(xf))[1][0] is Status.OPTIMAL, (
+            f"P_1 infeasible at {xf} after hold {d.hold} from {x}")
+    return d
+
+
+@pytest.mark.parametrize("mode", ["zoh", "sequence"])
+@pytest.mark.parametrize("rule", ["A", "B"])
+def test_worst_case_at_feasible_set_boundary(mode: str, rule: str) -> None:
+    """From states at the edge of F(x), every vertex disturbance keeps x in X and 1 in F."""
+    ctrl = make(input_mode=mode, rule=rule)
+    holds = [exhaustive_hold_check(ctrl, 0, x).hold for x in boundary_states(ctrl)]
+    assert len(holds) == 8
+
+
 @pytest.mark.parametrize(
     ("M", "x1", "x2"), [(1, 0.25, 0.25), (2, 0.75, 0.50), (3, 1.50, 0.75), (4, 2.50, 1.00)]
 )

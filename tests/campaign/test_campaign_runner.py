@@ -207,3 +207,11 @@ def test_dask_local_cluster(tmp_path, dask_client):
     out2 = tmp_path / "d2.jsonl"
     run_campaign(jobs[:3], cw.square_worker, out2, scheduler=addr, progress=False)
     _assert_once_each(out2, jobs[:3])
+
+
+def test_progress_bar_on_stderr(tmp_path, capsys):
+    """progress=True draws a tqdm bar on stderr and nothing on stdout."""
+    run_campaign(_jobs(n_seeds=2), cw.square_worker, tmp_path / "p.jsonl", progress=True)
+    captured = capsys.readouterr()
+    assert "8/8" in captured.err
+    assert captured.out == ""

@@ -116,7 +116,7 @@ class CommonCases:
         res = solve_milp([-1.0, 0.0], [[0.0, 1.0]], [1.0], integrality=[1, 1],
                          backend=self.backend)
         assert res.status is Status.UNBOUNDED
-        assert "feasibility re-solve" in res.message or "nbounded" in res.message
+        assert "feasibility re-solve" in res.message  # the disambiguation path ran
 
     def test_milp_unbounded_relaxation_but_integer_infeasible(self):
         """Unbounded relaxation plus integer infeasibility must be INFEASIBLE, not UNBOUNDED."""

@@ -123,7 +123,7 @@ def test_worst_case_propagates_through_dynamics(problem):
     Y = Polytope(np.array([[1.0, 0.0]]), np.array([10.0]))  # a = e1; A' e1 = (1, 1)
     W = Polytope.from_vertices([[1.0, -0.9], [0.0, 0.8], [-1.0, 0.0]])
     rng = np.random.default_rng(0)
-    # One-step: e1 picks (1, -0.9); two-step: A'e1 = (1, 1) picks (0, 0.8)? no: 0.1 vs 0.8.
+    # One step: a = e1 picks (1, -0.9). Two steps: A'e1 = (1, 1) scores 0.1, 0.8, -1 -> (0, 0.8).
     w1 = WorstCase().sample(0, W, rng, _ctx(0, 0, 1, [Y, Y, Y], problem=problem))
     w2 = WorstCase().sample(0, W, rng, _ctx(0, 0, 2, [Y, Y, Y], problem=problem))
     np.testing.assert_allclose(w1, [1.0, -0.9], atol=1e-12, rtol=0)

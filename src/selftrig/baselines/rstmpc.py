@@ -459,7 +459,7 @@ class RobustSelfTriggeredMPC:
             sel[:, i * nu:(i + 1) * nu] = np.eye(nu)
             rows.append(self._Hu @ sel)
             # Inputs applied during the hold are exact; later ones carry K E_i^M.
-            tight = np.zeros(nhu) if i < M+1 else _tube_from_table(self._tu, M, i)
+            tight = np.zeros(nhu) if i < M else _tube_from_table(self._tu, M, i)
             cs.append(self._hu - tight)
             Ss.append(np.zeros((nhu, nx)))
             steps += [i] * nhu

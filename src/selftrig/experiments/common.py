@@ -89,7 +89,7 @@ def make_controller(method: str | MethodSpec, offline: Offline, **overrides: Any
         if not pb.is_time_invariant or built.scenario.Q is None or built.scenario.R is None:
             raise ValueError(f"method {spec.name!r} needs a time-invariant system with cost.Q, "
                              "cost.R")
-        common = {"X": pb.X[1], "U": pb.U[0], "W": pb.W[0], "terminal": built.terminal,
+        common: dict[str, Any] = {"X": pb.X[1], "U": pb.U[0], "W": pb.W[0], "terminal": built.terminal,
                   "Q": built.scenario.Q, "R": built.scenario.R, "K": built.K, "P": built.P}
         opts = _rstmpc_options(built, spec)
         opts.update(overrides)
@@ -102,7 +102,8 @@ def make_controller(method: str | MethodSpec, offline: Offline, **overrides: Any
         ctrl.name = spec.name
     except AttributeError:  # pragma: no cover - read-only name
         pass
-    return ctrl  # type: ignore[no-any-return]
+    result: Controller = ctrl
+    return result
 
 
 def disturbance_model(built: BuiltProblem, name: str | None = None) -> DisturbanceModel:

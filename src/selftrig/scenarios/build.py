@@ -87,10 +87,10 @@ def _terminal(scenario: Scenario, X: Polytope, U: Polytope, W: Polytope,
         from selftrig.invariant import minimal_rpi
 
         eps = float(spec.params.get("epsilon", 1e-3))
-        res = minimal_rpi(A_cl, W, epsilon=eps)
-        omega = res.set
+        mres = minimal_rpi(A_cl, W, epsilon=eps)
+        omega = mres.set
         info["terminal"] = {"kind": "epsilon-mRPI (Rakovic et al. 2005)", "epsilon": eps,
-                            "s": int(res.s), "alpha": float(res.alpha)}
+                            "s": int(mres.s), "alpha": float(mres.alpha)}
     else:
         from selftrig.invariant import admissible_set, maximal_rpi
 

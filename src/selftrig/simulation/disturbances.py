@@ -204,7 +204,7 @@ class _Geometry:
         return lower, upper
 
     def inside(self, w: NDArray[np.float64]) -> bool:
-        """Membership with only round-off slack (``zero``), not the lenient ``feas``."""
+        """Membership with a round-off slack ``100 * zero * (1 + |b|)`` (1e-8), not ``feas``."""
         slack = DEFAULT_TOL.zero * (1.0 + np.abs(self.b)) * 100.0
         return bool(np.all(self.A @ w <= self.b + slack))
 

@@ -1,0 +1,174 @@
+"""The paper's examples: Example 1 (comparison + trade-off) and Example 2 (time-varying)."""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from selftrig.errors import EmptySetError
+from selftrig.experiments.common import (
+    compute_offline,
+    make_controller,
+    monte_carlo,
+    save_figure,
+    summarise,
+    write_json,
+)
+from selftrig.experiments.comparison import ComparisonResult, run_comparison
+from selftrig.scenarios import build_problem, load
+from selftrig.scenarios.methods import parse_method
+
+__all__ = ["example1", "example2", "example2_as_printed"]
+
+log = logging.getLogger("selftrig")
+
+#: RSTMPC cost-ratio parameters swept for the trade-off plot (rule A; inf = rule B)
+TRADEOFF_BETAS = (1.0, 1.05, 1.1, 1.25, 1.5, 2.0, math.inf)
+#: Algorithm 1 input-selection rules swept for the trade-off plot
+TRADEOFF_RULES = ("least-cost", "closest-to-feedback", "max-margin", "solver")
+
+
+def example1(out: Path, *, runs: int | None = None, seed: int | None = None,
+             progress: bool = False, tradeoff_runs: int | None = None) -> ComparisonResult:
+    """Reproduce Example 1: the comparison table, Fig. 1, one realisation, the trade-off.
+
+    The trade-off sweep uses ``tradeoff_runs`` runs per point (default min(runs, 100)) on
+    the same common disturbance sequences as the table.
+    """
+    scenario = load("example1")
+    res = run_comparison(scenario, out=out, runs=runs, seed=seed, progress=progress)
+    n_trade = tradeoff_runs or min(res.results["runs"], 100)
+    points = tradeoff(res, n_trade, progress=progress)
+    res.results["tradeoff"] = {"runs_per_point": n_trade, "points": points}
+    write_json(res.out_dir / "results.json", res.results)
+    res.figures += figure_tradeoff(res, points)
+    return res
+
+
+def tradeoff(res: ComparisonResult, runs: int, *, progress: bool = False) -> list[dict[str, Any]]:
+    """Mean inter-sampling time and cost over RSTMPC's beta/modes and Algorithm 1's rules."""
+    from selftrig.experiments.common import disturbance_model, draw_sequences
+
+    built = res.offline.built
+    specs = [parse_method("rstmpc"), parse_method("algorithm1-exact")]
+    seq = draw_sequences(built, runs, res.results["seed"],
+                         specs, disturbance_model(built))
+    points: list[dict[str, Any]] = []
+    for mode in ("zoh", "sequence"):
+        for beta in TRADEOFF_BETAS:
+            rule = "B" if math.isinf(beta) else "A"
+            spec = parse_method(f"rstmpc/{mode}-{rule}")
+            kwargs: dict[str, Any] = {} if math.isinf(beta) else {"beta": beta}
+            ctrl = make_controller(spec, res.offline, **kwargs)
+            m = summarise(monte_carlo(ctrl, spec, built, seq, seed=res.results["seed"],
+                                      progress=progress))
+            points.append(_point(m, f"RSTMPC {mode}", "inf" if math.isinf(beta) else f"{beta:g}",
+                                 {"mode": mode, "rule": rule, "beta": None if math.isinf(beta)
+                                  else beta}))
+    for rule_name in TRADEOFF_RULES:
+        spec = parse_method(f"algorithm1-exact/{rule_name}")
+        ctrl = make_controller(spec, res.offline)
+        m = summarise(monte_carlo(ctrl, spec, built, seq, seed=res.results["seed"],
+                                  progress=progress))
+        points.append(_point(m, "Algorithm 1 (exact)", rule_name, {"input_rule": rule_name}))
+    return points
+
+
+def _point(m: dict[str, Any], group: str, label: str, params: dict[str, Any]) -> dict[str, Any]:
+    return {"group": group, "label": label, "params": params, "cost": m["mean_cost"],
+            "inter_sampling_time": m["mean_inter_sampling_time"],
+            "violations": m["violations"], "failures": m["failures"]}
+
+
+def figure_tradeoff(res: ComparisonResult, points: list[dict[str, Any]]) -> list[Path]:
+    """Communication/performance trade-off: inter-sampling time against cost."""
+    import matplotlib.pyplot as plt
+
+    from selftrig.plotting.trajectories import plot_tradeoff
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    plot_tradeoff([p for p in points if p["cost"] is not None], ax)
+    ax.set_title("Example 1: communication vs performance (RSTMPC beta sweep, "
+                 "Algorithm 1 input rules)", fontsize=8)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return save_figure(fig, res.out_dir, "tradeoff")
+
+
+def example2_as_printed() -> None:
+    """Build the printed Example 2 data; raises the EmptySetError of erratum 5."""
+    scenario = load("example2", variant="as-printed")
+    built = build_problem(scenario)
+    compute_offline(built)
+    raise AssertionError("the printed Example 2 data unexpectedly gave a non-empty tube")
+
+
+def example2(out: Path, *, runs: int | None = None, seed: int | None = None,
+             progress: bool = False) -> ComparisonResult:
+    """Reproduce Example 2 (runnable variant): one realisation, Monte Carlo, Fig. 2.
+
+    Also records that the printed data are robustly infeasible (the diagnosis).
+    """
+    try:
+        example2_as_printed()
+    except EmptySetError as exc:
+        diagnosis = str(exc)
+    scenario = load("example2")
+    for note in scenario.notes:
+        log.info("example2: %s", note)
+    res = run_comparison(scenario, out=out, runs=runs, seed=seed, progress=progress,
+                         figures=False)
+    tube = res.offline.tube
+    records = res.records["algorithm1-exact"]
+    updates = Counter(r.n_samplings for r in records)
+    res.results["as_printed_diagnosis"] = diagnosis
+    res.results["control_updates_distribution"] = {str(k): v for k, v in sorted(updates.items())}
+    res.results["sets"] = [{"k": k, "A": S.A.tolist(), "b": S.b.tolist()}
+                           for k, S in enumerate(tube.sets)]
+    res.results["runs_detail"] = [{"seed": r.seed, "sampling_instants": r.sampling_instants,
+                                   "inputs": r.inputs.tolist(), "states": r.states.tolist(),
+                                   "samplings": r.n_samplings, "failed": r.failed}
+                                  for r in records]
+    res.results["runs"] = len(records)
+    out_json = dict(res.results)
+    out_json["runs"] = out_json.pop("runs_detail")
+    out_json["n_runs"] = len(records)
+    write_json(res.out_dir / "results.json", out_json)
+    res.figures += figure_example2(res)
+    return res
+
+
+def figure_example2(res: ComparisonResult) -> list[Path]:
+    """The analogue of Fig. 2: (a) X*_k, target, trajectory; (b) input and sampling instants."""
+    import matplotlib.pyplot as plt
+
+    from selftrig.plotting.sets import plot_polytope
+    from selftrig.plotting.trajectories import plot_input_with_samples, plot_state_trajectories
+
+    pb = res.offline.built.problem
+    tube = res.offline.tube
+    rec = res.records["algorithm1-exact"][0]
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.2))
+    cmap = plt.get_cmap("YlGn")
+    for k in range(pb.N - 1, -1, -1):
+        plot_polytope(tube.sets[k], ax1, facecolor=cmap(0.25 + 0.6 * k / max(1, pb.N - 1)),
+                      edgecolor="0.4", alpha=0.55, label="X*_k" if k == 0 else None)
+    plot_polytope(pb.X[pb.N], ax1, facecolor="tab:red", alpha=0.9, label="target X_N")
+    plot_state_trajectories([rec.states], ax1, color="k", alpha=0.9, linewidth=1.2,
+                            mark_samples=[rec.sampling_instants])
+    ax1.set_title("(a) X*_k (k = 0..9), target set and one trajectory", fontsize=9)
+    ax1.legend(fontsize=7)
+    hi = np.array([float(U.support(np.ones(1))) for U in pb.U])
+    lo = np.array([-float(U.support(-np.ones(1))) for U in pb.U])
+    plot_input_with_samples(rec.inputs, rec.sampling_instants, ax2, lower=lo, upper=hi,
+                            label="u_k")
+    ax2.set_title(f"(b) input, bounds (dotted) and {rec.n_samplings} sampling instants",
+                  fontsize=9)
+    ax2.legend(fontsize=7)
+    fig.tight_layout()
+    return save_figure(fig, res.out_dir, "fig2")
