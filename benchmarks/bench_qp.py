@@ -32,12 +32,13 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "baselines"))
 
-import daqp  # noqa: E402
-from baselines_example1 import A, B, Q, R, U, W, W_VERTICES, X, X0, lqr_gain, mrpi_outer  # noqa: E402
+import daqp
+from baselines_example1 import W_VERTICES, X0, A, B, Q, R, U, W, X, lqr_gain, mrpi_outer
 
-from selftrig.baselines import RobustSelfTriggeredMPC  # noqa: E402
-from selftrig.baselines.qp import ParametricQP  # noqa: E402
-from selftrig.optim import Status, solve_qp  # noqa: E402
+from selftrig.baselines import RobustSelfTriggeredMPC
+from selftrig.baselines.qp import ParametricQP
+from selftrig.errors import InfeasibleProblemError
+from selftrig.optim import Status, solve_qp
 
 
 def _states(ctrl: RobustSelfTriggeredMPC, omega, n: int, rng: np.random.Generator):  # type: ignore[no-untyped-def]
@@ -51,6 +52,56 @@ def _states(ctrl: RobustSelfTriggeredMPC, omega, n: int, rng: np.random.Generato
                 x = A @ x + B @ u + W_VERTICES[rng.integers(4)]
             k = d.next_sample
     return np.array(pts)
+
+
+def _timed(fn, data, repeat):  # type: ignore[no-untyped-def]
+    """Best-of-``repeat`` mean seconds per call, and the (status, value) of each call."""
+    fn(*data[0])  # warm-up / set-up outside the timing
+    best, out = np.inf, []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        out = [fn(f, h) for f, h in data]
+        best = min(best, (time.perf_counter() - t) / len(data))
+    return best, out
+
+
+def _bench_one(H, G, data, repeat):  # type: ignore[no-untyped-def]
+    """Time every backend on the same list of (f, h) and return (times, results)."""
+    dq = ParametricQP(H, G, backend="daqp")
+    hq = ParametricQP(H, G, backend="highspy")
+    ninf = np.full(G.shape[0], -1e30)
+    model = daqp.Model()
+    model.setup(H, data[0][0], G, data[0][1], ninf)
+
+    def adapter(f, h):  # type: ignore[no-untyped-def]
+        r = dq.solve(f, h)
+        return r.status, r.fun
+
+    def raw(f, h):  # type: ignore[no-untyped-def]
+        _x, fval, flag, _ = daqp.solve(H, f, G, h, ninf)
+        return (Status.OPTIMAL if flag == 1 else Status.INFEASIBLE), fval
+
+    def with_model(f, h):  # type: ignore[no-untyped-def]
+        model.update(f=f, bupper=h, blower=ninf)
+        _x, fval, flag, _ = model.solve()
+        return (Status.OPTIMAL if flag == 1 else Status.INFEASIBLE), fval
+
+    def highs_hot(f, h):  # type: ignore[no-untyped-def]
+        r = hq.solve(f, h)
+        return r.status, r.fun
+
+    def highs_optim(f, h):  # type: ignore[no-untyped-def]
+        r = solve_qp(H, f, G, h)
+        return r.status, r.fun
+
+    slow = max(1, repeat // 3)
+    runs = {"daqp-adapter": (adapter, repeat), "daqp-raw": (raw, repeat),
+            "daqp-Model": (with_model, repeat), "highs-hot": (highs_hot, slow),
+            "highs-optim": (highs_optim, slow)}
+    times, res = {}, {}
+    for name, (fn, rep) in runs.items():
+        times[name], res[name] = _timed(fn, data, rep)
+    return times, res
 
 
 def main() -> None:
@@ -72,63 +123,26 @@ def main() -> None:
     print(f"{'M':>2} {'n':>3} {'m':>4} {'feas':>5} | " + " ".join(f"{b:>13}" for b in names)
           + " | max rel|dV| status-mismatch")
     for M, cand in ctrl._cands.items():
-        H, G = cand.qp.H, cand.qp.G
         data = [(cand.F @ x, cand.c - cand.S @ x - ctrl.backoff) for x in xs]
-        dq = ParametricQP(H, G, backend="daqp")
-        hq = ParametricQP(H, G, backend="highspy")
-        res: dict[str, list] = {}
-        times: dict[str, float] = {}
-
-        def run(name, fn, repeat=args.repeat):  # type: ignore[no-untyped-def]
-            fn(*data[0])  # warm-up / set-up outside the timing
-            best = np.inf
-            for _ in range(repeat):
-                t = time.perf_counter()
-                out = [fn(f, h) for f, h in data]
-                best = min(best, (time.perf_counter() - t) / len(data))
-            times[name] = best
-            res[name] = out
-
-        run("daqp-adapter", lambda f, h: dq.solve(f, h))
-        ninf = np.full(G.shape[0], -1e30)
-
-        def raw(f, h):  # type: ignore[no-untyped-def]
-            x, fval, flag, _ = daqp.solve(H, f, G, h, ninf)
-            return (Status.OPTIMAL if flag == 1 else Status.INFEASIBLE, fval)
-
-        model = daqp.Model()
-        model.setup(H, data[0][0], G, data[0][1], ninf)
-
-        def with_model(f, h):  # type: ignore[no-untyped-def]
-            model.update(f=f, bupper=h, blower=ninf)
-            x, fval, flag, _ = model.solve()
-            return (Status.OPTIMAL if flag == 1 else Status.INFEASIBLE, fval)
-
-        run("daqp-raw", raw)
-        run("daqp-Model", with_model)
-        run("highs-hot", lambda f, h: hq.solve(f, h), max(1, args.repeat // 3))
-        run("highs-optim", lambda f, h: solve_qp(H, f, G, h), max(1, args.repeat // 3))
+        times, res = _bench_one(cand.qp.H, cand.qp.G, data, args.repeat)
         ref = res["highs-optim"]
         dv, mismatch = 0.0, 0
         for name in names[:-1]:
-            for a, b in zip(res[name], ref, strict=True):
-                sa = a[0] if isinstance(a, tuple) else a.status
-                fa = a[1] if isinstance(a, tuple) else a.fun
-                if (sa is Status.OPTIMAL) != (b.status is Status.OPTIMAL):
+            for (sa, fa), (sb, fb) in zip(res[name], ref, strict=True):
+                if (sa is Status.OPTIMAL) != (sb is Status.OPTIMAL):
                     mismatch += 1
                 elif sa is Status.OPTIMAL:
-                    dv = max(dv, abs(fa - b.fun) / max(1.0, abs(b.fun)))
-        feas = sum(r.status is Status.OPTIMAL for r in ref)
-        print(f"{M:>2} {dq.n:>3} {dq.m:>4} {feas:>5} | " + " ".join(
-            f"{1e6 * times[b]:>10.1f} us" for b in names)
-            + f" | {dv:.1e} {mismatch}")
+                    dv = max(dv, abs(fa - fb) / max(1.0, abs(fb)))
+        feas = sum(sb is Status.OPTIMAL for sb, _ in ref)
+        print(f"{M:>2} {cand.qp.n:>3} {cand.qp.m:>4} {feas:>5} | " + " ".join(
+            f"{1e6 * times[b]:>10.1f} us" for b in names) + f" | {dv:.1e} {mismatch}")
     best = np.inf
     for _ in range(args.repeat):
         t = time.perf_counter()
         for x in xs:
             try:
                 ctrl.decide(0, x)
-            except Exception:  # noqa: BLE001, S112 - infeasible states are part of the sample
+            except InfeasibleProblemError:  # infeasible states are part of the sample
                 continue
         best = min(best, (time.perf_counter() - t) / len(xs))
     print(f"decide() incl. rule A and checks: {1e6 * best:.1f} us per call ({ctrl.qp_solver})")

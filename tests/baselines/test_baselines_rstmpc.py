@@ -7,7 +7,7 @@ import pickle
 
 import numpy as np
 import pytest
-from baselines_example1 import A, B, Q, R, U, W, W_VERTICES, X, X0, lqr_gain, mrpi_outer
+from baselines_example1 import W_VERTICES, X0, A, B, Q, R, U, W, X, lqr_gain, mrpi_outer
 
 from selftrig.baselines import (
     RECONSTRUCTION_NOTE,
@@ -130,7 +130,7 @@ def test_worst_case_at_feasible_set_boundary(mode: str, rule: str) -> None:
 def test_open_loop_tightening_example1(M: int, x1: float, x2: float) -> None:
     """Support of E_M^M along ±x1, ±x2 matches baselines.md §2.8."""
     expected = [x1, x1, x2, x2]
-    got = error_set_support(A, K, B, W, AXES, M, M)
+    got = error_set_support(A, B, K, W, AXES, M=M, i=M)
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12)
     # The controller's offline table holds the same values for the rows of X (±e1, ±e2).
     table = make().tightening(M)["state"][M]
@@ -144,7 +144,7 @@ def test_tightening_matches_brute_force(M: int, i: int) -> None:
     """h_{E_i^M} (open loop then virtual feedback) equals enumeration of vertex sequences."""
     rng = np.random.default_rng(10 * M + i)
     C = rng.normal(size=(5, 2))
-    got = error_set_support(A, K, B, W, C, M, i)
+    got = error_set_support(A, B, K, W, C, M=M, i=i)
     want = [brute_force_error_support(c, M, i) for c in C]
     np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)
 
@@ -155,10 +155,43 @@ def test_input_and_terminal_tightening_use_K_and_omega() -> None:
     for M in (1, 3):
         t = ctrl.tightening(M)
         for i in (M, M + 2):
-            want = error_set_support(A, K, B, W, U.A @ K, M, i)
+            want = error_set_support(A, B, K, W, U.A @ K, M=M, i=i)
             np.testing.assert_allclose(t["input"][i], want, rtol=1e-12, atol=1e-12)
-        want = error_set_support(A, K, B, W, OMEGA.A, M, 8)
+        want = error_set_support(A, B, K, W, OMEGA.A, M=M, i=8)
         np.testing.assert_allclose(t["terminal"][8], want, rtol=1e-12, atol=1e-12)
+
+
+def uncondensed_slack(ctrl, M, x, u):  # type: ignore[no-untyped-def]
+    """Smallest slack of P_M(x) (baselines.md §2.4) for inputs u, built without condensing."""
+    N = ctrl.horizon
+    slacks = []
+    xb = np.array(x, dtype=float)
+    for i in range(N):
+        hu = U.b if i < M else U.b - error_set_support(A, B, K, W, U.A @ K, M=M, i=i)
+        slacks.append(hu - U.A @ u[i])
+        xb = A @ xb + B @ u[i]
+        if i + 1 < N:
+            hx = X.b - error_set_support(A, B, K, W, X.A, M=M, i=i + 1)
+            slacks.append(hx - X.A @ xb)
+    slacks.append(OMEGA.b - error_set_support(A, B, K, W, OMEGA.A, M=M, i=N) - OMEGA.A @ xb)
+    return float(np.min(np.concatenate(slacks)))
+
+
+@pytest.mark.parametrize("mode", ["zoh", "sequence"])
+@pytest.mark.parametrize("M", [1, 2, 4])
+def test_condensed_constraints_match_definition(mode: str, M: int) -> None:
+    """The condensed QP rows G z <= c - S x accept exactly the inputs that satisfy §2.4."""
+    ctrl = make(input_mode=mode, horizon=8)
+    cand = ctrl._cands[M]
+    rng = np.random.default_rng(M)
+    x = np.array([3.0, -2.0])
+    for _ in range(200):
+        z = rng.normal(size=cand.T.shape[1]) * rng.choice([0.5, 2.0, 5.0])
+        u = (cand.T @ z).reshape(-1, 1)
+        if mode == "zoh":
+            assert np.all(u[:M] == u[0])
+        condensed = float(np.min(cand.c - cand.S @ x - cand.G @ z))
+        assert condensed == pytest.approx(uncondensed_slack(ctrl, M, x, u), abs=1e-9)
 
 
 @pytest.mark.parametrize("mode", ["zoh", "sequence"])
@@ -219,7 +252,7 @@ def test_rule_a_picks_largest_admissible_hold(beta: float) -> None:
             continue
         V1 = costs[1][1]
         admissible = [M for M, (s, V) in costs.items()
-                      if s is Status.OPTIMAL and V <= beta * V1 + 1e-9 * max(1.0, V1)]
+                      if s is Status.OPTIMAL and beta * V1 + 1e-9 * max(1.0, V1) >= V]
         d = ctrl.decide(0, x)
         assert d.hold == max(admissible)
         assert d.info["V"][d.hold] == pytest.approx(costs[d.hold][1], rel=1e-9, abs=1e-9)

@@ -41,7 +41,7 @@ def random_instance(rng: np.random.Generator, *, nx: int, nu: int, N: int,
     As, Bs = [], []
     for _ in range(N):
         A = rng.normal(size=(nx, nx))
-        A *= rng.uniform(0.7, 1.2) / max(np.abs(np.linalg.eigvals(A)).max(), 1e-9)
+        A *= rng.uniform(0.9, 1.4) / max(np.abs(np.linalg.eigvals(A)).max(), 1e-9)
         As.append(A)
         Bs.append(rng.normal(size=(nx, nu)) * 0.8)
     U = tuple(Polytope.box(-rng.uniform(0.5, 1.5, nu), rng.uniform(0.5, 1.5, nu))
@@ -52,9 +52,9 @@ def random_instance(rng: np.random.Generator, *, nx: int, nu: int, N: int,
         W = tuple(Polytope.box(-rng.uniform(0.01, 0.1, nx), rng.uniform(0.01, 0.1, nx))
                   for _ in range(N))
     else:  # a random (non-box) polytope: makes LP (10) strictly conservative
-        W = tuple(random_polytope(rng, nx, scale=0.05, extra=3) for _ in range(N))
+        W = tuple(random_polytope(rng, nx, scale=0.12, extra=3) for _ in range(N))
     X = tuple(random_polytope(rng, nx, center=rng.normal(size=nx) * 0.3,
-                              scale=rng.uniform(1.0, 2.5)) for _ in range(N + 1))
+                              scale=rng.uniform(0.8, 2.0)) for _ in range(N + 1))
     problem = Problem(A=tuple(As), B=tuple(Bs), U=U, W=W, X=X)
     return Tube(problem=problem, sets=X)
 

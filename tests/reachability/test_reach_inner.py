@@ -20,12 +20,12 @@ CELLS = (
     Polytope.box([0.0, 0.0], [3.0, 1.0]),  # bottom
     Polytope.box([0.0, 2.0], [3.0, 3.0]),  # top
 )
-TARGET = Polytope.box([2.7, 2.4], [2.8, 2.5])
+TARGET = Polytope.box([2.1, 2.1], [2.2, 2.2])  # at the obstacle corner: right ∩ top
 N = 12
 
 
 def robot(horizon: int = N) -> Problem:
-    """Example 3 dynamics, W = ±0.01, target set 1 of the paper, workspace as X_k."""
+    """Example 3 dynamics, W = ±0.01, a target near the obstacle, workspace as X_k."""
     return Problem.time_invariant(np.eye(2), 0.1 * np.eye(2),
                                   U=Polytope.box([-0.6, -0.6], [0.6, 0.6]),
                                   W=Polytope.box([-0.01, -0.01], [0.01, 0.01]),
@@ -67,6 +67,9 @@ def test_inner_is_inside_the_convex_tube(inner_tube):
     outer = compute_tube(robot())
     for S, T in zip(inner_tube.sets, outer.sets, strict=True):
         assert S.is_subset(T)
+    # the convex tube cuts the obstacle's corner, so the inner one must be strictly smaller
+    assert not outer.sets[0].is_subset(CELLS[inner_tube.stats[0].cell])
+    assert inner_tube.sets[0].volume() < outer.sets[0].volume() - 1e-3
 
 
 def test_default_rule_picks_the_largest_chebyshev_radius(inner_tube):

@@ -5,8 +5,12 @@ from __future__ import annotations
 from numpy.typing import ArrayLike
 
 from selftrig.baselines.qp import QPBackend
-from selftrig.baselines.rstmpc import DEFAULT_BACKOFF, DEFAULT_HORIZON, RobustSelfTriggeredMPC
-from selftrig.baselines.rstmpc import SupportSet as SupportSet
+from selftrig.baselines.rstmpc import (
+    DEFAULT_BACKOFF,
+    DEFAULT_HORIZON,
+    RobustSelfTriggeredMPC,
+    SupportSet,
+)
 from selftrig.tolerance import Tolerance
 
 __all__ = ["PeriodicRobustMPC"]

@@ -30,7 +30,7 @@ from selftrig._validate import as_matrix, as_vector
 from selftrig.errors import DimensionMismatchError, InvalidInputError
 from selftrig.optim import OptResult, Status
 
-__all__ = ["QPBackend", "ParametricQP", "available_backends", "default_backend"]
+__all__ = ["ParametricQP", "QPBackend", "available_backends", "default_backend"]
 
 logger = logging.getLogger(__name__)
 
@@ -161,7 +161,7 @@ class ParametricQP:
         """
         fv, hv = f, h
         if self.m == 0:
-            z = -np.linalg.solve(self.H, fv)
+            z = np.asarray(-np.linalg.solve(self.H, fv), dtype=np.float64)
             return OptResult(Status.OPTIMAL, z, float(0.5 * z @ self.H @ z + fv @ z),
                              "closed-form", "unconstrained")
         if self.backend == "daqp":
@@ -220,8 +220,9 @@ class ParametricQP:
             idx.append(rows)
             val.append(tri[j:, j])
             start[j + 1] = start[j] + rows.size
-        hs.passHessian(n, int(start[-1]), highspy.HessianFormat.kTriangular, start,
-                       np.concatenate(idx), np.concatenate(val))
+        hs.passHessian(n, int(start[-1]), int(highspy.HessianFormat.kTriangular), start,
+                       np.concatenate(idx).astype(np.int32),
+                       np.concatenate(val).astype(np.float64))
         return hs
 
     def _solve_highs(self, f: NDArray[np.float64], h: NDArray[np.float64]) -> OptResult:

@@ -125,7 +125,7 @@ def _support(P: SupportSet, D: NDArray[np.float64], name: str) -> NDArray[np.flo
 
 
 def _support_table(A: NDArray[np.float64], AK: NDArray[np.float64], W: SupportSet,
-                   C: NDArray[np.float64], horizon: int, M_max: int) -> NDArray[np.float64]:
+                   C: NDArray[np.float64], *, horizon: int, M_max: int) -> NDArray[np.float64]:
     """Return T[a, j, r] = h_W((A_K^a A^j)' c_r), a < horizon, j < M_max (one batch)."""
     nx = A.shape[0]
     Apow = [np.eye(nx)]
@@ -151,8 +151,8 @@ def _tube_from_table(T: NDArray[np.float64], M: int, i: int) -> NDArray[np.float
     return out
 
 
-def error_set_support(A: ArrayLike, K: ArrayLike, B: ArrayLike, W: SupportSet,
-                      directions: ArrayLike, M: int, i: int) -> NDArray[np.float64]:
+def error_set_support(A: ArrayLike, B: ArrayLike, K: ArrayLike, W: SupportSet,
+                      directions: ArrayLike, *, M: int, i: int) -> NDArray[np.float64]:
     """Support function of the hold-M error set E_i^M along each direction.
 
     Implements baselines.md §2.3::
@@ -188,7 +188,7 @@ def error_set_support(A: ArrayLike, K: ArrayLike, B: ArrayLike, W: SupportSet,
     C = as_matrix(directions, "directions", cols=nx)
     if M < 1 or i < 0:
         raise InvalidInputError(f"`M` must be >= 1 and `i` >= 0; got M={M}, i={i}")
-    T = _support_table(Am, Am + Bm @ Km, W, C, max(i, 1), M)
+    T = _support_table(Am, Am + Bm @ Km, W, C, horizon=max(i, 1), M_max=M)
     return _tube_from_table(T, M, i)
 
 
@@ -384,9 +384,12 @@ class RobustSelfTriggeredMPC:
 
         # Offline tightening tables: state rows, input rows (through K'), terminal rows.
         N = self.horizon
-        self._tx = _support_table(self.A, self.AK, W, self._Hx, N, self.M_max)
-        self._tu = _support_table(self.A, self.AK, W, self._Hu @ self.K, N, self.M_max)
-        self._tf = _support_table(self.A, self.AK, W, self._G, N, self.M_max)
+        self._tx = _support_table(self.A, self.AK, W, self._Hx, horizon=N,
+                                  M_max=self.M_max)
+        self._tu = _support_table(self.A, self.AK, W, self._Hu @ self.K, horizon=N,
+                                  M_max=self.M_max)
+        self._tf = _support_table(self.A, self.AK, W, self._G, horizon=N,
+                                  M_max=self.M_max)
         backend = qp_solver
         self._cands: dict[int, _Candidate] = {
             M: self._build(M, backend) for M in range(1, self.M_max + 1)
@@ -572,10 +575,12 @@ class RobustSelfTriggeredMPC:
                     continue
                 # A relative slack of 1e-9 keeps ties (beta = 1, V_M = V_1) decided
                 # by the rule, not by round-off in the two QP objectives.
-                if s.V <= bound + 1e-9 * max(1.0, abs(bound)):
+                if bound + 1e-9 * max(1.0, abs(bound)) >= s.V:
                     chosen = M
                     break
                 limited_by = "cost"
+        if chosen is None:  # unreachable: _raise_p1 raised; keeps the type checker sound
+            raise SolverError(f"{self.name}: no hold chosen at k={k}")
         sol = solved[chosen]
         assert sol.u is not None and sol.slack is not None
         inputs = np.array(sol.u[:chosen], dtype=np.float64)

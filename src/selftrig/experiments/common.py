@@ -36,8 +36,10 @@ class Offline:
         """Return a JSON-safe summary (horizon, facets and time per step, terminal set)."""
         stats = [{"k": int(s.k), "facets": int(s.facets), "seconds": float(s.seconds)}
                  for s in self.tube.stats]
-        return {"horizon": self.built.problem.N, "tube_seconds": self.seconds,
-                "tube_steps": stats, **self.built.info}
+        info = dict(self.built.info)
+        search = info.pop("horizon", {})
+        return {**info, "horizon": self.built.problem.N, "horizon_search": search,
+                "tube_seconds": self.seconds, "tube_steps": stats}
 
 
 def compute_offline(built: BuiltProblem, *, progress: bool = False) -> Offline:

@@ -15,16 +15,23 @@ from numpy.typing import NDArray
 
 from selftrig.errors import EmptySetError, SolverError
 from selftrig.optim import Status, solve_lp
-
-try:  # the reusable model of the optimisation layer, when available
-    from selftrig.optim import LPModel  # type: ignore[attr-defined]
-except ImportError:  # pragma: no cover - older optim layer
-    LPModel = None
+from selftrig.optim import LPModel
 
 
-def lp_support(A: NDArray[np.float64], b: NDArray[np.float64],
-               D: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def _support_failure(status: Status) -> SolverError:
+    return SolverError(f"support LP failed: {status.value}", status=status, backend="highspy")
+
+
+def lp_support(A: NDArray[np.float64], b: NDArray[np.float64], D: NDArray[np.float64], *,
+               want_x: bool = False) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Return ``(h, X)``: h_i = max d_i'x over {A x <= b} and the maximisers (nan rows if inf).
+
+    Notes
+    -----
+    One :class:`selftrig.optim.LPModel` for all directions: the constraints are loaded once
+    and every direction is a warm-started simplex solve. The maximisers ``X`` are only
+    extracted when ``want_x`` is set (otherwise ``X`` is all ``nan``). Values carry HiGHS's
+    primal feasibility tolerance (1e-7) in either direction.
 
     Raises
     ------
@@ -34,20 +41,28 @@ def lp_support(A: NDArray[np.float64], b: NDArray[np.float64],
         On any other non-optimal status.
     """
     k, n = D.shape
-    h = np.empty(k)
     X = np.full((k, n), np.nan)
+    model = LPModel(A, b)
+    if not want_x:
+        h, statuses = model.maximize_many(D)
+        for st in statuses:
+            if st is Status.INFEASIBLE:
+                raise EmptySetError("support function of an empty polytope is undefined")
+            if st not in (Status.OPTIMAL, Status.UNBOUNDED):
+                raise _support_failure(st)
+        return np.asarray(h, dtype=np.float64), X
+    h = np.empty(k)
     for i in range(k):
-        res = solve_lp(-D[i], A, b)
+        res = model.maximize(D[i])
         if res.status is Status.OPTIMAL and res.x is not None:
-            h[i] = -res.fun
+            h[i] = res.fun
             X[i] = res.x
         elif res.status is Status.UNBOUNDED:
             h[i] = np.inf
         elif res.status is Status.INFEASIBLE:
             raise EmptySetError("support function of an empty polytope is undefined")
         else:
-            raise SolverError(f"support LP failed: {res.status.value} ({res.message})",
-                              status=res.status, backend=res.backend)
+            raise _support_failure(res.status)
     return h, X
 
 

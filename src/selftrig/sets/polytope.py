@@ -453,7 +453,7 @@ class Polytope:
         if ok:
             return True, None
         i = int(np.argmax(h - other.b))
-        _, X = lp_support(self._A, self._b, other.A[i:i + 1])
+        _, X = lp_support(self._A, self._b, other.A[i:i + 1], want_x=True)
         w = X[0] if np.all(np.isfinite(X[0])) else None
         return False, w
 

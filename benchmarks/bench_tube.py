@@ -1,0 +1,135 @@
+"""Benchmark of compute_tube (Lemma 4.1): facets per step and seconds.
+
+Runs Examples 1 and 2 of the paper (Example 1 with the compact test target box ±2, since
+the mRPI terminal set comes from selftrig.invariant; Example 2 with the runnable terminal
+box ±0.1) and seeded random stabilisable systems, then prints tables and a power-law fit
+seconds ~ c N^a per (n_x, n_u).
+
+Usage::
+
+    python benchmarks/bench_tube.py            # default grid (a few minutes)
+    python benchmarks/bench_tube.py --quick    # N in {10}, n_x <= 4
+    python benchmarks/bench_tube.py --full     # N in {10, 25, 50}, n_x 2..6, n_u 1..3
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from selftrig.errors import EmptySetError
+from selftrig.reachability import compute_tube
+from selftrig.sets import Polytope
+from selftrig.systems import Problem
+
+SEED = 20240611
+
+
+def example1(N: int = 10) -> Problem:
+    """Example 1 (erratum B = [0.5; 1]) with terminal box ±2."""
+    return Problem.time_invariant(
+        np.array([[1.0, 1.0], [0.0, 1.0]]), np.array([[0.5], [1.0]]),
+        U=Polytope.box([-4.5], [4.5]), W=Polytope.box([-0.25, -0.25], [0.25, 0.25]),
+        X=Polytope.box([-20.0, -8.0], [20.0, 8.0]),
+        terminal=Polytope.box([-2.0, -2.0], [2.0, 2.0]), horizon=N, x0=[10.0, 6.0])
+
+
+def example2(h: float = 0.1) -> Problem:
+    """Example 2 with terminal box ±h (h = 0.01 as printed is infeasible)."""
+    A1 = np.array([[1.0, 1.0], [0.0, 1.0]])
+    A2 = np.array([[1.0, 0.0], [1.0, 0.0]])
+    B = np.array([[1.0], [0.5]])
+    return Problem(A=(A1,) * 6 + (A2,) * 4, B=(B,) * 10,
+                   U=(Polytope.box([-1.0], [1.0]),) * 6 + (Polytope.box([-0.2], [0.2]),) * 4,
+                   W=(Polytope.box([-0.03, -0.03], [0.03, 0.03]),) * 10,
+                   X=(Polytope.box([-10.0, -2.0], [10.0, 2.0]),) * 10
+                   + (Polytope.box([-h, -h], [h, h]),), x0=[10.0, -2.0])
+
+
+def random_problem(nx: int, nu: int, N: int, rng: np.random.Generator) -> Problem:
+    """A random controllable (hence stabilisable) system, spectral radius 1.05."""
+    while True:
+        A = rng.normal(size=(nx, nx))
+        A *= 1.05 / max(abs(np.linalg.eigvals(A)))
+        B = rng.normal(size=(nx, nu))
+        ctrb = np.hstack([np.linalg.matrix_power(A, i) @ B for i in range(nx)])
+        if np.linalg.matrix_rank(ctrb) == nx:
+            break
+    return Problem.time_invariant(
+        A, B, U=Polytope.box(-np.ones(nu), np.ones(nu)),
+        W=Polytope.box(-0.02 * np.ones(nx), 0.02 * np.ones(nx)),
+        X=Polytope.box(-10 * np.ones(nx), 10 * np.ones(nx)),
+        terminal=Polytope.box(-np.ones(nx), np.ones(nx)), horizon=N)
+
+
+def run(problem: Problem) -> tuple[float, list[int], list[float], str]:
+    """Return (total seconds, facets per step, seconds per step, status)."""
+    t0 = time.perf_counter()
+    try:
+        tube = compute_tube(problem)
+    except EmptySetError as exc:
+        return time.perf_counter() - t0, [], [], f"empty@{exc.step}"
+    total = time.perf_counter() - t0
+    return total, [s.facets for s in tube.stats], [s.seconds for s in tube.stats], "ok"
+
+
+def per_step_table(name: str, problem: Problem) -> None:
+    """Print facets and seconds of every step of one problem."""
+    total, facets, secs, status = run(problem)
+    print(f"\n{name}: N = {problem.N}, total {total:.3f} s ({status})")
+    print(f"{'k':>3} {'facets':>7} {'seconds':>9}")
+    for k, (f, s) in enumerate(zip(facets, secs, strict=True)):
+        print(f"{k:>3} {f:>7} {s:>9.4f}")
+
+
+def main() -> None:
+    """Run the benchmark grid and print the tables."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    g = ap.add_mutually_exclusive_group()
+    g.add_argument("--quick", action="store_true")
+    g.add_argument("--full", action="store_true")
+    args = ap.parse_args()
+    per_step_table("Example 1 (terminal box ±2)", example1())
+    per_step_table("Example 2 (runnable, terminal box ±0.1)", example2())
+    if args.quick:
+        grid_nx, grid_N = [2, 3, 4], [10]
+    elif args.full:
+        grid_nx, grid_N = [2, 3, 4, 5, 6], [10, 25, 50]
+    else:
+        grid_nx, grid_N = [2, 3, 4, 5, 6], [10, 25]
+    rng = np.random.default_rng(SEED)
+    rows = []
+    print("\nRandom stabilisable systems (seed %d)" % SEED)
+    print(f"{'nx':>3} {'nu':>3} {'N':>3} {'status':>9} {'total s':>9} {'s/step':>8} "
+          f"{'facets mean':>11} {'max':>5} {'X*_0':>5}")
+    for nx in grid_nx:
+        for nu in (1, 2, 3):
+            if nu >= nx:
+                continue
+            for N in grid_N:
+                total, facets, _, status = run(random_problem(nx, nu, N, rng))
+                fm = float(np.mean(facets[:-1])) if facets else float("nan")
+                fx = max(facets) if facets else 0
+                f0 = facets[0] if facets else 0
+                rows.append((nx, nu, N, status, total, fm))
+                print(f"{nx:>3} {nu:>3} {N:>3} {status:>9} {total:>9.3f} {total / N:>8.4f} "
+                      f"{fm:>11.1f} {fx:>5} {f0:>5}", flush=True)
+    print("\nGrowth: seconds ~ c N^a per (nx, nu) (least squares in log-log; ok runs only)")
+    print(f"{'nx':>3} {'nu':>3} {'a':>6} {'c':>9}")
+    for nx in grid_nx:
+        for nu in (1, 2, 3):
+            pts = [(N, t) for (x, u, N, st, t, _) in rows if x == nx and u == nu and st == "ok"]
+            if len(pts) >= 2:
+                a, logc = np.polyfit(np.log([p[0] for p in pts]), np.log([p[1] for p in pts]), 1)
+                print(f"{nx:>3} {nu:>3} {a:>6.2f} {np.exp(logc):>9.4f}")
+    print("\nMean facets per step by nx (ok runs):")
+    for nx in grid_nx:
+        f = [fm for (x, _, _, st, _, fm) in rows if x == nx and st == "ok"]
+        if f:
+            print(f"  nx = {nx}: {np.mean(f):.1f}")
+
+
+if __name__ == "__main__":
+    main()

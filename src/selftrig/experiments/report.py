@@ -1,0 +1,114 @@
+"""The self-contained HTML report of ``selftrig reproduce all``."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Any
+
+from selftrig.experiments.comparison import ComparisonResult
+from selftrig.report import Figure, Section, Table, build_report
+
+__all__ = ["write_report"]
+
+_CAPTIONS = {
+    "trajectories": "State trajectories per method (analogue of Fig. 1), with the state "
+                    "constraint box X and the terminal set Omega (red).",
+    "realisation": "One realisation per method: the input and its sampling instants (dots); "
+                   "dotted lines are the input bounds.",
+    "tradeoff": "Communication/performance trade-off: mean inter-sampling time against mean "
+                "cost J over the RSTMPC parameter beta and input modes and over Algorithm 1's "
+                "input-selection rules.",
+    "fig2": "Analogue of Fig. 2: (a) the sets X*_k, the target set and one state trajectory "
+            "(dots: sampling instants); (b) the input with its bounds and sampling instants.",
+}
+
+
+def _png_figures(paths: list[Path]) -> list[Figure]:
+    figs = []
+    for p in paths:
+        if p.suffix == ".png":
+            figs.append(Figure(p, caption=_CAPTIONS.get(p.stem, p.stem)))
+    return figs
+
+
+def _metric_rows(res: ComparisonResult) -> list[dict[str, Any]]:
+    rows = []
+    for name, m in res.results["methods"].items():
+        med, p95 = m.get("solve_time_median_s"), m.get("solve_time_p95_s")
+        rows.append({
+            "method": name,
+            "mean inter-sampling time": m["mean_inter_sampling_time"],
+            "mean samplings / run": m["mean_samplings"],
+            "mean cost J": m["mean_cost"],
+            "solve time median [us]": None if med is None else 1e6 * med,
+            "solve time p95 [us]": None if p95 is None else 1e6 * p95,
+            "violations": m["violations"],
+            "failed runs": m["failures"],
+        })
+    return rows
+
+
+def _offline_log(res: ComparisonResult) -> str:
+    off = res.results["offline"]
+    lines = [f"horizon N = {off['horizon']} ({off['horizon_search'].get('search', 'given')})"]
+    if "terminal" in off:
+        lines.append(f"terminal set: {off['terminal']}")
+    lines.append(f"target tube computed in {off['tube_seconds']:.3f} s")
+    lines.append("facets of X*_k: " + ", ".join(f"k={s['k']}: {s['facets']}"
+                                               for s in off["tube_steps"]))
+    for name, m in res.results["methods"].items():
+        lines.append(f"{name}: controller set-up {m.get('controller_offline_s', 0):.3f} s, "
+                     f"{res.results['runs']} runs in {m.get('wall_time_s', 0):.1f} s")
+    return "\n".join(lines)
+
+
+def _comparison_section(title: str, res: ComparisonResult, extra: list[str]) -> Section:
+    paras = [res.scenario.description,
+             f"{res.results['runs']} closed-loop runs per method, seed {res.results['seed']}, "
+             f"disturbance model {res.results['disturbance'].get('name', '')} (every method sees "
+             "the same disturbance sequences: common random numbers).", *extra]
+    tables = [Table(_metric_rows(res), caption="Metrics per method (solve time per sampling "
+                                               "instant; violations and failed runs counted "
+                                               "over all runs)")]
+    if "tradeoff" in res.results:
+        pts = res.results["tradeoff"]["points"]
+        tables.append(Table([{"method": p["group"], "parameter": p["label"],
+                              "mean cost J": p["cost"],
+                              "mean inter-sampling time": p["inter_sampling_time"],
+                              "violations": p["violations"], "failed runs": p["failures"]}
+                             for p in pts],
+                            caption=f"Trade-off sweep ({res.results['tradeoff']['runs_per_point']}"
+                                    " runs per point)"))
+    return Section(title, paragraphs=paras, tables=tables, figures=_png_figures(res.figures),
+                   notes=list(res.scenario.notes), logs=[_offline_log(res)])
+
+
+def write_report(results: dict[str, Any], out: Path, *, seconds: float) -> Path:
+    """Write ``out/report.html`` from the results of ``reproduce all``."""
+    from selftrig.baselines import RECONSTRUCTION_NOTE
+
+    sections = []
+    if "example1" in results:
+        sections.append(_comparison_section(
+            "Example 1: Algorithm 1 vs robust self-triggered MPC", results["example1"],
+            [RECONSTRUCTION_NOTE]))
+    if "example2" in results:
+        r2 = results["example2"]
+        dist = r2.results["control_updates_distribution"]
+        sec = _comparison_section(
+            "Example 2: time-varying system with singular A_k", r2,
+            [f"The data as printed are robustly infeasible; selftrig reports: "
+             f"“{r2.results['as_printed_diagnosis']}”",
+             "Number of control updates per run (count: runs): "
+             + ", ".join(f"{k}: {v}" for k, v in dist.items())])
+        sections.append(sec)
+    if "example3" in results:
+        sections.append(results["example3"].report_section())
+    meta = {"command": " ".join(sys.argv), "total seconds": round(seconds, 1)}
+    for key, res in results.items():
+        if isinstance(res, ComparisonResult):
+            meta[f"{key} seed"] = res.results["seed"]
+            meta[f"{key} runs"] = res.results["runs"]
+    return build_report(sections, out / "report.html",
+                        title="selftrig: reproduction of the paper's examples", metadata=meta)
