@@ -209,6 +209,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         sys.stderr.write("selftrig: interrupted (results written so far are kept)\n")
         return 130
+    except Exception as exc:  # a bug, not bad input: one line, the traceback with --verbose
+        log.debug("traceback of the internal error", exc_info=True)
+        sys.stderr.write(f"selftrig: internal error: {type(exc).__name__}: {_one_line(exc)} "
+                         "(run with --verbose for the traceback)\n")
+        return 1
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -291,7 +291,7 @@ def test_reported_cost_equals_direct_evaluation(mode: str) -> None:
 def test_infeasible_initial_state_raises(rule: str) -> None:
     """At x = (20, 8) no input keeps x1 <= 20: decide raises InfeasibleProblemError."""
     ctrl = make(rule=rule)
-    with pytest.raises(InfeasibleProblemError, match="P_1"):
+    with pytest.raises(InfeasibleProblemError, match="outside the feasible set"):
         ctrl.decide(0, np.array([20.0, 8.0]))
 
 

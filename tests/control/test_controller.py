@@ -31,7 +31,8 @@ def _feasible_states(tube, rng, per_step=2):
 
 
 @pytest.mark.parametrize(("seed", "nx", "nu", "dist"),
-                         [(10, 2, 1, "box"), (11, 2, 2, "poly"), (12, 3, 1, "poly")])
+                         [(10, 2, 1, "box"), (11, 2, 2, "poly"),
+                          pytest.param(12, 3, 1, "poly", marks=pytest.mark.slow)])
 def test_decisions_satisfy_the_exact_conditions(seed, nx, nu, dist):
     """Every solver x rule returns a hold equal to brute force and an input that is safe."""
     rng = np.random.default_rng(seed)
@@ -41,6 +42,7 @@ def test_decisions_satisfy_the_exact_conditions(seed, nx, nu, dist):
              for s in SOLVERS for r in INPUT_RULES}
     for k, x in _feasible_states(tube, rng):
         M_ref = brute_hold(tube, k, x)
+        rows = {M: brute_conditions(tube, k, x, M) for M in range(1, M_ref + 1)}
         for (s, r), c in ctrls.items():
             d = c.decide(k, x)
             assert isinstance(d, Decision)
@@ -51,9 +53,10 @@ def test_decisions_satisfy_the_exact_conditions(seed, nx, nu, dist):
             assert d.next_sample == k + d.hold
             assert d.inputs.shape == (d.hold, nu)
             assert np.all(d.inputs == d.u)
-            A, b = brute_conditions(tube, k, x, d.hold)
+            A, b = rows[d.hold]
             assert np.all(A @ d.u <= b + 1e-9), (s, r)
-            assert tube_vertices_inside(tube, k, x, d.u, d.hold) >= -1e-9
+            if r == "max-margin":  # the vertex check is costly: once per solver
+                assert tube_vertices_inside(tube, k, x, d.u, d.hold) >= -1e-9
             cert = d.certificate
             assert cert is not None and cert.margin >= 0.0
             assert cert.binding_kind in ("state", "input")

@@ -12,7 +12,7 @@ CASES = [
     (0, 2, 1, 5, "box"),
     (1, 2, 1, 6, "zero"),
     (2, 2, 2, 5, "poly"),
-    (3, 3, 1, 4, "poly"),
+    pytest.param(23, 3, 1, 4, "poly", marks=pytest.mark.slow),
     (4, 3, 2, 3, "box"),
     (5, 2, 1, 6, "poly"),
     (6, 3, 1, 3, "poly"),

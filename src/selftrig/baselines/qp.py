@@ -8,8 +8,9 @@ work is a data update plus a solve.
 Backends (chosen by ``benchmarks/bench_qp.py``, see the numbers there):
 
 * ``"daqp"`` (default): DAQP, a dual active-set solver for small dense strictly convex
-  QPs (MIT licence), called one-shot with the fixed H and G. About 8-13 us per solve on
-  the Example 1 QPs (N = 10, 7-10 variables, about 80 rows).
+  QPs (MIT licence). A ``daqp.Model`` workspace is set up once; each solve updates
+  ``f`` and the upper bounds and warm-starts from the last active set. About 5-9 us per
+  solve on the Example 1 QPs (N = 10, 7-10 variables, about 80 rows).
 * ``"highspy"``: HiGHS's QP solver through a dedicated ``Highs`` instance whose costs
   and row bounds are changed per solve. About 1.0-1.3 ms per solve on the same QPs
   (about 100x slower); the fallback when ``daqp`` is not installed.
@@ -83,9 +84,9 @@ class ParametricQP:
 
     Notes
     -----
-    Cost: one active-set solve per :meth:`solve`; the HiGHS model is set up once, lazily
-    (the object stays picklable: ``__getstate__`` drops the solver handle, rebuilt on the
-    next solve). Positive definiteness is checked once with a
+    Cost: one active-set solve per :meth:`solve`; the solver workspace is set up once,
+    lazily (the object stays picklable: ``__getstate__`` drops the solver handle, which
+    is rebuilt on the next solve). Positive definiteness is checked once with a
     Cholesky factorisation: both backends would otherwise report a non-convex or
     ill-posed problem only at solve time.
     """
@@ -172,14 +173,19 @@ class ParametricQP:
     def _solve_daqp(self, f: NDArray[np.float64], h: NDArray[np.float64]) -> OptResult:
         import daqp
 
-        if self._work is None:
-            # Constant lower bounds, built once; DAQP reads 1e30 as "no bound".
-            self._work = np.full(self.m, -_DAQP_INF)
         hu = np.minimum(h, _DAQP_INF)
-        # One-shot call: measured faster than daqp.Model.update + solve on these QPs
-        # (benchmarks/bench_qp.py), and it keeps no C workspace between solves.
-        x, fval, flag, _info = daqp.solve(self.H, f, self.G, hu, self._work,
-                                          primal_tol=self.primal_tol)
+        if self._work is None:
+            work = daqp.Model()
+            # The lower bounds never change: -1e30 is DAQP's "no bound".
+            work.setup(self.H, f, self.G, hu, np.full(self.m, -_DAQP_INF))
+            work.settings = {"primal_tol": self.primal_tol}
+            self._work = work
+        else:
+            # Only f and the upper bounds change; the factorisation of H is reused and the
+            # last active set is the warm start (the fastest option measured by
+            # benchmarks/bench_qp.py, ahead of a one-shot daqp.solve).
+            self._work.update(f=f, bupper=hu)
+        x, fval, flag, _info = self._work.solve()
         status = _DAQP_STATUS.get(int(flag), Status.NUMERICAL_ERROR)
         msg = f"daqp exitflag {int(flag)}"
         if status is Status.OPTIMAL:

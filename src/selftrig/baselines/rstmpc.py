@@ -49,12 +49,13 @@ RECONSTRUCTION_NOTE = (
     "documented choices, not quotations; its numbers are not those of the original method."
 )
 
-#: Default horizon N. Example 1 needs N >= 6 for P_1 to be feasible at x0 = (10, 6) and
-#: N >= M_max for the terminal tube of every candidate M to be defined; N = 10 leaves
-#: room for the longest hold (M_max = 4) to be followed by N - M = 6 virtual-feedback
-#: steps, enough for A_K^6 (spectral radius 0.29, 0.29^6 ~ 6e-4) to shrink the open-loop
-#: error set E_M^M into an RPI terminal set of mRPI size. Measured on Example 1 in
-#: tests/baselines (P_1 feasible at x0; M = 4 chosen along the trajectory).
+#: Default horizon N (Brunner et al.'s value is unknown). On Example 1, P_1 is feasible at
+#: x0 = (10, 6) from N = 6 on; N must be >= M_max for the terminal tube E_N^M of every
+#: candidate to be defined; N = 10 leaves N - M >= 6 virtual-feedback steps after the
+#: longest hold, enough for A_K^6 (spectral radius 0.29, 0.29^6 ~ 6e-4) to shrink the
+#: open-loop error set E_M^M towards a terminal set of mRPI size. Measured: with Ω = the
+#: outer ε-mRPI set (s = 7) the first holds from x0 are 2, 2, 2; with 1.5 Ω they are
+#: 3, 4, 2, 1 (tests/baselines, benchmarks/bench_qp.py). Larger N costs more QP variables.
 DEFAULT_HORIZON = 10
 
 #: Default cost-ratio parameter of rule A: accept a hold of M steps when its predicted
@@ -281,7 +282,11 @@ class RobustSelfTriggeredMPC:
     M and i (one batched support call on W), and the condensed matrices of every P_M.
     Online cost per sampling instant: rule B solves P_{M_max}, P_{M_max-1}, ... and stops
     at the first feasible one; rule A solves P_1 and then P_{M_max} downwards, stopping at
-    the first feasible one with V_M <= beta V_1 (equivalent to the max in §2.5). Each QP
+    the first feasible one with V_M <= beta V_1 (equivalent to the max in §2.5). Hence
+    rule B does not need P_1: it raises only when no P_M is feasible, and may accept a
+    state where P_1 alone is infeasible but some P_M is feasible (sound: the argument of
+    §2.7 goes from any P_M to P_1 at the next sample). Rule A needs V_1 and raises when
+    P_1 is infeasible. Each QP
     has N·nu (sequence) or (N-M+1)·nu (zoh) variables.
 
     Soundness: between samples the true state lies in x̄_i ⊕ E_i^M ⊆ X (the tightening is
@@ -544,9 +549,11 @@ class RobustSelfTriggeredMPC:
         Raises
         ------
         InfeasibleProblemError
-            If P_1(x) is infeasible (x outside the feasible set of the periodic MPC).
+            Rule A: if P_1(x) is infeasible (x outside the feasible set of the periodic
+            MPC). Rule B: if no P_M(x), M = 1..M_max, is feasible.
         SolverError
-            If the QP backend fails on P_1 for another reason.
+            If the QP backend fails on P_1 for another reason (status other than
+            infeasible), or the re-check of its solution fails.
         """
         t0 = time.perf_counter()
         xv = as_vector(x, "x", size=self.nx)
@@ -612,8 +619,9 @@ class RobustSelfTriggeredMPC:
                         info=info)
 
     def _raise_p1(self, k: int, s: _Solved) -> None:
-        msg = (f"{self.name}: P_1(x) at k={k} is {s.status.value}; the state is outside the "
-               f"feasible set of the robust MPC (horizon {self.horizon})")
+        which = "P_1(x)" if self.rule == "A" else f"every P_M(x), M = 1..{self.M_max},"
+        msg = (f"{self.name}: {which} at k={k} is {s.status.value}; the state is outside "
+               f"the feasible set of the robust MPC (horizon {self.horizon})")
         if s.status is Status.INFEASIBLE:
             raise InfeasibleProblemError(msg, status=s.status, backend=self.qp_solver, step=k)
         raise SolverError(msg, status=s.status, backend=self.qp_solver)

@@ -45,9 +45,58 @@ def example1(out: Path, *, runs: int | None = None, seed: int | None = None,
     n_trade = tradeoff_runs or min(res.results["runs"], 100)
     points = tradeoff(res, n_trade, progress=progress)
     res.results["tradeoff"] = {"runs_per_point": n_trade, "points": points}
+    res.results["horizon_study"] = horizon_study(res, n_trade, progress=progress)
     write_json(res.out_dir / "results.json", res.results)
     res.figures += figure_tradeoff(res, points)
     return res
+
+
+#: horizons beyond the minimal one tried by the horizon study (N_min + offset)
+HORIZON_OFFSETS = (0, 2, 4, 8, 12)
+
+
+def horizon_study(res: ComparisonResult, runs: int, *, progress: bool = False
+                  ) -> list[dict[str, Any]]:
+    """Algorithm 1 for horizons longer than the minimal one (a study beyond the paper).
+
+    Remark 3.2 picks the smallest N with x0 in X*_0; a longer horizon leaves the tube more
+    slack, hence longer holds, at the price of a later arrival in the terminal set. Every
+    point uses the same disturbance sequences as the main table.
+    """
+    from dataclasses import replace
+
+    from selftrig.experiments.common import (
+        Offline,
+        compute_offline,
+        disturbance_model,
+        draw_sequences,
+    )
+    from selftrig.scenarios.build import BuiltProblem
+
+    base = res.offline.built
+    n_min = base.problem.N
+    spec = parse_method("algorithm1-exact")
+    out: list[dict[str, Any]] = []
+    for offset in HORIZON_OFFSETS:
+        N = n_min + offset
+        if offset == 0:
+            off: Offline = res.offline
+        else:
+            sc = replace(base.scenario, horizon=N)
+            built = build_problem(sc)
+            off = compute_offline(built)
+        b: BuiltProblem = off.built
+        seq = draw_sequences(b, runs, res.results["seed"], [spec], disturbance_model(b))
+        ctrl = make_controller(spec, off)
+        m = summarise(monte_carlo(ctrl, spec, b, seq, seed=res.results["seed"],
+                                  progress=progress))
+        out.append({"N": N, "offset": offset, "mean_inter_sampling_time":
+                    m["mean_inter_sampling_time"], "mean_samplings": m["mean_samplings"],
+                    "mean_cost": m["mean_cost"], "violations": m["violations"],
+                    "failures": m["failures"], "tube_seconds": off.seconds})
+        log.info("horizon study: N = %d: inter-sampling %.3f, cost %.1f", N,
+                 m["mean_inter_sampling_time"] or float("nan"), m["mean_cost"] or float("nan"))
+    return out
 
 
 def tradeoff(res: ComparisonResult, runs: int, *, progress: bool = False) -> list[dict[str, Any]]:

@@ -80,6 +80,16 @@ def _comparison_section(title: str, res: ComparisonResult, extra: list[str]) -> 
                              for p in pts],
                             caption=f"Trade-off sweep ({res.results['tradeoff']['runs_per_point']}"
                                     " runs per point)"))
+    if "horizon_study" in res.results:
+        tables.append(Table([{"horizon N": h["N"], "N - N_min": h["offset"],
+                              "mean inter-sampling time": h["mean_inter_sampling_time"],
+                              "mean samplings / run": h["mean_samplings"],
+                              "mean cost J": h["mean_cost"], "violations": h["violations"],
+                              "failed runs": h["failures"]}
+                             for h in res.results["horizon_study"]],
+                            caption="Beyond the paper: Algorithm 1 (exact, least-cost) with "
+                                    "horizons longer than the minimal one of Remark 3.2 "
+                                    "(same disturbance sequences)"))
     return Section(title, paragraphs=paras, tables=tables, figures=_png_figures(res.figures),
                    notes=list(res.scenario.notes), logs=[_offline_log(res)])
 

@@ -20,7 +20,7 @@ from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
 from selftrig.errors import SolverError
 from selftrig.sets._lp import lp_chebyshev, lp_feasible_point
 from selftrig.sets._redundancy import dedupe_rows, normalise_rows
-from selftrig.optim import Status, solve_lp
+from selftrig.optim import LPModel, Status
 from selftrig.tolerance import Tolerance
 
 #: thickness below which a set is handled as lower-dimensional (absolute, in state units)
@@ -36,35 +36,92 @@ def have_cdd() -> bool:
     return True
 
 
+#: width below which a flat direction is an exact (numerical) equality and may be sliced
+EXACT_FLAT = 1e-12
+
+
 def affine_hull(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance
-                ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Return ``(x0, N)``: the affine hull of the non-empty {A x <= b} is x0 + range(N).
+                ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
+                           NDArray[np.float64]]:
+    """Return ``(x0, N, U, w)`` for the non-empty thin set {A x <= b}.
+
+    ``U`` (orthonormal rows) are the directions in which the set has width ``w <=
+    FLAT_WIDTH``; ``N`` spans their orthogonal complement and ``x0`` is a point of the set.
 
     Notes
     -----
-    Implicit equalities are the rows whose minimum over the set is within ``FLAT_WIDTH`` of
-    their right-hand side (one LP per row); only called for sets whose Chebyshev radius is
-    below ``FLAT_WIDTH``. Cost: m LPs and one SVD.
+    Candidate directions come from the SVD of the nearly implicit equalities (rows whose
+    minimum over the set is within ``FLAT_WIDTH`` of ``b_i``); each candidate is then
+    *validated* by its width ``h(u) + h(-u)`` (2 LPs), because nearly parallel facets of a
+    thin set make the SVD rank meaningless (a thin polygon in 3-D has many top facets
+    tilted by ~1e-9 whose normals span R^3). Cost: m + 2 r warm-started LPs and one SVD.
     """
     n = A.shape[1]
+    model = LPModel(A, b)
     x0 = lp_feasible_point(A, b)
     if x0 is None:
         raise SolverError("affine_hull called on an empty set")
-    eq_rows = []
-    for i in range(A.shape[0]):
-        res = solve_lp(A[i], A, b)
-        if res.status is Status.OPTIMAL and res.fun >= b[i] - FLAT_WIDTH:
-            eq_rows.append(i)
-        elif res.status not in (Status.OPTIMAL, Status.UNBOUNDED):
-            raise SolverError(f"affine-hull LP failed: {res.status.value}", status=res.status,
-                              backend=res.backend)
-    if not eq_rows:
-        return x0, np.eye(n)
-    E = A[eq_rows]
-    _, s, vt = np.linalg.svd(E)
+    lo, statuses = model.minimize_many(A)
+    for st in statuses:
+        if st not in (Status.OPTIMAL, Status.UNBOUNDED):
+            raise SolverError(f"affine-hull LP failed: {st.value}", status=st,
+                              backend="highspy")
+    eq_rows = np.flatnonzero(lo >= b - FLAT_WIDTH)
+    if eq_rows.size == 0:
+        return x0, np.eye(n), np.zeros((0, n)), np.zeros(0)
+    _, s, vt = np.linalg.svd(A[eq_rows])
     rank = int(np.sum(s > 1e-9))
-    N = vt[rank:].T
-    return x0, N
+    cand = vt[:rank]
+    hi, _ = model.maximize_many(np.vstack([cand, -cand]))
+    width = hi[:rank] + hi[rank:]
+    flat = width <= FLAT_WIDTH
+    U, w = cand[flat], np.maximum(width[flat], 0.0)
+    N = np.vstack([cand[~flat], vt[rank:]]).T.reshape(n, -1)
+    return x0, N, U, w
+
+
+def facet_rows_dual_hull(A: NDArray[np.float64], b: NDArray[np.float64],
+                         center: NDArray[np.float64], tol: Tolerance
+                         ) -> NDArray[np.bool_] | None:
+    """Return a mask of the irredundant rows of the compact {A x <= b}, or ``None``.
+
+    Parameters
+    ----------
+    A, b : unit rows and right-hand sides (deduplicated)
+    center : a point with ``A center < b`` (the Chebyshev centre)
+
+    Notes
+    -----
+    Polarity: with ``beta = b - A c > 0`` row i is irredundant iff ``a_i / beta_i`` is a
+    vertex of the convex hull of all such points (the set is bounded iff the origin is
+    interior to that hull). One qhull call, O(m log m) in 2-3-D. Each facet of the polar
+    hull is a vertex ``c - w / off`` of the polytope of the kept rows; every dropped row
+    is verified at all of them (``a_i'v <= b_i + tol.abs (1 + |b_i|)``, the same criterion
+    as the LP test), and a row failing the check is kept. Returns ``None`` (caller falls
+    back to LPs) when qhull fails or the origin is not clearly interior (unbounded or
+    nearly unbounded sets).
+    """
+    m, n = A.shape
+    beta = b - A @ center
+    if m <= n or np.any(beta <= 0.0):
+        return None
+    pts = A / beta[:, None]
+    try:
+        hull = ConvexHull(pts)
+    except (QhullError, ValueError):
+        return None
+    W = hull.equations[:, :-1]
+    off = hull.equations[:, -1]
+    if np.any(off >= -1e-9 * (1.0 + np.abs(pts).max())):
+        return None
+    V = center[None, :] - W / off[:, None]
+    keep = np.zeros(m, dtype=bool)
+    keep[hull.vertices] = True
+    drop = np.flatnonzero(~keep)
+    if drop.size:
+        viol = (V @ A[drop].T - b[drop]).max(axis=0)
+        keep[drop[viol > tol.abs * (1.0 + np.abs(b[drop]))]] = True
+    return keep
 
 
 def _verify(V: NDArray[np.float64], A: NDArray[np.float64], b: NDArray[np.float64],
@@ -113,17 +170,33 @@ def extreme_points(P: NDArray[np.float64]) -> NDArray[np.float64]:
 
 def vertices_qhull(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance
                    ) -> NDArray[np.float64]:
-    """Vertices of the bounded non-empty {A x <= b} with qhull, in intrinsic coordinates."""
+    """Vertices of the bounded non-empty {A x <= b} with qhull, in intrinsic coordinates.
+
+    Notes
+    -----
+    Full-dimensional sets: one Chebyshev LP and one ``HalfspaceIntersection``. Thin sets
+    (Chebyshev radius <= ``FLAT_WIDTH``): directions of width <= ``EXACT_FLAT`` are exact
+    equalities and are sliced away; the other thin directions are *stretched* by their
+    width (an exact change of variables) so qhull sees a well-rounded set. Slicing a
+    set that is thin but not flat would silently drop vertices near its rim.
+    """
     n = A.shape[1]
     center, radius = lp_chebyshev(A, b)
     if radius > FLAT_WIDTH:
-        x0, N = center, np.eye(n)
+        x0, T = center, np.eye(n)
     else:
-        x0, N = affine_hull(A, b, tol)
-    r = N.shape[1]
+        x0, N, U, w = affine_hull(A, b, tol)
+        exact = w <= EXACT_FLAT * (1.0 + float(np.abs(x0).max()))
+        T = np.hstack([N, U[~exact].T * w[~exact]]) if N.size or (~exact).any() else N
+        if T.shape[1] and (~exact).any():
+            # re-centre inside the stretched set (x0 may sit on its boundary)
+            Ar0, br0, _ = normalise_rows(A @ T, b - A @ x0, tol)
+            z0, _ = lp_chebyshev(Ar0, br0)
+            x0 = x0 + T @ z0
+    r = T.shape[1]
     if r == 0:
         return x0[None, :]
-    Ar = A @ N
+    Ar = A @ T
     br = b - A @ x0
     Ar, br, _ = normalise_rows(Ar, br, tol)
     Ar, br = dedupe_rows(Ar, br, tol)
@@ -134,13 +207,16 @@ def vertices_qhull(A: NDArray[np.float64], b: NDArray[np.float64], tol: Toleranc
         Z = np.array([[lo], [hi]]) if hi - lo > 1e-12 else np.array([[0.5 * (lo + hi)]])
     else:
         cz, rz = lp_chebyshev(Ar, br)
+        if not rz > 0.0:
+            raise SolverError("qhull needs an interior point; the reduced set has none",
+                              backend="qhull")
         try:
             hs = HalfspaceIntersection(np.hstack([Ar, -br[:, None]]), cz)
         except QhullError as exc:
             raise SolverError(f"qhull halfspace intersection failed: {exc}",
                               backend="qhull") from exc
         Z = extreme_points(hs.intersections)
-    V = x0[None, :] + Z @ N.T
+    V = x0[None, :] + Z @ T.T
     _verify(V, A, b, tol, "qhull")
     return V
 

@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from selftrig.errors import SolverError
-from selftrig.optim import Status, solve_lp
+from selftrig.errors import EmptySetError, SolverError
+from selftrig.optim import LPModel, Status
+from selftrig.sets._lp import lp_chebyshev
 from selftrig.tolerance import Tolerance
 
 
@@ -30,62 +31,89 @@ def dedupe_rows(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance
                 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Merge rows with the same (normalised) normal, keeping the smallest right-hand side.
 
+    Notes
+    -----
     Exact: of two parallel constraints with the same direction only the tighter binds.
+    Normals are compared on a 1e-12 grid, so only numerical duplicates are merged
+    (near-parallel rows are left to the LP test, since merging them could enlarge a large
+    set). Vectorised: one ``np.unique`` and one ``lexsort``, O(m log m).
     """
     if A.shape[0] <= 1:
         return A, b
-    # a 1e-12 grid on unit rows: only numerical duplicates are merged (near-parallel rows
-    # are left to the LP test, since merging them could enlarge a large set)
     key = np.round(A * 1e12).astype(np.int64)
     _, inverse = np.unique(key, axis=0, return_inverse=True)
     inverse = inverse.reshape(-1)
-    n_groups = int(inverse.max()) + 1
-    best_b = np.full(n_groups, np.inf)
-    np.minimum.at(best_b, inverse, b)
-    first = np.full(n_groups, -1)
-    order = np.argsort(b, kind="stable")
-    for idx in order[::-1]:
-        first[inverse[idx]] = idx  # ends at the index of the smallest b in each group
-    return A[first], best_b
+    order = np.lexsort((b, inverse))  # by group, then by increasing b
+    grp = inverse[order]
+    first = order[np.concatenate([[True], grp[1:] != grp[:-1]])]
+    first.sort()  # keep the original row order of the survivors
+    return A[first], b[first]
+
+
+#: right-hand side that HiGHS reads as +inf (its ``infinite_bound`` is 1e20): a dropped row
+_FREE_ROW = 1e30
 
 
 def bounding_box(A: NDArray[np.float64], b: NDArray[np.float64]
                  ) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
     """Return ``(lower, upper)`` of the smallest box around {A x <= b} (inf where unbounded).
 
-    Returns ``None`` when the set is empty.
+    Returns ``None`` when the set is empty. Cost: 2n warm-started LPs over one model.
     """
     n = A.shape[1]
-    lower = np.empty(n)
-    upper = np.empty(n)
-    for j in range(n):
-        for sign, out in ((1.0, upper), (-1.0, lower)):
-            c = np.zeros(n)
-            c[j] = -sign
-            res = solve_lp(c, A, b)
-            if res.status is Status.OPTIMAL:
-                out[j] = -res.fun * sign
-            elif res.status is Status.UNBOUNDED:
-                out[j] = np.inf * sign
-            elif res.status is Status.INFEASIBLE:
-                return None
-            else:
-                raise SolverError(f"bounding-box LP failed: {res.status.value}",
-                                  status=res.status, backend=res.backend)
-    return lower, upper
+    h, statuses = LPModel(A, b).maximize_many(np.vstack([np.eye(n), -np.eye(n)]))
+    for st in statuses:
+        if st is Status.INFEASIBLE:
+            return None
+        if st not in (Status.OPTIMAL, Status.UNBOUNDED):
+            raise SolverError(f"bounding-box LP failed: {st.value}", status=st,
+                              backend="highspy")
+    return -h[n:], h[:n]
 
 
-def remove_redundant(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance
+def _interval(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance
+              ) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+    """Closed-form minimal H-rep of a 1-D set (unit rows are +1 or -1)."""
+    a = A[:, 0]
+    pos, neg = np.flatnonzero(a > 0), np.flatnonzero(a < 0)
+    rows = []
+    if pos.size:
+        rows.append(int(pos[np.argmin(b[pos])]))
+    if neg.size:
+        rows.append(int(neg[np.argmin(b[neg])]))
+    if pos.size and neg.size:
+        hi, lo = b[rows[0]], -b[rows[1]]
+        if lo > hi + tol.abs * (1.0 + max(abs(hi), abs(lo))):
+            return None
+    sel = np.array(rows, dtype=int)
+    return A[sel], b[sel]
+
+
+def remove_redundant(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance, *,
+                     method: str = "auto"
                      ) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
     """Return a minimal H-representation of {A x <= b}, or ``None`` if it is empty.
 
     Notes
     -----
-    Rows are normalised and deduplicated first. A cheap outer filter then drops every row
-    that the bounding box already implies (``b_i >= h_box(a_i)``, exact: the box contains the
-    set). The remaining rows are tested one LP each: row i is redundant if
-    ``max a_i'x`` subject to the other kept rows is ``<= b_i + tol.abs (1 + |b_i|)``.
-    Cost: ``2 n`` LPs for the box plus one LP per surviving row.
+    Rows are normalised and deduplicated first; 1-D sets are reduced in closed form.
+
+    Fast path (compact sets with a Chebyshev radius above ``1e-7``): one Chebyshev LP
+    and one qhull call on the polar points ``a_i / (b_i - a_i'c)``
+    (:func:`selftrig.sets._hv.facet_rows_dual_hull`); every row it drops is then *verified*
+    redundant by checking it at every vertex of the kept rows' polytope, so a qhull
+    rounding error can only keep a row, never lose one.
+
+    LP path (unbounded, lower-dimensional or thin sets, or when qhull declines): a
+    bounding box (2n LPs) drops every row the box already implies with margin
+    ``tol.abs (1 + |b_i|)`` (exact: a row strictly inactive on the set is redundant, even
+    several at once). Each remaining row is then tested by one warm-started LP over a
+    single :class:`selftrig.optim.LPModel` (rows are toggled through their right-hand
+    sides): row i is redundant if ``max a_i'x`` subject to the other kept rows is
+    ``<= b_i + tol.abs (1 + |b_i|)``.
+
+    ``method="lp"`` forces the LP path (used to cross-check the fast path in tests).
+
     Direction: a removed row can enlarge the set by at most ``tol.abs (1 + |b_i|)`` along
     its normal (1e-9 by default), far below the membership tolerance ``tol.feas``.
     """
@@ -93,6 +121,18 @@ def remove_redundant(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolera
     m, n = A.shape
     if m == 0:
         return A, b
+    if n == 1:
+        return _interval(A, b, tol)
+    from selftrig.sets import _hv  # _hv imports this module
+
+    try:
+        center, radius = lp_chebyshev(A, b)
+    except EmptySetError:
+        return None
+    if method == "auto" and np.isfinite(radius) and radius > 1e-7 * (1.0 + float(np.abs(center).max())):
+        keep = _hv.facet_rows_dual_hull(A, b, center, tol)
+        if keep is not None:
+            return A[keep], b[keep]
     box = bounding_box(A, b)
     if box is None:
         return None
@@ -100,31 +140,31 @@ def remove_redundant(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolera
     with np.errstate(invalid="ignore"):
         hbox = np.where(A > 0, A * upper, A * lower)
     hbox = np.where(A == 0, 0.0, hbox).sum(axis=1)
-    keep = ~(b >= hbox + tol.abs * (1 + np.abs(b)))
-    # a row strictly inactive on the whole set is redundant (convexity), even several at once
-    idx = list(np.flatnonzero(keep))
-    i = 0
-    while i < len(idx):
-        row = idx[i]
-        others = [r for r in idx if r != row]
-        if not others:
+    cand = np.flatnonzero(~(b >= hbox + tol.abs * (1 + np.abs(b))))
+    if cand.size <= 1:
+        return A[cand], b[cand]
+    Ac, bc = A[cand], b[cand]
+    model = LPModel(Ac, bc)
+    rhs = bc.copy()
+    kept = np.ones(cand.size, dtype=bool)
+    for i in range(cand.size):
+        if kept.sum() <= 1:
             break
-        c = -A[row]
-        Ab = np.vstack([A[others], A[row][None, :]])
-        bb = np.concatenate([b[others], [b[row] + 1.0 + abs(b[row])]])
-        res = solve_lp(c, Ab, bb)
+        rhs[i] = bc[i] + 1.0 + abs(bc[i])  # relaxed, so that the LP stays bounded
+        model.set_rhs(rhs)
+        res = model.maximize(Ac[i])
         if res.status is Status.OPTIMAL:
-            if -res.fun <= b[row] + tol.abs * (1.0 + abs(b[row])):
-                idx.pop(i)
+            if res.fun <= bc[i] + tol.abs * (1.0 + abs(bc[i])):
+                kept[i] = False
+                rhs[i] = _FREE_ROW
                 continue
         elif res.status is Status.INFEASIBLE:
             return None
         elif res.status is not Status.UNBOUNDED:
             raise SolverError(f"redundancy LP failed: {res.status.value} ({res.message})",
                               status=res.status, backend=res.backend)
-        i += 1
-    sel = np.array(idx, dtype=int)
-    return A[sel], b[sel]
+        rhs[i] = bc[i]
+    return Ac[kept], bc[kept]
 
 
 def fourier_motzkin(A: NDArray[np.float64], b: NDArray[np.float64], j: int, tol: Tolerance
