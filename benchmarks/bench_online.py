@@ -43,10 +43,13 @@ def terminal_set(kind: str) -> tuple[Polytope, str]:
     return Polytope.box([-2.0, -2.0], [2.0, 2.0]), "box |x_i| <= 2"
 
 
-def build_tube(term: Polytope):  # type: ignore[no-untyped-def]
-    """The tube of the minimal horizon from X0 (falls back to N = 10 with compute_tube)."""
+def build_tube(term: Polytope, horizon: int | None = None):  # type: ignore[no-untyped-def]
+    """The tube of the minimal horizon from X0 (or of ``horizon``; N = 10 as a fallback)."""
     from selftrig.reachability import compute_tube, minimal_horizon_tube
 
+    if horizon is not None:
+        pb = Problem.time_invariant(A, B, U=U, W=W, X=X, terminal=term, horizon=horizon, x0=X0)
+        return compute_tube(pb)
     try:
         return minimal_horizon_tube(A, B, U=U, W=W, X=X, terminal=term, x0=X0, max_horizon=60)
     except Exception:  # pragma: no cover - a benchmark, report and continue with N = 10
@@ -92,11 +95,13 @@ def main() -> None:
     ap.add_argument("--rule", default="least-cost")
     ap.add_argument("--terminal", choices=["rpi", "box"], default="rpi")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--horizon", type=int, default=None,
+                    help="fixed horizon N instead of the minimal one (longer holds, larger MILPs)")
     args = ap.parse_args()
 
     term, label = terminal_set(args.terminal)
     t0 = time.perf_counter()
-    tube = build_tube(term)
+    tube = build_tube(term, args.horizon)
     t_tube = time.perf_counter() - t0
     states = visited_states(tube, args.runs, args.seed)
     print(f"python {platform.python_version()} on {platform.machine()}; terminal: {label}")

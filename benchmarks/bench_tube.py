@@ -101,7 +101,7 @@ def main() -> None:
         grid_nx, grid_N = [2, 3, 4, 5, 6], [10, 25]
     rng = np.random.default_rng(SEED)
     rows = []
-    print("\nRandom stabilisable systems (seed %d)" % SEED)
+    print(f"\nRandom stabilisable systems (seed {SEED})")
     print(f"{'nx':>3} {'nu':>3} {'N':>3} {'status':>9} {'total s':>9} {'s/step':>8} "
           f"{'facets mean':>11} {'max':>5} {'X*_0':>5}")
     for nx in grid_nx:

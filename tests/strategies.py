@@ -47,10 +47,15 @@ def hrep_only(P: Polytope) -> Polytope:
     return Polytope(P.A, P.b)
 
 
+_DIMS = st.integers(2, 3)
+_POINTS = st.integers(4, 10)
+_BOOLS = st.booleans()
+
+
 @st.composite
-def polytopes(draw: st.DrawFn, dim: st.SearchStrategy[int] | int = st.integers(2, 3),
-              points: st.SearchStrategy[int] = st.integers(4, 10),
-              hrep: st.SearchStrategy[bool] = st.booleans(),
+def polytopes(draw: st.DrawFn, dim: st.SearchStrategy[int] | int = _DIMS,
+              points: st.SearchStrategy[int] = _POINTS,
+              hrep: st.SearchStrategy[bool] = _BOOLS,
               centre: float = 1.0) -> Polytope:
     """Draw a compact full-dimensional polytope (V-built, optionally stripped to H-rep)."""
     n = dim if isinstance(dim, int) else draw(dim)

@@ -5,7 +5,7 @@ import pytest
 from ctrl_instances import brute_hold, random_instance, random_point_in
 
 from selftrig.control import TriggerTables
-from selftrig.control.solvers import lp_hold, milp_hold, scalar_hold
+from selftrig.control.solvers import lp_hold, milp_hold, scalar_hold, scalar_hold_x
 
 # (seed, nx, nu, N, disturbance): small random systems with random polytope sequences.
 CASES = [
@@ -44,6 +44,7 @@ def test_all_solvers_give_the_same_hold(seed, nx, nu, N, dist):
             assert M_lp == M_milp == M_brute, (k, x, M_lp, M_milp, M_brute)
             if nu == 1:
                 assert scalar_hold(tab, b)[0] == M_lp
+                assert scalar_hold_x(tab, x)[0] == M_lp
             M_paper, _ = milp_hold(tab, tab.rhs(x, "paper"), tables.gamma(k, "paper"))
             assert M_paper <= M_lp
             holds.append((M_lp, N - k))
@@ -54,7 +55,7 @@ def test_all_solvers_give_the_same_hold(seed, nx, nu, N, dist):
 
 def test_paper_rows_are_strictly_conservative_in_3d():
     """LP (10) gives f - S v <= f - h_Z, strictly for some facet of a 3-D instance."""
-    _, tube, tables = _instance(3, 3, 1, 4, "poly")
+    _, _tube, tables = _instance(3, 3, 1, 4, "poly")
     gaps = [np.max(t.b_exact - t.b_paper) for t in tables.tables]
     mins = [np.min(t.b_exact - t.b_paper) for t in tables.tables]
     assert min(mins) >= 0.0
@@ -64,7 +65,7 @@ def test_paper_rows_are_strictly_conservative_in_3d():
 def test_paper_rows_equal_exact_for_box_disturbance():
     """For W a box (and W = {0}), LP (10) is exact at the first step: S v = h_W(F)."""
     for dist in ("box", "zero"):
-        _, tube, tables = _instance(0, 2, 1, 4, dist)
+        _, _tube, tables = _instance(0, 2, 1, 4, dist)
         for t in tables.tables:
             first = slice(0, int(t.ends[0]))
             np.testing.assert_allclose(t.b_paper[first], t.b_exact[first], atol=1e-9)

@@ -24,7 +24,7 @@ def test_minimal_horizon_matches_brute_force():
     assert n >= 2
     for N in range(1, n + 1):
         tube = compute_tube(example1(N))
-        assert tube.contains(0, EX1_X0) == (N == n)
+        assert tube.contains(0, EX1_X0) == (n == N)
 
 
 def test_minimal_horizon_tube_reuses_the_search_sets():

@@ -268,7 +268,7 @@ def test_variant_keys_are_validated() -> None:
 
 def test_file_errors(tmp_path) -> None:
     """A missing file and invalid TOML are ProblemFileErrors naming the path."""
-    with pytest.raises(ProblemFileError, match="problem file not found: .*nothere.toml"):
+    with pytest.raises(ProblemFileError, match=r"problem file not found: .*nothere\.toml"):
         load_file(tmp_path / "nothere.toml")
     bad = tmp_path / "bad.toml"
     bad.write_text("name = \n")

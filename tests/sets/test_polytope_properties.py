@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
-from strategies import directions, hrep_only, matrices, polytopes, small_polytopes
 
 from selftrig.sets import Polytope
+from strategies import directions, hrep_only, matrices, polytopes, small_polytopes
 
 TOL = dict(rtol=1e-6, atol=1e-6)
 

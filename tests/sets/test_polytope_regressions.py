@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from hypothesis import given
-from strategies import hrep_only, point_cloud, polytopes, same_points, sphere_points
+from hypothesis import strategies as st
 
 from selftrig.errors import (
     DimensionMismatchError,
@@ -16,6 +16,7 @@ from selftrig.errors import (
 from selftrig.sets import Polytope
 from selftrig.sets._redundancy import dedupe_rows, remove_redundant
 from selftrig.tolerance import DEFAULT_TOL
+from strategies import hrep_only, point_cloud, polytopes, same_points, sphere_points
 
 
 # ---------------------------------------------------------------- peers.md §3 regressions
@@ -197,7 +198,7 @@ def test_unbounded_image_and_projection() -> None:
     assert T.contains([[1.0, 0.0, 3.0]]).all() and not T.contains([1.0, 0.5, 3.0])
 
 
-@given(polytopes(dim=3, hrep=True))
+@given(polytopes(dim=3, hrep=st.just(True)))
 def test_fast_and_lp_redundancy_agree(P: Polytope) -> None:
     """The polar-hull fast path and the LP path give the same minimal H-rep size and set."""
     A, b = np.array(P.A), np.array(P.b)
@@ -260,7 +261,7 @@ def test_input_arrays_copied_and_frozen() -> None:
     V = P.vertices()
     for arr in (P.A, P.b, V):
         assert not arr.flags.writeable
-    assert hash(P) == hash(P) and P == P and P != Polytope(P.A, P.b)
+    assert hash(P) == hash(P) and P == P and Polytope(P.A, P.b) != P
     assert "Polytope(dim=2" in repr(P)
 
 

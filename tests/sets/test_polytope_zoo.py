@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import ZooCase
-from strategies import brute_vertices, same_points, sphere_points
 
+from conftest import ZooCase
 from selftrig.errors import EmptySetError, UnboundedSetError
 from selftrig.sets import Polytope
+from strategies import brute_vertices, same_points, sphere_points
 
 RNG_SEED = 20240601
 

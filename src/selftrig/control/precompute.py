@@ -97,6 +97,7 @@ class StepTable:
     b_paper: NDArray[np.float64] | None = field(default=None, repr=False)
     gamma: dict[str, float] = field(default_factory=dict, repr=False)
     milp: dict[float, NDArray[np.float64]] = field(default_factory=dict, repr=False)
+    scalar: ScalarRows | None = field(default=None, repr=False)
 
     @property
     def horizon(self) -> int:
@@ -109,6 +110,48 @@ class StepTable:
         if base is None:
             raise InvalidInputError(f"the {variant!r} right-hand side has not been computed")
         return base - self.G_x @ x
+
+
+@dataclass(frozen=True, eq=False)
+class ScalarRows:
+    """The rows of a scalar-input StepTable pre-divided by their u-coefficient.
+
+    A row ``a u <= b - g'x`` with ``a > 0`` is ``u <= c - d'x`` with ``c = b / a``,
+    ``d = g / a``; with ``a < 0`` it is ``-u <= c - d'x`` with ``c = -b / a``, ``d = -g / a``.
+    Both groups are stacked (upper bounds first, then negated lower bounds), each in step
+    order, with the start of every step's segment (every step has both signs: ``U_{j-1}``
+    is compact). Online, all bounds are one matrix-vector product.
+    """
+
+    c: NDArray[np.float64]
+    D: NDArray[np.float64]
+    starts: NDArray[np.int64]  # 2T segment starts: T for the upper bounds, T for the lower
+    T: int
+    b_zero: NDArray[np.float64]  # u-independent rows: b - g'x >= 0 required
+    G_zero: NDArray[np.float64]
+    t_zero: NDArray[np.int64]  # 0-based step index of each u-independent row
+
+
+def _scalar_rows(A_u: NDArray[np.float64], G_x: NDArray[np.float64], b: NDArray[np.float64],
+                 step_index: NDArray[np.int64], T: int) -> ScalarRows | None:
+    a = A_u[:, 0]
+    cs, Ds, starts = [], [], []
+    offset = 0
+    for mask in (a > 0, a < 0):
+        idx = np.flatnonzero(mask)
+        t = step_index[idx]
+        if np.unique(t).size != T:  # a step without an upper or lower bound on u
+            return None
+        s = np.abs(a[idx])
+        cs.append(b[idx] / s)
+        Ds.append(G_x[idx] / s[:, None])
+        starts.append(offset + np.searchsorted(t, np.arange(T)))
+        offset += idx.size
+    z = np.flatnonzero(a == 0)
+    return ScalarRows(
+        c=np.concatenate(cs), D=np.ascontiguousarray(np.vstack(Ds)),
+        starts=np.concatenate(starts).astype(np.int64), T=T,
+        b_zero=b[z], G_zero=np.ascontiguousarray(G_x[z]), t_zero=step_index[z])
 
 
 def _prepare_support(P: Polytope) -> None:
@@ -227,9 +270,12 @@ class TriggerTables:
         pos, neg = a > 0, a < 0
         with np.errstate(divide="ignore"):
             inv_a = np.where(a != 0, 1.0 / np.where(a != 0, a, 1.0), 0.0)
+        G_x, b_exact = np.vstack(G_blocks), np.concatenate(b_blocks)
+        step_arr = np.concatenate(step).astype(np.int64)
+        scalar = _scalar_rows(A_u, G_x, b_exact, step_arr - k - 1, T) if nu == 1 else None
         return StepTable(
-            k=k, A_u=A_u, G_x=np.vstack(G_blocks), b_exact=np.concatenate(b_blocks),
-            step=np.concatenate(step).astype(np.int64),
+            k=k, A_u=A_u, G_x=G_x, b_exact=b_exact, scalar=scalar,
+            step=step_arr,
             kind=np.concatenate(kind).astype(np.int64),
             row=np.concatenate(row).astype(np.int64),
             ends=np.asarray(ends, dtype=np.int64), G=G, H=H, u_box=self._u_box(k),

@@ -15,11 +15,14 @@ from selftrig.control.precompute import KIND_INPUT, StepTable, TriggerTables
 from selftrig.control.solvers import (
     INPUT_RULES,
     CostData,
+    _scalar_choice,
+    _scalar_interval_at,
     choose_input,
     exact_slack,
     lp_hold,
     milp_hold,
     scalar_hold,
+    scalar_hold_x,
 )
 from selftrig.errors import InfeasibleProblemError, InvalidInputError
 from selftrig.sets import Polytope
@@ -42,7 +45,7 @@ def resolve_tube(tube_or_problem: Any) -> tuple[Problem, tuple[Polytope, ...], A
     A Problem triggers :func:`selftrig.reachability.compute_tube` (imported lazily).
     """
     if isinstance(tube_or_problem, Problem):
-        from selftrig.reachability import compute_tube  # type: ignore[attr-defined]
+        from selftrig.reachability import compute_tube
 
         tube = compute_tube(tube_or_problem)
         return tube.problem, tuple(tube.sets), tube
@@ -95,7 +98,7 @@ class SelfTriggeredController:
     solver's tolerance admitted a hold that the exact rows do not, the hold is reduced.
     """
 
-    def __init__(
+    def __init__(  # noqa: PLR0917 - the positional order is the documented API
         self,
         tube_or_problem: Any,
         solver: str = "exact",
@@ -142,7 +145,14 @@ class SelfTriggeredController:
         if solver != "exact":
             for k in range(problem.N):
                 self.tables.gamma(k, self._variant, factor=self.gamma_factor)
-        self._Xk = [(P.A, P.b) for P in sets]
+        self._Xk = [(P.A, P.b, -_MEMBER_FEAS * (1.0 + float(np.abs(P.b).max(initial=0.0))))
+                    for P in sets]
+        # least-cost closed form for scalar u: target(M) = -(L_M x) / P_M
+        self._lc = (tuple((c.L[:, 0, :].copy(), c.P[:, 0, 0].tolist()) for c in self._cost)
+                    if self._cost is not None and self.scalar else None)
+        # python lists for the certificate lookups of the scalar hot path
+        self._fast = tuple((np.ascontiguousarray(t.A_u[:, 0]), t.kind.tolist(), t.step.tolist(),
+                            t.row.tolist()) for t in self.tables.tables)
 
     # ------------------------------------------------------------------ online
     def decide(self, k: int, x: ArrayLike) -> Decision:
@@ -162,16 +172,23 @@ class SelfTriggeredController:
         if not isinstance(k, (int, np.integer)) or not 0 <= int(k) < N:
             raise InvalidInputError(f"`k` must be an integer in [0, {N - 1}]; got {k!r}")
         k = int(k)
-        xv = as_vector(x, "x", size=self.problem.nx)
         t0 = time.perf_counter()
-        Ak, bk = self._Xk[k]
+        if isinstance(x, np.ndarray) and x.dtype == np.float64 and x.shape == (self.problem.nx,):
+            xv = x  # finiteness is checked through the membership slack below (NaN-safe)
+        else:
+            xv = as_vector(x, "x", size=self.problem.nx)
+        Ak, bk, thr = self._Xk[k]
         slack = bk - Ak @ xv
         worst = float(slack.min()) if slack.size else 0.0
-        if worst < -_MEMBER_FEAS * (1.0 + float(np.abs(bk).max(initial=0.0))):
+        if not worst >= thr:  # also catches NaN (a NaN/inf state gives a NaN or -inf slack)
+            if not np.isfinite(xv).all():
+                raise InvalidInputError(f"`x` must be finite; got {xv.tolist()}")
             raise InfeasibleProblemError(
                 f"`x` = {xv.tolist()} is not in X*_{k} (largest violation {-worst:.3g})",
                 step=k, margin=worst)
         tab = self.tables.tables[k]
+        if self.solver == "exact" and self.scalar and tab.scalar is not None:
+            return self._decide_scalar(tab, xv, t0, worst)
         b_exact = tab.rhs(xv)
         b_var = b_exact if self._variant == "exact" else tab.rhs(xv, "paper")
         info: dict[str, Any] = {}
@@ -191,7 +208,7 @@ class SelfTriggeredController:
                          k)
             info["fallback"] = "exact-one-step"
             b_var, M0, u_solver = b_exact, 1, None
-        u, M, used = self._select(tab, xv, b_var, b_exact, M0, u_solver)
+        u, M, used = self._select(tab, xv, b_var, b_exact, M0=M0, u_solver=u_solver)
         if u is None:
             raise InfeasibleProblemError(
                 f"no input keeps the tube of step {k + 1} inside X*_{k + 1} from x = "
@@ -215,9 +232,56 @@ class SelfTriggeredController:
         return Decision(u=u, inputs=inputs, hold=M, next_sample=k + M, certificate=cert,
                         solve_time=solve_time, info=info)
 
+    def _decide_scalar(self, tab: StepTable, x: NDArray[np.float64], t0: float,
+                       worst: float) -> Decision:
+        """Closed-form path for scalar input (no LP): interval, rule, exact check, certificate.
+
+        Same semantics as the generic path, fused so that each array is traversed once.
+        """
+        k, N = tab.k, self.problem.N
+        M, lo, hi = scalar_hold_x(tab, x)
+        e = int(tab.ends[M - 1]) if M else 0
+        b = tab.b_exact[:e] - tab.G_x[:e] @ x  # exact rows of the hold, for the check
+        M0 = M
+        rule = self.input_rule
+        a, kinds, steps, rows = self._fast[k]
+        while M >= 1:
+            target: float | None = None
+            if rule == "least-cost" and self._lc is not None:
+                Lx, P = self._lc[k]
+                p = P[M - 1]
+                target = -float(Lx[M - 1] @ x) / p if p > 0 else None
+            elif rule == "closest-to-feedback" and self.K is not None:
+                target = float(self.K[0] @ x)
+            u0 = _scalar_choice(rule, lo, hi, target=target)
+            e = int(tab.ends[M - 1])
+            s = b[:e] - a[:e] * u0
+            i = int(s.argmin())
+            if s[i] >= 0.0:
+                break
+            M -= 1  # rounding admitted a hold the exact rows do not: shorten it (sound)
+            if M:
+                _, lo, hi = _scalar_interval_at(tab, b, M)
+        if M == 0:
+            raise InfeasibleProblemError(
+                f"no input keeps the tube of step {k + 1} inside X*_{k + 1} from x = "
+                f"{x.tolist()} (membership margin {worst:.3g})", step=k, margin=worst)
+        kind_in = kinds[i] == KIND_INPUT
+        cert = Certificate(
+            binding_step=steps[i] - (1 if kind_in else 0),
+            binding_row=rows[i],
+            binding_kind="input" if kind_in else "state",
+            margin=float(s[i]),
+            limiting_step=k + M + 1 if k + M < N else None,
+        )
+        u = np.array([u0])
+        info: dict[str, Any] = {} if M == M0 else {"hold_reduced_from": M0}
+        return Decision(u=u, inputs=np.repeat(u, M)[:, None], hold=M, next_sample=k + M,
+                        certificate=cert, solve_time=time.perf_counter() - t0, info=info)
+
     def _select(
         self, tab: StepTable, x: NDArray[np.float64], b_var: NDArray[np.float64],
-        b_exact: NDArray[np.float64], M0: int, u_solver: NDArray[np.float64] | None,
+        b_exact: NDArray[np.float64], *, M0: int, u_solver: NDArray[np.float64] | None,
     ) -> tuple[NDArray[np.float64] | None, int, str]:
         """Choose u for the largest verified hold <= M0 (exact rows checked, no tolerance)."""
         cost = self._cost[tab.k] if self._cost is not None else None

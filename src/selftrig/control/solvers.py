@@ -18,6 +18,7 @@ The input rules then pick ``u`` in the feasible input set of the found ``M`` (se
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,6 +36,7 @@ __all__ = [
     "lp_hold",
     "milp_hold",
     "scalar_hold",
+    "scalar_hold_x",
 ]
 
 _LOG = logging.getLogger(__name__)
@@ -106,6 +108,27 @@ def scalar_hold(tab: StepTable, b: NDArray[np.float64]) -> tuple[int, float, flo
     if M == 0:
         return 0, float(cl[0]), float(cu[0])
     return M, float(cl[M - 1]), float(cu[M - 1])
+
+
+def scalar_hold_x(tab: StepTable, x: NDArray[np.float64]) -> tuple[int, float, float]:
+    """:func:`scalar_hold` for the exact rows from the state directly (the hot path).
+
+    Uses the pre-divided rows of :class:`ScalarRows`: the upper and negated lower bounds of
+    all rows are ``c - D x``; per-step minima by ``reduceat``, then running minima over the
+    steps. Same result as :func:`scalar_hold` up to the rounding of the division
+    (done offline here); the caller's exact check decides.
+    """
+    sr = tab.scalar
+    assert sr is not None
+    seg = np.minimum.reduceat(sr.c - sr.D @ x, sr.starts).reshape(2, sr.T)
+    run = np.minimum.accumulate(seg, axis=1)  # row 0: min upper bound; row 1: -max lower
+    M = int(np.count_nonzero(run[0] + run[1] >= 0.0))
+    if sr.t_zero.size:
+        bad = sr.b_zero - sr.G_zero @ x < 0.0
+        if bad.any():
+            M = min(M, int(sr.t_zero[bad].min()))
+    t = max(M, 1) - 1
+    return M, -float(run[1, t]), float(run[0, t])
 
 
 def _feasible_lp(A: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64] | None:
@@ -206,7 +229,7 @@ def exact_slack(tab: StepTable, b_exact: NDArray[np.float64], M: int,
 def _scalar_choice(rule: str, lo: float, hi: float, *, target: float | None) -> float:
     t = min(_SHRINK * (1.0 + max(abs(lo), abs(hi))), 0.5 * (hi - lo))
     a, z = lo + t, hi - t
-    if rule == "max-margin" or target is None or not np.isfinite(target):
+    if rule == "max-margin" or target is None or not math.isfinite(target):
         return 0.5 * (a + z)
     return float(min(max(target, a), z))
 

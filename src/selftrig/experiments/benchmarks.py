@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import cProfile
 import dataclasses
+import functools
 import gc
 import importlib
 import logging
@@ -50,7 +51,8 @@ from numpy.typing import NDArray
 from selftrig.errors import EmptySetError, InfeasibleProblemError, SelfTrigError
 from selftrig.experiments.common import write_json
 
-__all__ = ["SCALING_GRID", "TARGETS", "machine_info", "render_markdown", "run_suite"]
+__all__ = ["SCALING_GRID", "TARGETS", "OnlineCase", "machine_info", "random_problem",
+           "render_markdown", "run_suite"]
 
 log = logging.getLogger(__name__)
 
@@ -59,7 +61,7 @@ ONLINE_METHODS = ("exact", "exact-milp", "paper-milp", "rstmpc")
 
 #: Full scaling grid of the issue: n_x, n_u, N.
 SCALING_GRID = {"nx": (2, 4, 6, 8), "nu": (1, 2, 3), "N": (10, 50, 200)}
-_QUICK_GRID = {"nx": (2, 4), "nu": (1, 2), "N": (10, 50)}
+_QUICK_GRID = {"nx": (2, 4), "nu": (1, 2), "N": (10,)}
 #: The configuration that carries the scaling targets.
 _TARGET_CONFIG = (6, 2, 50)
 _SEED = 20240611
@@ -87,7 +89,7 @@ def machine_info() -> dict[str, Any]:
                 break
     except OSError:  # not Linux: keep platform's answer
         pass
-    versions = {}
+    versions: dict[str, str | None] = {}
     for pkg in ("selftrig", "numpy", "scipy", "highspy", "daqp"):
         try:
             versions[pkg] = metadata.version(pkg)
@@ -99,7 +101,7 @@ def machine_info() -> dict[str, Any]:
 
         h = highspy.Highs()
         highs = f"{h.versionMajor()}.{h.versionMinor()}.{h.versionPatch()}"
-    except Exception:  # noqa: BLE001 - version query only; an old highspy lacks it
+    except Exception:  # version query only; an old highspy lacks it
         highs = None
     return {"cpu": cpu, "cores": os.cpu_count(), "affinity": len(os.sched_getaffinity(0))
             if hasattr(os, "sched_getaffinity") else None,
@@ -218,17 +220,24 @@ def _time_decisions(ctrl: Any, states: Sequence[tuple[int, NDArray[np.float64]]]
     return out
 
 
-def _online_controllers(off: Any) -> dict[str, Any]:
+@dataclasses.dataclass
+class OnlineCase:
+    """What the online section needs of one example: states and a controller factory."""
+
+    states: list[tuple[int, NDArray[np.float64]]]
+    make: Callable[..., Any]  # make(method, **overrides) -> controller, or raises ValueError
+    states_from: str
+
+
+def _scenario_case(off: Any, runs: int) -> OnlineCase:
     from selftrig.experiments.common import make_controller
 
-    ctrls: dict[str, Any] = {}
-    for name in ONLINE_METHODS:
-        method = "rstmpc" if name == "rstmpc" else f"algorithm1-{name}"
-        try:
-            ctrls[name] = make_controller(method, off)
-        except ValueError as exc:  # the baseline needs a time-invariant system with a cost
-            ctrls[name] = str(exc)
-    return ctrls
+    def make(method: str, **kw: Any) -> Any:
+        return make_controller("rstmpc" if method == "rstmpc" else f"algorithm1-{method}",
+                               off, **kw)
+
+    return OnlineCase(_collect_states(off, runs, seed=1), make,
+                      f"{runs} closed-loop runs of algorithm1-exact")
 
 
 def _profile_exact(ctrl: Any, states: Sequence[tuple[int, NDArray[np.float64]]],
@@ -259,24 +268,25 @@ def _numpy_floor(states: Sequence[tuple[int, NDArray[np.float64]]], ctrl: Any) -
     for k, x in states:
         tab = ctrl.tables.tables[k]
         t0 = time.perf_counter()
-        tab.b_exact - tab.G_x @ x  # noqa: B018 - timed expression
+        tab.b_exact - tab.G_x @ x
         samples.append(time.perf_counter() - t0)
     return float(np.median(samples)) if samples else math.nan
 
 
-def bench_online(offlines: dict[str, Any], *, quick: bool) -> dict[str, Any]:
+def bench_online(cases: dict[str, OnlineCase], *, quick: bool) -> dict[str, Any]:
     """Online solve times of every solver on the same closed-loop states, per example."""
     out: dict[str, Any] = {}
-    for name, off in offlines.items():
-        runs = 5 if quick else 30
-        states = _collect_states(off, runs, seed=1)
-        ctrls = _online_controllers(off)
-        res: dict[str, Any] = {"states_from": f"{runs} closed-loop runs of algorithm1-exact",
-                               "n_states": len(states), "methods": {}}
+    for name, case in cases.items():
+        states = case.states
+        res: dict[str, Any] = {"states_from": case.states_from, "n_states": len(states),
+                               "methods": {}}
+        ctrls: dict[str, Any] = {}
+        for method in ONLINE_METHODS:
+            try:
+                ctrls[method] = case.make(method)
+            except ValueError as exc:  # RSTMPC needs a time-invariant system with a cost
+                res["methods"][method] = {"skipped": " ".join(str(exc).split())}
         for method, ctrl in ctrls.items():
-            if isinstance(ctrl, str):
-                res["methods"][method] = {"skipped": ctrl}
-                continue
             fast = method in ("exact", "rstmpc")
             reps = (3 if quick else 25) if fast else (1 if quick else 3)
             res["methods"][method] = _time_decisions(ctrl, states, reps)
@@ -286,17 +296,13 @@ def bench_online(offlines: dict[str, Any], *, quick: bool) -> dict[str, Any]:
         res["ratios_vs_exact"] = {
             m: (r["solve"]["median_us"] / ex if ex and "solve" in r and r["solve"]["median_us"]
                 else None) for m, r in res["methods"].items() if m != "exact"}
-        exact_ctrl = ctrls["exact"]
         rules = {}
         for rule in ("least-cost", "closest-to-feedback", "max-margin", "solver"):
-            from selftrig.experiments.common import make_controller
-
-            c = make_controller("algorithm1-exact", off, input_rule=rule)
+            c = case.make("exact", input_rule=rule)
             rules[rule] = _time_decisions(c, states, 2 if quick else 10)["solve"]["median_us"]
         res["exact_by_input_rule_median_us"] = rules
-        res["numpy_matvec_floor_us"] = 1e6 * _numpy_floor(states, exact_ctrl)
-        if name == "example1":
-            res["exact_profile"] = _profile_exact(exact_ctrl, states, 3 if quick else 20)
+        res["numpy_matvec_floor_us"] = 1e6 * _numpy_floor(states, ctrls["exact"])
+        res["exact_profile"] = _profile_exact(ctrls["exact"], states, 3 if quick else 20)
         out[name] = res
     return out
 
@@ -353,32 +359,86 @@ def _offline_invariant(off: Any, *, repeats: int) -> dict[str, Any]:
     }
 
 
-def _example3_offline(*, repeats: int) -> dict[str, Any]:
-    """Example 3 if its scenario file and planning module exist, else a visible skip."""
+def _example3_offline(*, repeats: int) -> tuple[dict[str, Any], OnlineCase | None]:
+    """Example 3: task compilation (its tube bank) + controller tables per Algorithm 1 case.
+
+    Uses :mod:`selftrig.planning` (``load_example``, ``PlanningProblem.compile``). When the
+    module or the scenario is missing, or its API differs, the result says so (visible
+    skip) instead of failing the suite.
+    """
     try:
-        importlib.import_module("selftrig.planning")
-    except ImportError:
-        return {"skipped": "selftrig.planning is not available yet (Example 3 is being built)"}
+        planning_cases = importlib.import_module("selftrig.planning.cases")
+    except ImportError as exc:
+        return {"skipped": f"selftrig.planning is not available ({exc})"}, None
     if not _scenario_available("example3"):
-        return {"skipped": "scenarios/data/example3.toml is not available yet"}
+        return {"skipped": "scenarios/data/example3.toml is not available yet"}, None
+    from selftrig.control import SelfTriggeredController
+    from selftrig.scenarios import load
+    from selftrig.simulation import simulate
+    from selftrig.simulation.disturbances import disturbance_from_name
+
     try:
-        res, _ = _offline_example("example3", repeats=repeats)
-    except (SelfTrigError, ValueError) as exc:
-        return {"skipped": f"example3 could not be built with the generic path: "
-                           f"{type(exc).__name__}: {' '.join(str(exc).split())[:300]}"}
-    return res
+        pp = planning_cases.load_example(load("example3"))
+        out: dict[str, Any] = {"cases": {}}
+        online: OnlineCase | None = None
+        for case in pp.cases:
+            if case.method != "algorithm1":
+                continue
+            t_comp, comp = _best_of(functools.partial(pp.compile, case.W), repeats)
+            tube = comp.tube
+            t_ctrl, ctrl = _best_of(
+                functools.partial(SelfTriggeredController, tube, solver="exact"), repeats)
+            out["cases"][case.name] = {
+                "horizon": comp.problem.N, "compile_s": t_comp, "controller_exact_s": t_ctrl,
+                "tube_plus_precompute_s": t_comp + t_ctrl,
+                "plans_tested": int(comp.plans_tested),
+                "steps_computed": int(comp.steps_computed),
+                "facets": [int(s.facets) for s in tube.stats],
+                "precomputed": precomputed_bytes(ctrl),
+                "peak_compile_bytes": _traced_peak(functools.partial(pp.compile, case.W)),
+            }
+            if online is None:
+                rec = simulate(ctrl, comp.problem, disturbance_from_name("uniform"),
+                               np.random.default_rng(case.seed))
+                states = [(int(k), rec.states[k]) for k in rec.sampling_instants
+                          if k < comp.problem.N]
+
+                def make(method: str, t: Any = tube, **kw: Any) -> Any:
+                    if method == "rstmpc":
+                        raise ValueError("RSTMPC needs a cost and time-invariant constraints; "
+                                         "Example 3 has neither")
+                    return SelfTriggeredController(t, solver=method, **kw)
+
+                online = OnlineCase(states, make, f"closed-loop run of case {case.name!r}")
+    except (SelfTrigError, ValueError, AttributeError, TypeError) as exc:
+        return {"skipped": f"example3 failed through selftrig.planning: "
+                           f"{type(exc).__name__}: {' '.join(str(exc).split())[:300]}"}, None
+    if not out["cases"]:
+        return {"skipped": "example3 has no Algorithm 1 case"}, None
+    worst = max(out["cases"].values(), key=lambda r: r["tube_plus_precompute_s"])
+    out.update({k: worst[k] for k in ("horizon", "tube_plus_precompute_s", "facets",
+                                      "precomputed", "controller_exact_s")})
+    out["tube_s"] = worst["compile_s"]
+    return out, online
 
 
-def bench_offline(*, quick: bool) -> tuple[dict[str, Any], dict[str, Any]]:
-    """Offline phase of the examples and the invariant sets; returns (results, offlines)."""
+def bench_offline(*, quick: bool) -> tuple[dict[str, Any], dict[str, OnlineCase]]:
+    """Offline phase of the examples and the invariant sets; returns (results, online cases).
+
+    The online cases carry the closed-loop states the online section times the solvers on.
+    """
     repeats = 1 if quick else 3
     results: dict[str, Any] = {}
-    offlines: dict[str, Any] = {}
+    cases: dict[str, OnlineCase] = {}
     for name in ("example1", "example2"):
-        results[name], offlines[name] = _offline_example(name, repeats=repeats)
-    results["invariant_example1"] = _offline_invariant(offlines["example1"], repeats=repeats)
-    results["example3"] = _example3_offline(repeats=repeats)
-    return results, offlines
+        results[name], off = _offline_example(name, repeats=repeats)
+        if name == "example1":
+            results["invariant_example1"] = _offline_invariant(off, repeats=repeats)
+        cases[name] = _scenario_case(off, 5 if quick else 30)
+    results["example3"], case3 = _example3_offline(repeats=repeats)
+    if case3 is not None:
+        cases["example3"] = case3
+    return results, cases
 
 
 # ---------------------------------------------------------------------------- scaling
@@ -393,7 +453,9 @@ def random_problem(nx: int, nu: int, N: int, seed: int) -> Any:
     from selftrig.sets import Polytope
     from selftrig.systems import Problem
 
-    rng = np.random.default_rng([seed, nx, nu, N])
+    # The seed does not depend on N: every horizon of one (n_x, n_u) is the same system, so
+    # the N rows of the table are prefixes of one another (X*_k depends only on N - k).
+    rng = np.random.default_rng([seed, nx, nu])
     while True:
         A = rng.normal(size=(nx, nx))
         A *= 1.05 / max(abs(np.linalg.eigvals(A)))
@@ -420,22 +482,57 @@ def _interior_start(P: Any, rng: np.random.Generator) -> NDArray[np.float64]:
     return np.asarray(c + 0.9 * step * d, dtype=float)
 
 
-def _scaling_child(conn: Any, nx: int, nu: int, N: int, seed: int, trace: bool) -> None:
+class _StepForwarder(logging.Handler):
+    """Forwards the tube's per-step debug records to the parent (progress before a timeout)."""
+
+    def __init__(self, conn: Any) -> None:
+        super().__init__(logging.DEBUG)
+        self.conn = conn
+
+    def emit(self, record: logging.LogRecord) -> None:
+        if record.msg == "X*_%d: %d facets, %.3f s" and isinstance(record.args, tuple):
+            k, facets, sec = record.args
+            self.conn.send({"status": "tube-step", "k": int(k),  # type: ignore[call-overload]
+                            "facets": int(facets),  # type: ignore[call-overload]
+                            "seconds": float(sec)})  # type: ignore[arg-type]
+
+
+#: Address-space limit of a scaling child: an exploding elimination fails with MemoryError
+#: in the child instead of exhausting the machine.
+_CHILD_MEMORY_LIMIT = 6 * 2**30
+#: States timed per scaling configuration (a subsample of the closed-loop sampling states).
+_MAX_SCALING_STATES = 40
+
+
+def _scaling_child(conn: Any, config: tuple[int, int, int], seed: int, budget: float) -> None:
     """Run one scaling configuration and send each phase's results through ``conn``."""
+    nx, nu, N = config
     from selftrig.control import SelfTriggeredController
     from selftrig.reachability import compute_tube
     from selftrig.simulation import simulate
     from selftrig.simulation.disturbances import disturbance_from_name
 
     try:
+        import resource
+
+        resource.setrlimit(resource.RLIMIT_AS, (_CHILD_MEMORY_LIMIT, _CHILD_MEMORY_LIMIT))
+    except (ImportError, ValueError, OSError):  # not POSIX or not permitted: no limit
+        pass
+    tube_log = logging.getLogger("selftrig.reachability.tube")
+    handler = _StepForwarder(conn)
+    tube_log.addHandler(handler)
+    tube_log.setLevel(logging.DEBUG)
+    tube_log.propagate = False
+    try:
         pb = random_problem(nx, nu, N, seed)
         t0 = time.perf_counter()
         try:
             tube = compute_tube(pb)
         except EmptySetError as exc:
-            conn.send({"status": f"empty at k={exc.step}",
-                       "tube_s": time.perf_counter() - t0})
+            conn.send({"status": f"empty at k={exc.step}", "tube_s": time.perf_counter() - t0})
             return
+        finally:
+            tube_log.removeHandler(handler)
         t_tube = time.perf_counter() - t0
         facets = [int(s.facets) for s in tube.stats]
         t0 = time.perf_counter()
@@ -448,65 +545,84 @@ def _scaling_child(conn: Any, nx: int, nu: int, N: int, seed: int, trace: bool) 
         rng = np.random.default_rng([seed, nx, nu, N, 1])
         states: list[tuple[int, NDArray[np.float64]]] = []
         model = disturbance_from_name("uniform")
-        for run in range(3):
+        runs = 2
+        for run in range(runs):
             x0 = _interior_start(tube.sets[0], rng)
             rec = simulate(ctrl, pb, model, np.random.default_rng([seed, run]), x0=x0,
                            stop="horizon")
             states += [(int(k), rec.states[k]) for k in rec.sampling_instants if k < N]
+        mean_hold = N * runs / max(1, len(states))
+        if len(states) > _MAX_SCALING_STATES:  # an even subsample keeps early and late k
+            pick = np.linspace(0, len(states) - 1, _MAX_SCALING_STATES).round().astype(int)
+            states = [states[i] for i in pick]
         timing = _time_decisions(ctrl, states, 3)
-        conn.send({"status": "online", "online": timing["solve"],
-                   "online_infeasible": timing["infeasible_states"],
-                   "mean_hold": N * 3 / max(1, len(states))})
-        if trace:
+        msg: dict[str, Any] = {"status": "online", "online": timing["solve"],
+                               "online_infeasible": timing["infeasible_states"],
+                               "mean_hold": mean_hold}
+        if (timing["solve"]["median_us"] or 0.0) > 1000.0:
+            msg["online_profile"] = _profile_exact(ctrl, states[:10], 1)["top"][:6]
+        conn.send(msg)
+        # Tracing slows Python code down several times: trace a second offline pass only
+        # when the untraced one used a small part of the budget.
+        peak = None
+        if 4 * (t_tube + t_pre) < budget:
             peak = _traced_peak(lambda: SelfTriggeredController(compute_tube(pb),
                                                                 solver="exact"))
-            conn.send({"status": "ok", "offline_peak_bytes": peak})
-        else:
-            conn.send({"status": "ok", "offline_peak_bytes": None})
-    except Exception as exc:  # noqa: BLE001 - reported in the table, the suite goes on
+        conn.send({"status": "ok", "offline_peak_bytes": peak})
+    except MemoryError as exc:
+        conn.send({"status": f"out of memory (limit {_CHILD_MEMORY_LIMIT / 2**30:.0f} GiB): "
+                             f"{str(exc)[:120]}"})
+    except Exception as exc:  # reported in the table, the suite goes on
         conn.send({"status": f"error: {type(exc).__name__}: {str(exc)[:200]}"})
     finally:
         conn.close()
 
 
 def _run_config(nx: int, nu: int, N: int, budget: float) -> dict[str, Any]:
-    """Run one configuration in a child process; ``timeout`` after ``budget`` seconds."""
+    """Run one configuration in a child process; ``timeout`` after ``budget`` seconds.
+
+    The row keeps whatever the child reported before the deadline: the tube's finished
+    steps (facets, seconds), the offline figures, the online figures.
+    """
     method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
-    ctx = mp.get_context(method)
+    ctx: Any = mp.get_context(method)
     recv, send = ctx.Pipe(duplex=False)
-    # Memory is traced in a second offline pass only when the first one is short, so that
-    # tracing never costs more than a fraction of the budget.
-    proc = ctx.Process(target=_scaling_child, args=(send, nx, nu, N, _SEED, True), daemon=True)
+    proc = ctx.Process(target=_scaling_child, args=(send, (nx, nu, N), _SEED, budget),
+                       daemon=True)
     t0 = time.perf_counter()
     proc.start()
     send.close()
-    row: dict[str, Any] = {"nx": nx, "nu": nu, "N": N, "status": "started", "budget_s": budget}
+    row: dict[str, Any] = {"nx": nx, "nu": nu, "N": N, "budget_s": budget}
+    steps: list[dict[str, Any]] = []
+    phase = "tube"
+    final: str | None = None
     deadline = t0 + budget
-    while True:
+    while final is None:
         left = deadline - time.perf_counter()
         if left <= 0:
-            row["status"] = "timeout" if row["status"] in ("started", "offline") else \
-                "timeout (online)" if row["status"] == "online" else row["status"]
-            if row["status"] == "timeout (online)" or "offline_peak_bytes" not in row:
-                row.setdefault("offline_peak_bytes", None)
+            final = "ok" if phase == "trace" else f"timeout ({phase})"
             break
-        if recv.poll(min(left, 0.5)):
-            try:
-                msg = recv.recv()
-            except EOFError:
-                if row["status"] in ("started", "offline", "online"):
-                    row["status"] = f"crashed (exit code {proc.exitcode})"
-                break
+        if not recv.poll(min(left, 0.5)):
+            if not proc.is_alive() and not recv.poll(0):
+                final = f"crashed in {phase} (exit code {proc.exitcode})"
+            continue
+        try:
+            msg = recv.recv()
+        except EOFError:
+            final = f"crashed in {phase} (exit code {proc.exitcode})"
+            break
+        status = msg.pop("status")
+        if status == "tube-step":
+            steps.append(msg)
+        elif status == "offline":
             row.update(msg)
-            if msg["status"] not in ("offline", "online"):
-                break
-        elif not proc.is_alive() and not recv.poll(0):
-            if row["status"] in ("started", "offline", "online"):
-                row["status"] = f"crashed (exit code {proc.exitcode})"
-            break
-    if row["status"] == "online":  # tracing pass cut by the budget: keep the figures
-        row["status"] = "ok"
-        row["offline_peak_bytes"] = None
+            phase = "online"
+        elif status == "online":
+            row.update(msg)
+            phase = "trace"
+        else:
+            row.update(msg)
+            final = status
     if proc.is_alive():
         proc.terminate()
     proc.join(5)
@@ -514,6 +630,13 @@ def _run_config(nx: int, nu: int, N: int, budget: float) -> dict[str, Any]:
         proc.kill()
         proc.join()
     recv.close()
+    row["status"] = final
+    row.setdefault("offline_peak_bytes", None)
+    if "facets_per_step" not in row and steps:
+        row["tube_steps_done"] = len(steps)
+        row["tube_last_step"] = steps[-1]
+        row["tube_partial_facets"] = [s["facets"] for s in steps]
+        row["tube_partial_seconds"] = [s["seconds"] for s in steps]
     row["wall_s"] = time.perf_counter() - t0
     return row
 
@@ -544,9 +667,9 @@ def _fit_growth(rows: Sequence[dict[str, Any]], key: str) -> dict[str, Any]:
 def bench_scaling(*, quick: bool, total_budget: float) -> dict[str, Any]:
     """Random systems over the grid, each configuration with its own time budget.
 
-    A configuration is not started when the same (n_x, n_u) timed out at a smaller N or
-    the same (n_u, N) timed out at a smaller n_x (it could only be slower), or when the
-    section's total budget is spent; such rows say why.
+    A configuration is not started when one with n_x, n_u and N all no larger failed
+    (timeout, out of memory, error), since it could only be slower, or when the section's
+    total budget is spent; such rows say why.
     """
     grid = _QUICK_GRID if quick else SCALING_GRID
     per_config = 15.0 if quick else 40.0
@@ -563,7 +686,7 @@ def bench_scaling(*, quick: bool, total_budget: float) -> dict[str, Any]:
         if dominated:
             c = min(dominated)
             rows.append({"nx": nx, "nu": nu, "N": N, "status": "skipped (n_x={}, n_u={}, "
-                         "N={} timed out)".format(*c)})
+                         "N={} failed)".format(*c)})
             continue
         if spent >= total_budget:
             rows.append({"nx": nx, "nu": nu, "N": N,
@@ -574,7 +697,7 @@ def bench_scaling(*, quick: bool, total_budget: float) -> dict[str, Any]:
         row = _run_config(nx, nu, N, budget)
         log.info("scaling nx=%d nu=%d N=%d: %s (%.1f s)", nx, nu, N, row["status"],
                  row["wall_s"])
-        if row["status"].startswith("timeout"):
+        if not row["status"].startswith(("ok", "empty")):
             timed_out.add((nx, nu, N))
         rows.append(row)
     rows.sort(key=lambda r: (r["nx"], r["nu"], r["N"]))
@@ -649,9 +772,9 @@ def _target_rows(res: dict[str, Any], quick: bool) -> list[dict[str, Any]]:
         c = camp[0]
         if c["runs_per_method"] == 500:
             add("campaign_500", c["seconds"], f"{c['jobs']} jobs")
-        else:
-            add("campaign_500", 500 * c["seconds"] / c["runs_per_method"],
-                f"extrapolated from {c['runs_per_method']} runs (quick mode)")
+        else:  # a few runs are dominated by the workers' start-up: no extrapolation
+            add("campaign_500", None, f"quick mode: {c['runs_per_method']} runs in "
+                f"{c['seconds']:.1f} s (start-up dominated)")
     else:
         add("campaign_500", None)
     srow = next((r for r in res["scaling"]["rows"]
@@ -736,6 +859,17 @@ def render_markdown(res: dict[str, Any]) -> str:
               "|---|---|---|---|---|---|---|---|---|---|"]
     for ex in ("example1", "example2", "example3"):
         r = off.get(ex, {})
+        if ex == "example3" and "cases" in r:
+            for cname, c in r["cases"].items():
+                pre = c["precomputed"]
+                lines.append(
+                    f"| example3 ({cname}) | {c['horizon']} | {c['compile_s']:.3f} (task "
+                    f"compilation: {c['plans_tested']} plans, {c['steps_computed']} steps) | "
+                    f"{c['facets'][0]} / {max(c['facets'])} | - | {c['controller_exact_s']:.4f}"
+                    f" / - / - | {c['tube_plus_precompute_s']:.3f} | "
+                    f"{_mib(c['peak_compile_bytes'])} | - | "
+                    f"{_mib(pre['tube_bytes'] + pre['tables_bytes'])} |")
+            continue
         if "skipped" in r or not r:
             lines.append(f"| {ex} | skipped: {r.get('skipped', 'not run')} |||||||||")
             continue
@@ -762,7 +896,8 @@ def render_markdown(res: dict[str, Any]) -> str:
               f"W = [-0.02, 0.02]^nx, terminal [-1, 1]^nx. Budget per configuration "
               f"{sc['per_config_budget_s']:.0f} s ({sc['target_config_budget_s']:.0f} s for "
               f"n_x=6, n_u=2, N=50). Offline = tube + controller tables (exact). Online = "
-              "exact solver on the sampling states of 3 closed-loop runs.", "",
+              f"exact solver on (at most {_MAX_SCALING_STATES} of) the sampling states of 2 "
+              "closed-loop runs, 3 repeats.", "",
               "| n_x | n_u | N | status | offline [s] | tube [s] | facets mean / max | "
               "online median [us] | online p95 [us] | precomputed [MiB] | offline peak [MiB] |",
               "|---|---|---|---|---|---|---|---|---|---|---|"]
@@ -774,6 +909,21 @@ def render_markdown(res: dict[str, Any]) -> str:
             f"{_f(r.get('tube_s'))} | {_f(r.get('facets_mean'), '.1f')} / "
             f"{_f(r.get('facets_max'))} | {_f(on.get('median_us'), '.0f')} | "
             f"{_f(on.get('p95_us'), '.0f')} | {_mib(pre)} | {_mib(r.get('offline_peak_bytes'))} |")
+    for r in sc["rows"]:
+        if "tube_partial_facets" in r:
+            f, s = r["tube_partial_facets"], r["tube_partial_seconds"]
+            lines += ["", f"Profile of n_x={r['nx']}, n_u={r['nu']}, N={r['N']} ({r['status']}):"
+                      f" {r['tube_steps_done']} of {r['N']} backward steps done; facets of "
+                      f"X*_N, X*_N-1, ...: {', '.join(map(str, f))}; seconds per step: "
+                      f"{', '.join(f'{x:.2f}' for x in s)}. The unfinished step is a "
+                      "Fourier-Motzkin elimination of the inputs (p q combined rows, one "
+                      "redundancy LP per row)."]
+        if r.get("online_profile"):
+            top = "; ".join(f"`{p['function']}` {100 * p['tottime_share']:.0f} % "
+                            f"({p['calls_per_decide']:.1f}/decision)"
+                            for p in r["online_profile"][:4])
+            lines += ["", f"Online profile of n_x={r['nx']}, n_u={r['nu']}, N={r['N']} "
+                      f"(median {r['online']['median_us']:.0f} us): {top}."]
     for key, label in (("fit_offline_s", "offline seconds"), ("fit_facets_mean", "mean facets"),
                        ("fit_tables_bytes", "precomputed bytes")):
         fit = sc[key]
@@ -838,13 +988,13 @@ def run_suite(*, quick: bool = False, out: Path = Path("bench-out"),
                                           for k in ("fit_offline_s", "fit_facets_mean",
                                                     "fit_tables_bytes")}},
                            "notes": []}
-    offlines: dict[str, Any] = {}
+    cases: dict[str, OnlineCase] = {}
     if "offline" in wanted:
-        res["offline"], offlines = bench_offline(quick=quick)
+        res["offline"], cases = bench_offline(quick=quick)
         if "skipped" in res["offline"]["example3"]:
             res["notes"].append("Example 3 skipped: " + res["offline"]["example3"]["skipped"])
     if "online" in wanted:
-        res["online"] = bench_online(offlines, quick=quick)
+        res["online"] = bench_online(cases, quick=quick)
         res["notes"].append("RSTMPC is a reconstruction of Brunner et al. (see docs); it "
                             "applies to time-invariant systems only (skipped on Example 2).")
     if "scaling" in wanted:

@@ -32,12 +32,21 @@ _AREA_EPS = 1e-16
 _DUP_EPS = 1e-13
 
 
+def _next(V: NDArray[np.float64]) -> NDArray[np.float64]:
+    # np.roll is ~10x slower on these tiny arrays
+    return np.concatenate([V[1:], V[:1]])
+
+
+def _prev(V: NDArray[np.float64]) -> NDArray[np.float64]:
+    return np.concatenate([V[-1:], V[:-1]])
+
+
 def area(V: Poly) -> float:
     """Return the (shoelace) area of a CCW polygon (0 for the empty polygon)."""
     if V.shape[0] < 3:
         return 0.0
-    x, y = V[:, 0], V[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+    W = _next(V)
+    return 0.5 * float(np.dot(V[:, 0], W[:, 1]) - np.dot(W[:, 0], V[:, 1]))
 
 
 def hull(P: NDArray[np.float64]) -> Poly:
@@ -73,7 +82,7 @@ def from_polytope(P: Polytope) -> Poly:
 
 def hrep(V: Poly) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Return unit outward normals and offsets ``(A, b)`` of the edges of a CCW polygon."""
-    E = np.roll(V, -1, axis=0) - V
+    E = _next(V) - V
     N = np.column_stack([E[:, 1], -E[:, 0]])
     N /= np.linalg.norm(N, axis=1)[:, None]
     return N, np.einsum("ij,ij->i", N, V)
@@ -82,12 +91,12 @@ def hrep(V: Poly) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
 def _clean(V: Poly) -> Poly:
     if V.shape[0] < 3:
         return EMPTY
-    keep = np.linalg.norm(V - np.roll(V, 1, axis=0), axis=1) > _DUP_EPS * (1 + np.abs(V).max())
+    keep = np.linalg.norm(V - _prev(V), axis=1) > _DUP_EPS * (1 + np.abs(V).max())
     V = V[keep]
     if V.shape[0] < 3:
         return EMPTY
     # drop vertices on a straight edge so that the H-representation stays minimal
-    a, b = np.roll(V, 1, axis=0), np.roll(V, -1, axis=0)
+    a, b = _prev(V), _next(V)
     cr = (V[:, 0] - a[:, 0]) * (b[:, 1] - a[:, 1]) - (V[:, 1] - a[:, 1]) * (b[:, 0] - a[:, 0])
     V = V[np.abs(cr) > 1e-18]
     return V if V.shape[0] >= 3 and area(V) > _AREA_EPS else EMPTY
@@ -95,6 +104,7 @@ def _clean(V: Poly) -> Poly:
 
 def clip(V: Poly, A: NDArray[np.float64], b: NDArray[np.float64]) -> Poly:
     """Return ``V ∩ {x : A x <= b}`` (Sutherland-Hodgman, one pass per row)."""
+    cut = False
     for a, c in zip(A, b, strict=True):
         if V.shape[0] == 0:
             return EMPTY
@@ -113,8 +123,11 @@ def clip(V: Poly, A: NDArray[np.float64], b: NDArray[np.float64]) -> Poly:
             if inside[i] != inside[j]:
                 t = s[i] / (s[i] - s[j])
                 out.append(V[i] + t * (V[j] - V[i]))
-        V = _clean(np.array(out)) if len(out) >= 3 else EMPTY
-    return V
+        if len(out) < 3:
+            return EMPTY
+        V = np.array(out)
+        cut = True
+    return _clean(V) if cut else V
 
 
 def shrink(V: Poly, delta: float) -> Poly:

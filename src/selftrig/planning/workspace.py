@@ -112,9 +112,11 @@ class Workspace:
         self._safe_box = _Box(lo, hi)
         grown = []
         for o in obs:
-            glo = np.maximum(np.nextafter(o[:, 0] - margin, -np.inf), lo)
-            ghi = np.minimum(np.nextafter(o[:, 1] + margin, np.inf), hi)
-            if np.all(glo < ghi):  # an obstacle outside the shrunk box removes nothing
+            glo = np.nextafter(o[:, 0] - margin, -np.inf)
+            ghi = np.nextafter(o[:, 1] + margin, np.inf)
+            # not clipped to the shrunk box: an obstacle touching a wall must not leave a
+            # zero-width "safe" seam along that wall
+            if np.all(np.maximum(glo, lo) < np.minimum(ghi, hi)):
                 grown.append(_Box(glo, ghi))
         self._grown = tuple(grown)
         self._cells: tuple[_Box, ...] | None = None
@@ -126,8 +128,10 @@ class Workspace:
         return Polytope.box(self._safe_box.lo, self._safe_box.hi)
 
     def grown_obstacles(self) -> list[Polytope]:
-        """The obstacles grown by the margin and clipped to :attr:`safe_box` (closed boxes)."""
-        return [Polytope.box(g.lo, g.hi) for g in self._grown]
+        """The obstacles grown by the margin, clipped to the workspace bounds (for display)."""
+        B = self.bounds
+        return [Polytope.box(np.maximum(g.lo, B[:, 0]), np.minimum(g.hi, B[:, 1]))
+                for g in self._grown]
 
     def penetration(self, points: ArrayLike) -> float | NDArray[np.float64]:
         """Return how far each point lies inside the unsafe set (<= 0 means safe).

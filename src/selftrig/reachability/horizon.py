@@ -25,7 +25,7 @@ class BackwardSetsConvergedError(InfeasibleProblemError):
     """The backward sets stopped changing without containing x0: no horizon works."""
 
 
-def _search(A: ArrayLike, B: ArrayLike, U: Polytope, W: Polytope, X: Polytope,
+def _search(A: ArrayLike, B: ArrayLike, *, U: Polytope, W: Polytope, X: Polytope,
             terminal: Polytope, x0: ArrayLike, max_horizon: int, tol: Tolerance | None
             ) -> tuple[Problem, list[Polytope], list[Polytope], list[float]]:
     if int(max_horizon) != max_horizon or max_horizon < 1:
@@ -108,7 +108,8 @@ def minimal_horizon(A: ArrayLike, B: ArrayLike, *, U: Polytope, W: Polytope, X: 
     is declared with the tolerant equivalence test, so a sequence that still grows by
     less than ``tol.feas`` per step is treated as converged.
     """
-    base, S, _, _ = _search(A, B, U, W, X, terminal, x0, max_horizon, tol)
+    base, S, _, _ = _search(A, B, U=U, W=W, X=X, terminal=terminal, x0=x0,
+                         max_horizon=max_horizon, tol=tol)
     del base
     return len(S) - 1
 
@@ -120,7 +121,8 @@ def minimal_horizon_tube(A: ArrayLike, B: ArrayLike, *, U: Polytope, W: Polytope
 
     The sets are reused from the search: X*_k of horizon N is S_{N-k}.
     """
-    _, S, Qs, secs = _search(A, B, U, W, X, terminal, x0, max_horizon, tol)
+    _, S, Qs, secs = _search(A, B, U=U, W=W, X=X, terminal=terminal, x0=x0,
+                         max_horizon=max_horizon, tol=tol)
     N = len(S) - 1
     problem = Problem.time_invariant(A, B, U=U, W=W, X=X, terminal=terminal, horizon=N, x0=x0)
     sets = tuple(S[N - k] for k in range(N + 1))

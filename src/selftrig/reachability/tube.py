@@ -93,9 +93,11 @@ class TargetTube:
             raise InvalidInputError(f"`k` must be an integer in [0, {self.N - 1}]; got {k!r}")
         return self.Q[int(k)]
 
-    def contains(self, k: int, x: ArrayLike, tol: Tolerance | None = None) -> bool | NDArray[np.bool_]:
+    def contains(self, k: int, x: ArrayLike,
+                 tol: Tolerance | None = None) -> bool | NDArray[np.bool_]:
         """Return whether x (shape (nx,) or (m, nx)) lies in X*_k (lenient by ``tol.feas``)."""
-        return self.sets[self._k(k)].contains(x, tol)  # type: ignore[no-any-return]
+        out: bool | NDArray[np.bool_] = self.sets[self._k(k)].contains(x, tol)
+        return out
 
     def margin(self, k: int, x: ArrayLike) -> float | NDArray[np.float64]:
         """Return the signed margin ``min_i (b_i - a_i'x)`` of x in X*_k (unit rows).

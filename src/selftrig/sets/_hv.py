@@ -18,9 +18,9 @@ from numpy.typing import NDArray
 from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
 
 from selftrig.errors import SolverError
+from selftrig.optim import LPModel, Status
 from selftrig.sets._lp import lp_chebyshev, lp_feasible_point
 from selftrig.sets._redundancy import dedupe_rows, normalise_rows
-from selftrig.optim import LPModel, Status
 from selftrig.tolerance import Tolerance
 
 #: thickness below which a set is handled as lower-dimensional (absolute, in state units)
@@ -148,7 +148,7 @@ def _unique_points(P: NDArray[np.float64], tol: float) -> NDArray[np.float64]:
 def extreme_points(P: NDArray[np.float64]) -> NDArray[np.float64]:
     """Return the extreme points among ``P`` (any dimension, degenerate allowed)."""
     P = _unique_points(P, 1e-11)
-    k, n = P.shape
+    k = P.shape[0]
     if k <= 1:
         return P
     c = P.mean(axis=0)
@@ -168,8 +168,8 @@ def extreme_points(P: NDArray[np.float64]) -> NDArray[np.float64]:
     return P[np.sort(hull.vertices)]
 
 
-def vertices_qhull(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance
-                   ) -> NDArray[np.float64]:
+def vertices_qhull(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance,
+                   _depth: int = 0) -> NDArray[np.float64]:
     """Vertices of the bounded non-empty {A x <= b} with qhull, in intrinsic coordinates.
 
     Notes
@@ -207,6 +207,11 @@ def vertices_qhull(A: NDArray[np.float64], b: NDArray[np.float64], tol: Toleranc
         Z = np.array([[lo], [hi]]) if hi - lo > 1e-12 else np.array([[0.5 * (lo + hi)]])
     else:
         cz, rz = lp_chebyshev(Ar, br)
+        if rz <= FLAT_WIDTH and T is not None and _depth < n:
+            # still thin after one stretch (LP widths near HiGHS's tolerance): recurse
+            Vr = x0[None, :] + vertices_qhull(Ar, br, tol, _depth + 1) @ T.T
+            _verify(Vr, A, b, tol, "qhull")
+            return Vr
         if not rz > 0.0:
             raise SolverError("qhull needs an interior point; the reduced set has none",
                               backend="qhull")
@@ -239,6 +244,35 @@ def vertices_cdd(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance
     return V
 
 
+def generators_cdd(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance
+                   ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Return ``(vertices, rays)`` of the non-empty {A x <= b} (Minkowski-Weyl) with cdd.
+
+    Lines (the lineality space) are returned as pairs of opposite rays, so that
+    ``P = conv(vertices) + cone(rays)``. Rays are scaled to unit 2-norm. For a set with
+    lines, the "vertices" are points of a minimal face (not unique). Verified: every point
+    satisfies the H-representation and every ray its recession cone ``A r <= 0``.
+    """
+    import cdd
+
+    mat = cdd.matrix_from_array(np.hstack([b[:, None], -A]).tolist(),
+                                rep_type=cdd.RepType.INEQUALITY)
+    gen_mat = cdd.copy_generators(cdd.polyhedron_from_matrix(mat))
+    gen = np.array(gen_mat.array, dtype=float).reshape(-1, A.shape[1] + 1)
+    lin = np.zeros(gen.shape[0], dtype=bool)
+    lin[list(gen_mat.lin_set)] = True
+    is_pt = np.abs(gen[:, 0]) > 0.5
+    V = extreme_points(gen[is_pt, 1:] / gen[is_pt, :1])
+    R = gen[~is_pt, 1:]
+    R = np.vstack([R, -gen[lin & ~is_pt, 1:]])
+    norms = np.linalg.norm(R, axis=1)
+    R = R[norms > 0] / norms[norms > 0, None]
+    _verify(V, A, b, tol, "cdd")
+    if R.size and float((R @ A.T).max()) > 1e3 * tol.feas:
+        raise SolverError("cdd produced a ray outside the recession cone", backend="cdd")
+    return V, R
+
+
 def hrep_of_points(V: NDArray[np.float64], tol: Tolerance
                    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Return ``(A, b, extreme)``: an H-representation of conv(V) and its extreme points.
@@ -246,7 +280,7 @@ def hrep_of_points(V: NDArray[np.float64], tol: Tolerance
     Degenerate point sets get equality rows (as pairs of inequalities) for their affine hull.
     Cost: one SVD and one qhull call in the intrinsic dimension.
     """
-    k, n = V.shape
+    k = V.shape[0]
     c = V.mean(axis=0)
     _, s, vt = np.linalg.svd(V - c, full_matrices=True)
     scale = max(1.0, float(np.abs(V).max()))
@@ -271,8 +305,11 @@ def hrep_of_points(V: NDArray[np.float64], tol: Tolerance
         rows.append(Ar @ U.T)
         rhs.append(br + (Ar @ U.T) @ c)
     if N.shape[1]:
+        # a slab [min, max] rather than an equality: points that are flat only up to
+        # rounding (s <= 1e-10 scale) stay inside, so conv(V) is always contained
+        proj = V @ N
         rows.extend([N.T, -N.T])
-        rhs.extend([N.T @ c, -(N.T @ c)])
+        rhs.extend([proj.max(axis=0), -proj.min(axis=0)])
     A = np.vstack(rows)
     b = np.concatenate(rhs)
     A, b, _ = normalise_rows(A, b, tol)

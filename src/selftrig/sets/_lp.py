@@ -14,8 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from selftrig.errors import EmptySetError, SolverError
-from selftrig.optim import Status, solve_lp
-from selftrig.optim import LPModel
+from selftrig.optim import LPModel, Status, solve_lp
 
 
 def _support_failure(status: Status) -> SolverError:
@@ -80,7 +79,8 @@ def lp_feasible_point(A: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray
                       status=res.status, backend=res.backend)
 
 
-def lp_chebyshev(A: NDArray[np.float64], b: NDArray[np.float64]) -> tuple[NDArray[np.float64], float]:
+def lp_chebyshev(A: NDArray[np.float64], b: NDArray[np.float64]
+                 ) -> tuple[NDArray[np.float64], float]:
     """Return the Chebyshev centre and radius of {A x <= b} (rows of unit norm).
 
     The radius is ``inf`` for sets that contain arbitrarily large balls.

@@ -89,7 +89,8 @@ def _interval(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance
     return A[sel], b[sel]
 
 
-def remove_redundant(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance, *,
+def remove_redundant(  # noqa: PLR0911  (one return per outcome: empty / 1-D / fast / LP)
+        A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance, *,
                      method: str = "auto"
                      ) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
     """Return a minimal H-representation of {A x <= b}, or ``None`` if it is empty.
@@ -129,7 +130,8 @@ def remove_redundant(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolera
         center, radius = lp_chebyshev(A, b)
     except EmptySetError:
         return None
-    if method == "auto" and np.isfinite(radius) and radius > 1e-7 * (1.0 + float(np.abs(center).max())):
+    thick = radius > 1e-7 * (1.0 + float(np.abs(center).max()))
+    if method == "auto" and np.isfinite(radius) and thick:
         keep = _hv.facet_rows_dual_hull(A, b, center, tol)
         if keep is not None:
             return A[keep], b[keep]

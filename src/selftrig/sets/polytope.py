@@ -313,7 +313,7 @@ class Polytope:
         if self._empty is True:
             out = np.zeros(X.shape[0], dtype=bool)
         else:
-            out = np.all(X @ self._A.T <= self._b + t.slack(self._b), axis=1)
+            out = np.all(self._b + t.slack(self._b) >= X @ self._A.T, axis=1)
         return bool(out[0]) if single else out
 
     def __contains__(self, x: object) -> bool:
@@ -410,6 +410,28 @@ class Polytope:
         if backend == "auto":
             self._vertices = V
         return V
+
+    def generators(self, tol: Tolerance | None = None
+                   ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Return ``(vertices, rays)`` with ``P = conv(vertices) + cone(rays)``.
+
+        Notes
+        -----
+        Bounded sets: ``(self.vertices(), empty)``. Unbounded sets need the optional cdd
+        backend (double description in floating point, result verified against the
+        H-representation; SolverError if cdd is missing or fails). Lines are returned as
+        pairs of opposite unit rays. The empty set gives two empty arrays.
+        """
+        n = self.dim
+        if self.is_empty():
+            return freeze(np.zeros((0, n))), freeze(np.zeros((0, n)))
+        if self.is_bounded():
+            return self.vertices(tol=tol), freeze(np.zeros((0, n)))
+        if not _hv.have_cdd():
+            raise SolverError("generators() of an unbounded set needs pycddlib "
+                              "(pip install selftrig[cdd])", backend="cdd")
+        V, R = _hv.generators_cdd(self._A, self._b, resolve(tol))
+        return freeze(np.ascontiguousarray(V)), freeze(np.ascontiguousarray(R))
 
     def volume(self) -> float:
         """Return the n-dimensional volume (0 for lower-dimensional sets).
