@@ -15,6 +15,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import multiprocessing as mp
 import time
 
 import numpy as np
@@ -75,6 +76,25 @@ def run(problem: Problem) -> tuple[float, list[int], list[float], str]:
     return total, [s.facets for s in tube.stats], [s.seconds for s in tube.stats], "ok"
 
 
+def _child(nx: int, nu: int, N: int, seed: int, out: mp.Queue) -> None:  # type: ignore[type-arg]
+    out.put(run(random_problem(nx, nu, N, np.random.default_rng(seed))))
+
+
+def run_capped(nx: int, nu: int, N: int, seed: int, budget: float
+               ) -> tuple[float, list[int], list[float], str]:
+    """Run one random case in a child process, killed after ``budget`` seconds."""
+    q: mp.Queue = mp.Queue()  # type: ignore[type-arg]
+    proc = mp.Process(target=_child, args=(nx, nu, N, seed, q))
+    t0 = time.perf_counter()
+    proc.start()
+    proc.join(budget)
+    if proc.is_alive():
+        proc.terminate()
+        proc.join()
+        return time.perf_counter() - t0, [], [], f">{budget:.0f}s"
+    return q.get()
+
+
 def per_step_table(name: str, problem: Problem) -> None:
     """Print facets and seconds of every step of one problem."""
     total, facets, secs, status = run(problem)
@@ -90,6 +110,8 @@ def main() -> None:
     g = ap.add_mutually_exclusive_group()
     g.add_argument("--quick", action="store_true")
     g.add_argument("--full", action="store_true")
+    ap.add_argument("--budget", type=float, default=60.0,
+                    help="seconds per random case before it is killed (default 60)")
     args = ap.parse_args()
     per_step_table("Example 1 (terminal box ±2)", example1())
     per_step_table("Example 2 (runnable, terminal box ±0.1)", example2())
@@ -99,17 +121,23 @@ def main() -> None:
         grid_nx, grid_N = [2, 3, 4, 5, 6], [10, 25, 50]
     else:
         grid_nx, grid_N = [2, 3, 4, 5, 6], [10, 25]
-    rng = np.random.default_rng(SEED)
     rows = []
-    print(f"\nRandom stabilisable systems (seed {SEED})")
+    print(f"\nRandom stabilisable systems (seed {SEED} + 1000 nx + 100 nu + N; "
+          f"budget {args.budget:.0f} s per case)")
     print(f"{'nx':>3} {'nu':>3} {'N':>3} {'status':>9} {'total s':>9} {'s/step':>8} "
           f"{'facets mean':>11} {'max':>5} {'X*_0':>5}")
     for nx in grid_nx:
         for nu in (1, 2, 3):
             if nu >= nx:
                 continue
+            timed_out = False
             for N in grid_N:
-                total, facets, _, status = run(random_problem(nx, nu, N, rng))
+                if timed_out:  # a longer horizon of a case that hit the budget: skip
+                    print(f"{nx:>3} {nu:>3} {N:>3} {'skipped':>9}", flush=True)
+                    continue
+                seed = SEED + 1000 * nx + 100 * nu + N
+                total, facets, _, status = run_capped(nx, nu, N, seed, args.budget)
+                timed_out = status.startswith(">")
                 fm = float(np.mean(facets[:-1])) if facets else float("nan")
                 fx = max(facets) if facets else 0
                 f0 = facets[0] if facets else 0

@@ -11,6 +11,7 @@ from __future__ import annotations
 import sys
 import tempfile
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -35,7 +36,7 @@ def build() -> Problem:
                                   x0=[2.0, 0.0], name="own-system")
 
 
-def fill(ax: plt.Axes, P: Polytope, **kwargs: object) -> None:
+def fill(ax: plt.Axes, P: Polytope, **kwargs: Any) -> None:
     """Draw a bounded 2-D polytope from its vertices (ordered by angle)."""
     V = P.vertices()
     c = V.mean(axis=0)

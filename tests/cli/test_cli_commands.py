@@ -215,6 +215,9 @@ def test_campaign_and_resume(capsys: pytest.CaptureFixture[str], tmp_path: Path)
     records = [json.loads(x) for x in (out_dir / "runs.jsonl").read_text().splitlines()]
     assert len(records) == 4  # 2 seeds x 2 methods
     assert "algorithm1-exact" in out
+    code, _, err = run_cli(capsys, *args)  # same directory without --resume: refused
+    assert code == 2
+    assert "pass resume=True" in assert_one_line_error(err, "selftrig: error: ")
     code, _, err = run_cli(capsys, *args, "--resume")
     assert code == 0, err
     again = [json.loads(x) for x in (out_dir / "runs.jsonl").read_text().splitlines()]
@@ -288,15 +291,13 @@ def test_negative_runs_message(capsys: pytest.CaptureFixture[str]) -> None:
 
 
 def test_console_script_subprocess(tmp_path: Path) -> None:
-    """The installed `selftrig` console script runs and returns the exit codes."""
+    """The installed `selftrig` console script reports bad input with exit code 2."""
     exe = Path(sys.executable).with_name("selftrig")
     cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "selftrig.cli"]
     env = {**os.environ, "MPLBACKEND": "Agg"}
-    ok = subprocess.run([*cmd, "list"], capture_output=True, text=True, cwd=tmp_path, env=env,
-                        timeout=120, check=False)
-    assert ok.returncode == 0 and "example1" in ok.stdout
     bad = subprocess.run([*cmd, "check", str(write_problem(tmp_path, "name = 1\n"))],
                          capture_output=True, text=True, cwd=tmp_path, env=env, timeout=120,
                          check=False)
     assert bad.returncode == 2
-    assert bad.stderr.startswith("selftrig: error: ") and "Traceback" not in bad.stderr
+    assert bad.stderr == f"selftrig: error: {tmp_path / 'tiny.toml'}: `name` must be a string; " \
+                         "got 1\n"

@@ -5,8 +5,7 @@ import pytest
 
 from selftrig.errors import EmptySetError, InfeasibleProblemError, InvalidInputError
 from selftrig.planning import Reach, Stay, Workspace, compile_tasks
-from selftrig.reachability import InnerApproximation, compute_tube, minimal_horizon
-from selftrig.reachability import _step
+from selftrig.reachability import InnerApproximation, _step, compute_tube, minimal_horizon
 from selftrig.sets import Polytope
 from selftrig.systems import Problem
 from selftrig.tolerance import DEFAULT_TOL
@@ -90,9 +89,9 @@ def test_invalid_stages():
     R = _box([1.5, 1.5], [1.6, 1.6])
     with pytest.raises(InvalidInputError, match="stage 1 must be a Reach"):
         compile_tasks(ws, [Stay(R, 3)], x0, A=A, B=B, U=U, W=W)
-    with pytest.raises(InvalidInputError, match="stage 2 .*deadline"):
+    with pytest.raises(InvalidInputError, match=r"stage 2 .*deadline"):
         compile_tasks(ws, [Reach(R, 30), Reach(R, 20)], x0, A=A, B=B, U=U, W=W)
-    with pytest.raises(InvalidInputError, match="stage 1 .*inside one free cell"):
+    with pytest.raises(InvalidInputError, match=r"stage 1 .*inside one free cell"):
         compile_tasks(ws, [Reach(_box([0.6, 0.6], [1.0, 1.0]), 30)], x0, A=A, B=B, U=U, W=W)
     with pytest.raises(InvalidInputError, match="x0"):
         compile_tasks(ws, [Reach(R, 30)], [1.0, 1.0], A=A, B=B, U=U, W=W)

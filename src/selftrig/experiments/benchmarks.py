@@ -227,6 +227,7 @@ class OnlineCase:
     states: list[tuple[int, NDArray[np.float64]]]
     make: Callable[..., Any]  # make(method, **overrides) -> controller, or raises ValueError
     states_from: str
+    slow_paper: bool = False  # paper-milp's LP (10) tables are long to build (skip if quick)
 
 
 def _scenario_case(off: Any, runs: int) -> OnlineCase:
@@ -281,15 +282,22 @@ def bench_online(cases: dict[str, OnlineCase], *, quick: bool) -> dict[str, Any]
         res: dict[str, Any] = {"states_from": case.states_from, "n_states": len(states),
                                "methods": {}}
         ctrls: dict[str, Any] = {}
+        ctor: dict[str, float] = {}
         for method in ONLINE_METHODS:
+            if quick and method == "paper-milp" and len(states) and case.slow_paper:
+                res["methods"][method] = {"skipped": "quick mode (LP (10) tables take long)"}
+                continue
             try:
+                t0 = time.perf_counter()
                 ctrls[method] = case.make(method)
+                ctor[method] = time.perf_counter() - t0
             except ValueError as exc:  # RSTMPC needs a time-invariant system with a cost
                 res["methods"][method] = {"skipped": " ".join(str(exc).split())}
         for method, ctrl in ctrls.items():
             fast = method in ("exact", "rstmpc")
             reps = (3 if quick else 25) if fast else (1 if quick else 3)
             res["methods"][method] = _time_decisions(ctrl, states, reps)
+            res["methods"][method]["constructor_s"] = ctor[method]
             log.info("online %s %s: median %.1f us", name, method,
                      res["methods"][method]["solve"]["median_us"] or math.nan)
         ex = res["methods"]["exact"]["solve"]["median_us"]
@@ -409,7 +417,8 @@ def _example3_offline(*, repeats: int) -> tuple[dict[str, Any], OnlineCase | Non
                                          "Example 3 has neither")
                     return SelfTriggeredController(t, solver=method, **kw)
 
-                online = OnlineCase(states, make, f"closed-loop run of case {case.name!r}")
+                online = OnlineCase(states, make, f"closed-loop run of case {case.name!r}",
+                                    slow_paper=True)
     except (SelfTrigError, ValueError, AttributeError, TypeError) as exc:
         return {"skipped": f"example3 failed through selftrig.planning: "
                            f"{type(exc).__name__}: {' '.join(str(exc).split())[:300]}"}, None
@@ -672,7 +681,7 @@ def bench_scaling(*, quick: bool, total_budget: float) -> dict[str, Any]:
     total budget is spent; such rows say why.
     """
     grid = _QUICK_GRID if quick else SCALING_GRID
-    per_config = 15.0 if quick else 40.0
+    per_config = 8.0 if quick else 40.0
     t_start = time.perf_counter()
     rows: list[dict[str, Any]] = []
     timed_out: set[tuple[int, int, int]] = set()
@@ -820,12 +829,13 @@ def render_markdown(res: dict[str, Any]) -> str:
               "max over the states. `wall` is the median of the whole `decide` call. Ratio = "
               "median / median of `exact` in the same run.", "",
               "| example | solver | states | repeats | median [us] | p95 [us] | max [us] | "
-              "wall median [us] | ratio vs exact |", "|---|---|---|---|---|---|---|---|---|"]
+              "wall median [us] | ratio vs exact | constructor [s] |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
     for ex, r in res["online"].items():
         for m, d in r["methods"].items():
             if "skipped" in d:
                 lines.append(f"| {ex} | {m} | - | - | - | - | - | - | skipped: "
-                             f"{d['skipped'][:60]} |")
+                             f"{d['skipped'][:70]} | - |")
                 continue
             s, w = d["solve"], d["wall"]
             ratio = r["ratios_vs_exact"].get(m)
@@ -834,7 +844,8 @@ def render_markdown(res: dict[str, Any]) -> str:
             lines.append(f"| {ex} | {m} | {s['n']}{inf} | {d['repeats']} | "
                          f"{_f(s['median_us'], '.1f')} | {_f(s['p95_us'], '.1f')} | "
                          f"{_f(s['max_us'], '.1f')} | {_f(w['median_us'], '.1f')} | "
-                         f"{'1' if m == 'exact' else _f(ratio, '.1f')} |")
+                         f"{'1' if m == 'exact' else _f(ratio, '.1f')} | "
+                         f"{_f(d.get('constructor_s'), '.3f')} |")
     lines += ["", "exact solver by input rule (median us): " + "; ".join(
         f"{ex}: " + ", ".join(f"{k} {_f(x, '.1f')}" for k, x in
                               r["exact_by_input_rule_median_us"].items())
@@ -849,6 +860,12 @@ def render_markdown(res: dict[str, Any]) -> str:
         for row in prof["top"][:8]:
             lines.append(f"| `{row['function']}` | {row['calls_per_decide']:.1f} | "
                          f"{100 * row['tottime_share']:.0f} % |")
+    for ex, r in res["online"].items():
+        p = r.get("exact_profile")
+        if ex != "example1" and p:
+            top = "; ".join(f"`{q['function']}` {100 * q['tottime_share']:.0f} % "
+                            f"({q['calls_per_decide']:.1f}/decision)" for q in p["top"][:4])
+            lines += ["", f"Profile of `exact` on {ex}: {top}."]
     off = res["offline"]
     lines += ["", "## Offline", "",
               "Seconds: best of the repeats, untraced. Peak: tracemalloc peak of a separate "
@@ -998,7 +1015,7 @@ def run_suite(*, quick: bool = False, out: Path = Path("bench-out"),
         res["notes"].append("RSTMPC is a reconstruction of Brunner et al. (see docs); it "
                             "applies to time-invariant systems only (skipped on Example 2).")
     if "scaling" in wanted:
-        res["scaling"] = bench_scaling(quick=quick, total_budget=20.0 if quick else 330.0)
+        res["scaling"] = bench_scaling(quick=quick, total_budget=15.0 if quick else 330.0)
     if "campaign" in wanted:
         with tempfile.TemporaryDirectory(prefix="selftrig-bench-") as tmp:
             res["campaign"] = bench_campaign(quick=quick, workdir=Path(tmp))

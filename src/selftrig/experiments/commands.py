@@ -173,11 +173,17 @@ def state_space_map(problem: str, *, variant: str | None, grid: int, out: Path) 
     xs = np.linspace(lo[0], hi[0], grid)
     ys = np.linspace(lo[1], hi[1], grid)
     M = np.full((grid, grid), np.nan)
+    refused = 0
     for j, y in enumerate(ys):
         for i, x in enumerate(xs):
             p = np.array([x, y])
             if S0.contains(p) and S0.violation(p) <= 0:
-                M[j, i] = ctrl.decide(0, p).hold
+                try:
+                    M[j, i] = ctrl.decide(0, p).hold
+                except InfeasibleProblemError:
+                    # boundary points: the controller rounds toward safety (inward), so a
+                    # state with zero margin may be refused; such cells stay blank
+                    refused += 1
     fig, ax = plt.subplots(figsize=(6, 4.6))
     plot_heatmap(xs, ys, M, ax, label="hold M(x) at k = 0")
     plot_polytope(S0, ax, facecolor="none", edgecolor="w")
@@ -187,8 +193,13 @@ def state_space_map(problem: str, *, variant: str | None, grid: int, out: Path) 
     paths = save_figure(fig, out_dir, "state_space_map")
     write_json(out_dir / "state_space_map.json", {"x": xs, "y": ys, "hold": M.tolist()})
     finite = M[np.isfinite(M)]
+    if finite.size == 0:
+        _emit(f"{scenario.name}: no grid point strictly inside X*_0; use a finer --grid")
+        return 1
     _emit(f"{scenario.name}: M(x) over {finite.size} grid points of X*_0: min {finite.min():.0f}, "
-          f"median {np.median(finite):.0f}, max {finite.max():.0f}; figure {paths[0]}")
+          f"median {np.median(finite):.0f}, max {finite.max():.0f}"
+          + (f" ({refused} boundary points refused by the inward rounding)" if refused else "")
+          + f"; figure {paths[0]}")
     return 0
 
 

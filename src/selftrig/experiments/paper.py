@@ -47,6 +47,9 @@ def example1(out: Path, *, runs: int | None = None, seed: int | None = None,
     res.results["tradeoff"] = {"runs_per_point": n_trade, "points": points}
     res.results["horizon_study"] = horizon_study(res, n_trade, progress=progress)
     write_json(res.out_dir / "results.json", res.results)
+    points = points + [{"group": "Algorithm 1 (exact), horizon N", "label": f"N={h['N']}",
+                        "cost": h["mean_cost"], "inter_sampling_time": h["mean_inter_sampling_time"]}
+                       for h in res.results["horizon_study"]]
     res.figures += figure_tradeoff(res, points)
     return res
 
@@ -142,8 +145,8 @@ def figure_tradeoff(res: ComparisonResult, points: list[dict[str, Any]]) -> list
 
     fig, ax = plt.subplots(figsize=(6.4, 4.4))
     plot_tradeoff([p for p in points if p["cost"] is not None], ax)
-    ax.set_title("Example 1: communication vs performance (RSTMPC beta sweep, "
-                 "Algorithm 1 input rules)", fontsize=8)
+    ax.set_title("Example 1: communication vs performance (RSTMPC beta sweep and modes; "
+                 "Algorithm 1 input rules and horizons)", fontsize=8)
     ax.legend(fontsize=7)
     fig.tight_layout()
     return save_figure(fig, res.out_dir, "tradeoff")

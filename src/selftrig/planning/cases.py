@@ -385,7 +385,7 @@ def run_case(problem: PlanningProblem, case: PlanningCase | str, *,
         timings["online"] = float(sum(rec.decide_wall_times))
     elif c.method == "min-sampling":
         timings["precompute"] = 0.0
-        plan = min_sampling_control(tube, pb.x0)
+        plan = min_sampling_control(tube, problem.x0)
         timings["online"] = plan.solve_time
         info["plan_margin"] = plan.margin
         replay = _PlanReplay(np.asarray(plan.inputs), plan.sampling_instants)

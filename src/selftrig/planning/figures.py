@@ -41,10 +41,10 @@ def plot_workspace(ws: Workspace, ax: Any, *, regions: dict[str, Polytope] | Non
                       linewidth=0.8))
     for G in ws.grown_obstacles():
         out.append(_patch(G, ax, facecolor="0.8", edgecolor="0.5", linewidth=0.5))
-    for name, O in zip(ws.names, ws.obstacles, strict=True):
-        P = Polytope.box(O[:, 0], O[:, 1])
+    for name, box in zip(ws.names, ws.obstacles, strict=True):
+        P = Polytope.box(box[:, 0], box[:, 1])
         out.append(_patch(P, ax, facecolor="k", edgecolor="k"))
-        c = O.mean(axis=1)
+        c = box.mean(axis=1)
         out.append(ax.text(c[0], c[1], name, color="w", ha="center", va="center", fontsize=8))
     if show_cells:
         for i, C in enumerate(ws.free_cells()):

@@ -216,7 +216,7 @@ class _Compiler:
         if not workspace.is_safe(self.x0):
             raise InvalidInputError(f"`x0` = {self.x0.tolist()} is not in the safe region "
                                     f"(penetration {workspace.penetration(self.x0):.3g})")
-        self.A_inv = np.linalg.inv(self.A)
+        self.A_inv: NDArray[np.float64] = np.asarray(np.linalg.inv(self.A), dtype=np.float64)
         self.BUv = np.asarray(U.vertices(), dtype=np.float64) @ self.B.T
         self.Wv = np.asarray(W.vertices(), dtype=np.float64)
         if switch_radius is None:
@@ -344,7 +344,6 @@ class _Compiler:
             if P.shape[0] == 0:
                 break
             if tr.start_pin is not None:
-                Vs, _ = self._pin(tr.start_pin)
                 A, b = self._rows(("p", tr.start_pin))
                 if pg.shrink(pg.clip(P, A, b), self.delta).shape[0]:
                     tr.sched.append(path[p])
@@ -380,7 +379,6 @@ class _Compiler:
     def _spec(self, lengths: Sequence[int], travels: list[_Travel]) -> list[_Entry]:
         spec: list[_Entry] = []
         t = 0
-        pins: dict[int, list[int]] = {}
         for kind, i in self._segments():
             st = self.stages[i]
             if kind == "travel":
@@ -395,7 +393,6 @@ class _Compiler:
                 prev = spec[-1]
                 spec[-1] = ("p", (*prev[1], i))
                 spec.extend(("p", (i,)) for _ in range(int(st.steps)))
-        del pins
         return spec
 
     def _tube(self, spec: list[_Entry]) -> tuple[list[_Node] | None, int]:
@@ -432,7 +429,6 @@ class _Compiler:
                 assert isinstance(st, Stay)
                 e_min += int(st.steps)
                 prev_pin = (i,)
-        best: list[int] | None = None
         deepest = [0]
         result: list[Any] = []
 
@@ -463,7 +459,7 @@ class _Compiler:
             st = self.stages[tr.stage]
             assert isinstance(st, Reach)
             for L in range(tr.L_min, int(st.deadline) - e_prev + 1):
-                if L > tr.L_min and not feasible_start(t, L):
+                if tr.L_min < L and not feasible_start(t, L):
                     continue
                 cand = [*lengths, L]
                 e = e_prev + L + extra_after(t)

@@ -193,8 +193,8 @@ class Workspace:
             maximal = True
             for i, (a, b) in enumerate(r):
                 for grown in ((a - 1, b), (a, b + 1)):
-                    if 0 <= grown[0] and grown[1] < shape[i]:
-                        rr = r[:i] + (grown,) + r[i + 1:]
+                    if grown[0] >= 0 and grown[1] < shape[i]:
+                        rr = (*r[:i], grown, *r[i + 1:])
                         if rr in cset:
                             maximal = False
                             break

@@ -78,11 +78,15 @@ def plot_tradeoff(points: Sequence[dict[str, Any]], ax: Any) -> list[Any]:
         ys = [p["inter_sampling_time"] for p in pts]
         artists.append(ax.plot(xs, ys, marker=markers[gi % len(markers)], linestyle="-",
                                label=group)[0])
+        # coincident points (e.g. several beta giving the same holds) share one label
+        labels: dict[tuple[float, float], list[str]] = {}
         for p in pts:
             if p.get("label"):
-                artists.append(ax.annotate(str(p["label"]), (p["cost"], p["inter_sampling_time"]),
-                                           textcoords="offset points", xytext=(4, 4),
-                                           fontsize=7))
+                key = (round(float(p["cost"]), 6), round(float(p["inter_sampling_time"]), 6))
+                labels.setdefault(key, []).append(str(p["label"]))
+        for (x, y), names in labels.items():
+            artists.append(ax.annotate(", ".join(names), (x, y), textcoords="offset points",
+                                       xytext=(4, 4), fontsize=7))
     ax.set_xlabel("mean cost J")
     ax.set_ylabel("mean inter-sampling time")
     ax.grid(True, alpha=0.3)

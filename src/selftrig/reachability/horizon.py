@@ -108,9 +108,8 @@ def minimal_horizon(A: ArrayLike, B: ArrayLike, *, U: Polytope, W: Polytope, X: 
     is declared with the tolerant equivalence test, so a sequence that still grows by
     less than ``tol.feas`` per step is treated as converged.
     """
-    base, S, _, _ = _search(A, B, U=U, W=W, X=X, terminal=terminal, x0=x0,
+    _, S, _, _ = _search(A, B, U=U, W=W, X=X, terminal=terminal, x0=x0,
                          max_horizon=max_horizon, tol=tol)
-    del base
     return len(S) - 1
 
 

@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 
 from selftrig.errors import InfeasibleProblemError, ProblemFileError
 from selftrig.scenarios.files import Scenario, SetSpec
+from selftrig.scenarios.schema import Field, check_table
 from selftrig.sets import Polytope
 from selftrig.systems import Problem
 
@@ -86,7 +87,11 @@ def _terminal(scenario: Scenario, X: Polytope, U: Polytope, W: Polytope,
     if spec.kind == "mrpi":
         from selftrig.invariant import minimal_rpi
 
+        check_table(spec.params, {"epsilon": Field("float")}, spec.where, spec.source)
         eps = float(spec.params.get("epsilon", 1e-3))
+        if not eps > 0:
+            raise ProblemFileError(f"{spec.source}: `{spec.where}.epsilon` must be > 0; "
+                                   f"got {eps!r}")
         mres = minimal_rpi(A_cl, W, epsilon=eps)
         omega = mres.set
         info["terminal"] = {"kind": "epsilon-mRPI (Rakovic et al. 2005)", "epsilon": eps,
@@ -94,7 +99,9 @@ def _terminal(scenario: Scenario, X: Polytope, U: Polytope, W: Polytope,
     else:
         from selftrig.invariant import admissible_set, maximal_rpi
 
-        res = maximal_rpi(A_cl, W, admissible_set(X, U, K))
+        check_table(spec.params, {"max_iter": Field("int")}, spec.where, spec.source)
+        res = maximal_rpi(A_cl, W, admissible_set(X, U, K),
+                          max_iter=int(spec.params.get("max_iter", 200)))
         omega = res.set
         info["terminal"] = {"kind": "maximal RPI (Kolmanovsky-Gilbert 1998)",
                             "iterations": int(res.iterations)}

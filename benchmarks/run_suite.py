@@ -1,0 +1,33 @@
+"""Run the benchmark suite of issue #8 (the same as ``selftrig bench``).
+
+Usage::
+
+    python benchmarks/run_suite.py [--quick] [--out DIR]
+
+Writes ``DIR/bench.json`` (machine-readable) and ``DIR/bench.md`` (the Markdown table that
+BENCHMARKS.md holds). The suite itself lives in :mod:`selftrig.experiments.benchmarks` so
+that the installed ``selftrig bench`` runs it too.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+from pathlib import Path
+
+from selftrig.experiments.benchmarks import run_suite
+
+
+def main() -> None:
+    """Parse the arguments and run the suite."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="small sizes (CI smoke test)")
+    ap.add_argument("--out", type=Path, default=Path("bench-out"))
+    args = ap.parse_args()
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
+    path = run_suite(quick=args.quick, out=args.out)
+    print(f"benchmarks: {path}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,89 @@
+"""Smoke tests of the benchmark suite (selftrig bench): structure and honesty, not speed."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from selftrig.experiments import benchmarks as bm
+
+
+@pytest.mark.slow
+def test_quick_suite_writes_json_and_markdown(tmp_path: Path) -> None:
+    """run_suite(quick=True) writes bench.json/bench.md with every section and target row."""
+    t0 = time.perf_counter()
+    path = bm.run_suite(quick=True, out=tmp_path)
+    assert time.perf_counter() - t0 < 120.0
+    res = json.loads(path.read_text())
+    for key in ("machine", "online", "offline", "scaling", "campaign", "targets"):
+        assert key in res
+    assert res["machine"]["versions"]["numpy"] == np.__version__
+    ex1 = res["online"]["example1"]["methods"]
+    for m in ("exact", "exact-milp", "paper-milp", "rstmpc"):
+        assert ex1[m]["solve"]["n"] == res["online"]["example1"]["n_states"] > 0
+    assert {t["key"] for t in res["targets"]} == set(bm.TARGETS)
+    for t in res["targets"]:
+        assert t["status"] in ("met", "missed", "not measured")
+    md = (tmp_path / "bench.md").read_text()
+    for desc, _, _ in bm.TARGETS.values():
+        assert desc in md
+    assert all(r["violations"] == 0 for r in res["campaign"]["runs"])
+
+
+def test_scaling_config_times_out_instead_of_hanging() -> None:
+    """A configuration whose tube explodes is cut at its budget and reported as timeout."""
+    t0 = time.perf_counter()
+    row = bm._run_config(4, 1, 10, budget=1.5)
+    assert time.perf_counter() - t0 < 10.0
+    assert row["status"].startswith("timeout")
+    assert "offline_s" not in row
+    assert row.get("tube_steps_done", 0) < 10
+
+
+def test_scaling_config_small_system_completes() -> None:
+    """A small configuration reports offline, facets per step, online time and sizes."""
+    row = bm._run_config(2, 1, 10, budget=30.0)
+    assert row["status"] == "ok"
+    assert len(row["facets_per_step"]) == 11
+    assert row["online"]["n"] > 0 and row["online"]["median_us"] > 0
+    assert row["tables_bytes"] > 0 and row["offline_peak_bytes"] > 0
+
+
+def test_growth_fit_recovers_power_law() -> None:
+    """The N-exponent fit recovers t = 2 N^1.5 exactly from ok rows and ignores failures."""
+    rows = [{"nx": 2, "nu": 1, "N": N, "status": "ok", "t": 2.0 * N**1.5} for N in (10, 50, 200)]
+    rows.append({"nx": 2, "nu": 1, "N": 400, "status": "timeout (tube)", "t": None})
+    fit = bm._fit_growth(rows, "t")["power_law_in_N"]
+    assert len(fit) == 1 and fit[0]["points"] == 3
+    assert fit[0]["exponent_N"] == pytest.approx(1.5)
+    assert fit[0]["c"] == pytest.approx(2.0)
+
+
+def test_target_rows_report_met_missed_and_missing() -> None:
+    """Target rows compare against the thresholds in the right direction; gaps stay visible."""
+    res = {
+        "online": {"example1": {"methods": {"exact": {"solve": {"median_us": 60.0}}},
+                                "ratios_vs_exact": {"exact-milp": 150.0}}},
+        "offline": {"example3": {"skipped": "not there"}},
+        "campaign": {"runs": [{"workers": 2, "runs_per_method": 500, "jobs": 2000,
+                               "seconds": 30.0}]},
+        "scaling": {"rows": [{"nx": 6, "nu": 2, "N": 50, "status": "timeout (tube)"}]},
+    }
+    st = {t["key"]: t["status"] for t in bm._target_rows(res, quick=False)}
+    assert st == {"exact_median_ex1": "missed", "exact_vs_milp_ex1": "met",
+                  "ex3_offline": "not measured", "campaign_500": "met",
+                  "scaling_offline": "not measured", "scaling_online": "not measured"}
+
+
+def test_random_problem_is_seeded_and_controllable() -> None:
+    """random_problem is reproducible, controllable and the same system for every N."""
+    p1, p2 = bm.random_problem(4, 2, 10, 1), bm.random_problem(4, 2, 50, 1)
+    np.testing.assert_array_equal(p1.A[0], p2.A[0])
+    A, B = p1.A[0], p1.B[0]
+    ctrb = np.hstack([np.linalg.matrix_power(A, i) @ B for i in range(4)])
+    assert np.linalg.matrix_rank(ctrb) == 4
+    assert max(abs(np.linalg.eigvals(A))) == pytest.approx(1.05)
