@@ -33,7 +33,7 @@ _LAZY = {
 }
 _SUBMODULES = ("errors", "optim", "sets", "systems", "reachability", "invariant", "control",
                "baselines", "simulation", "scenarios", "campaign", "report", "experiments",
-               "plotting", "tolerance")
+               "plotting", "planning", "tolerance")
 
 __all__ = sorted([*_LAZY, *_SUBMODULES, "__version__"])
 

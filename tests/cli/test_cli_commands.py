@@ -251,15 +251,15 @@ def test_map_writes_figure(capsys: pytest.CaptureFixture[str], tmp_path: Path) -
     assert "M(x) over" in out
 
 
-@pytest.mark.xfail(strict=True, reason="bug: at a vertex of X*_0 (x = [4.34, -2], violation "
-                   "0) the exact controller finds no input (rounding, margin 0) and `map` "
-                   "aborts with exit 1 instead of mapping the other grid points")
 def test_map_grid_through_a_vertex_of_the_tube(capsys: pytest.CaptureFixture[str],
                                                tmp_path: Path) -> None:
     """The 5x5 grid of the tiny problem hits two vertices of X*_0; the map still succeeds."""
     code, _, err = run_cli(capsys, "map", str(write_problem(tmp_path)), "--grid", "5",
                            "--out", str(tmp_path / "m"), "-q")
     assert code == 0, err
+    data = json.loads((tmp_path / "m" / "tiny-cli" / "state_space_map.json").read_text())
+    holds = [h for row in data["hold"] for h in row if h == h]
+    assert len(holds) >= 7 and all(1 <= h <= 4 for h in holds)
 
 
 @pytest.mark.parametrize("argv", [

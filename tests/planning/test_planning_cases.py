@@ -54,11 +54,12 @@ def test_end_to_end_small_run_has_no_violations():
     assert pp.case("c1").seed == 3
 
 
-@pytest.mark.xfail(reason="min_sampling_control: the MILP accepts a schedule infeasible by "
-                   "~8e-9 (HiGHS feasibility tolerance) and the exact polish then refuses it; "
-                   "the MILP rows need a small tightening (control module)", strict=True)
-def test_min_sampling_tolerance_known_issue():
-    """Known issue: P^4 on this instance raises SolverError (tolerance), see the reason."""
+def test_min_sampling_tolerance_regression():
+    """P^4 whose MILP optimum is feasible only within HiGHS's tolerance still gives a plan.
+
+    The MILP accepted a schedule infeasible by ~8e-9; the plan is now re-solved on rows
+    tightened toward safety and the returned inputs satisfy every row exactly.
+    """
     pp = load_example(_small(regions={
         "t1": {"box": {"lower": [1.3, 0.2], "upper": [1.4, 0.3]}},
         "t2": {"box": {"lower": [0.2, 0.4], "upper": [0.3, 0.5]}}}))

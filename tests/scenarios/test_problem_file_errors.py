@@ -224,23 +224,24 @@ def test_invariant_terminal_needs_cost() -> None:
         build_problem(parse(text))
 
 
-@pytest.mark.xfail(strict=True, raises=ValueError,
-                   reason="bug: the parameters of mrpi/max_rpi are not validated; a "
-                          "non-numeric epsilon is a bare ValueError from float() in build.py")
-def test_mrpi_epsilon_must_be_a_number() -> None:
-    """A non-numeric mRPI epsilon is a ProblemFileError naming the key."""
+def test_mrpi_epsilon_must_be_a_positive_number() -> None:
+    """A non-numeric or non-positive mRPI epsilon is a ProblemFileError naming the key."""
     text = edit(TINY, BOX_T, 'terminal = { mrpi = { epsilon = "small" } }')
-    with pytest.raises(ProblemFileError, match=re.escape("sets.terminal.mrpi.epsilon")):
+    with pytest.raises(ProblemFileError, match=re.escape(
+            "`sets.terminal.mrpi.epsilon` must be a number; got 'small'")):
+        build_problem(parse(text))
+    text = edit(TINY, BOX_T, "terminal = { mrpi = { epsilon = 0.0 } }")
+    with pytest.raises(ProblemFileError, match=re.escape(
+            "`sets.terminal.mrpi.epsilon` must be > 0")):
         build_problem(parse(text))
 
 
-@pytest.mark.xfail(strict=True, reason="bug: unknown keys inside mrpi/max_rpi are accepted "
-                                       "silently (a misspelt epsilon falls back to 1e-3)")
 def test_mrpi_unknown_parameter_is_rejected() -> None:
     """A misspelt mRPI parameter is an unknown key with a did-you-mean."""
     text = edit(TINY, BOX_T, "terminal = { mrpi = { epsilom = 1e-2 } }")
-    with pytest.raises(ProblemFileError, match=re.escape("did you mean `epsilon`")):
-        parse(text)
+    with pytest.raises(ProblemFileError, match=re.escape(
+            "unknown key `sets.terminal.mrpi.epsilom` (did you mean `epsilon`?)")):
+        build_problem(parse(text))
 
 
 def test_unknown_variant_lists_the_available_ones() -> None:

@@ -58,6 +58,14 @@ class SamplingPlan:
         Smallest slack of the plan's constraints (>= 0: every constraint holds).
     solve_time : float
         Seconds of the MILP plus the polishing LP.
+    backoff : float
+        Relative back-off of the state/input rows used by the MILP that produced the
+        schedule: 0 when the MILP's own optimum could be realised with slack >= 0; larger
+        when the optimum was feasible only within the MILP solver's tolerance and the MILP
+        was re-solved on rows tightened by ``backoff (1 + |b|)`` (then ``samplings`` may
+        exceed ``milp_optimum``).
+    milp_optimum : int
+        Samplings of the un-tightened MILP (the optimum of P^4 up to solver tolerance).
     """
 
     samplings: int
@@ -66,6 +74,14 @@ class SamplingPlan:
     states: NDArray[np.float64]
     margin: float
     solve_time: float
+    backoff: float = 0.0
+    milp_optimum: int = 0
+
+
+log = logging.getLogger(__name__)
+
+#: relative back-offs tried when the MILP optimum is feasible only within tolerance
+_BACKOFFS = (0.0, 1e-7, 1e-6, 1e-5)
 
 
 def _resolve(tube_or_problem: Any, use_tube_sets: bool) -> tuple[Problem, tuple[Polytope, ...]]:
@@ -217,26 +233,48 @@ def min_sampling_control(
     lb = np.concatenate([np.full(N * nu, -np.inf), np.zeros(nb)])
     ub = np.concatenate([np.full(N * nu, np.inf), np.ones(nb)])
     integ = np.concatenate([np.zeros(N * nu, bool), np.ones(nb, bool)])
-    res = solve_milp(c, A_full, b_full, bounds=(lb, ub), integrality=integ,
-                     time_limit=time_limit)
-    if res.status is Status.INFEASIBLE:
-        raise InfeasibleProblemError(
-            f"P^4: no input sequence keeps x_j in the {'tube' if use_tube_sets else 'X_j'} "
-            f"from x0 = {x.tolist()}", status=res.status, backend=res.backend, step=0)
-    if res.status is not Status.OPTIMAL or res.x is None:
-        raise SolverError(f"P^4 MILP failed: {res.status.value} ({res.message})",
-                          status=res.status, backend=res.backend)
-    delta = res.x[N * nu:]
-    instants = (0, *(j + 1 for j in range(nb) if delta[j] > 0.5))
-    polished = schedule_inputs(A, b, N, nu, instants)
+    polished = None
+    milp_optimum = 0
+    used_backoff = 0.0
+    # HiGHS accepts a schedule that misses rows by up to its feasibility tolerance (1e-7);
+    # such a schedule has no input sequence with slack >= 0. Re-solve on rows tightened
+    # toward safety until the schedule can be realised exactly.
+    for backoff in _BACKOFFS:
+        b_tight = b_full.copy()
+        b_tight[:b.size] -= backoff * (1.0 + np.abs(b))
+        res = solve_milp(c, A_full, b_tight, bounds=(lb, ub), integrality=integ,
+                         time_limit=time_limit)
+        if res.status is Status.INFEASIBLE:
+            if backoff == 0.0:
+                raise InfeasibleProblemError(
+                    f"P^4: no input sequence keeps x_j in the "
+                    f"{'tube' if use_tube_sets else 'X_j'} from x0 = {x.tolist()}",
+                    status=res.status, backend=res.backend, step=0)
+            break
+        if res.status is not Status.OPTIMAL or res.x is None:
+            raise SolverError(f"P^4 MILP failed: {res.status.value} ({res.message})",
+                              status=res.status, backend=res.backend)
+        delta = res.x[N * nu:]
+        instants = (0, *(j + 1 for j in range(nb) if delta[j] > 0.5))
+        if backoff == 0.0:
+            milp_optimum = len(instants)
+        polished = schedule_inputs(A, b, N, nu, instants)
+        if polished is not None:
+            used_backoff = backoff
+            break
     if polished is None:
         raise SolverError(
-            f"P^4: the MILP's schedule {instants} has no input sequence with slack >= 0 "
-            "(solver tolerance); refusing to return it", backend=res.backend)
+            "P^4: no schedule of the MILP has an input sequence with slack >= 0, even on "
+            f"rows tightened by {_BACKOFFS[-1]:g}; refusing to return one", backend=res.backend)
     margin, inputs = polished
     states = np.empty((N + 1, nx))
     states[0] = x
     for j in range(N):
         states[j + 1] = problem.A[j] @ states[j] + problem.B[j] @ inputs[j]
+    if used_backoff > 0.0:
+        log.warning("P^4: the MILP optimum (%d samplings) was feasible only within the solver "
+                    "tolerance; the plan uses rows tightened by %g (%d samplings)",
+                    milp_optimum, used_backoff, len(instants))
     return SamplingPlan(samplings=len(instants), sampling_instants=instants, inputs=inputs,
-                        states=states, margin=margin, solve_time=time.perf_counter() - t0)
+                        states=states, margin=margin, solve_time=time.perf_counter() - t0,
+                        backoff=used_backoff, milp_optimum=milp_optimum)
