@@ -110,7 +110,8 @@ def test_check_json(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
                  "`initial.x0` must contain only numbers; found 'a'", id="non-numeric"),
     pytest.param("input = { box = { lower = [-1.0], upper = [1.0] } }",
                  "input = { hrep = { A = [[1.0]], b = [1.0] } }",
-                 "`U[0]` must be compact (Assumption 2.2); it is unbounded", id="unbounded"),
+                 "`sets.input.hrep` is unbounded; every set of the problem must be compact",
+                 id="unbounded"),
     pytest.param("horizon = 4", "horizon = -1", "`problem.horizon` must be an integer >= 1",
                  id="horizon"),
 ])

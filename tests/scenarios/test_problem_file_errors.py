@@ -170,27 +170,51 @@ def test_segments_and_time_invariant_data_are_exclusive() -> None:
 
 @pytest.mark.parametrize(("old", "new", "name"), [
     pytest.param(BOX_X, "state = { hrep = { A = [[1.0, 0.0], [-1.0, 0.0]], b = [5.0, 5.0] } }",
-                 "X[0]", id="state"),
-    pytest.param(BOX_U, "input = { hrep = { A = [[1.0]], b = [1.0] } }", "U[0]", id="input"),
-    pytest.param(BOX_W, "disturbance = { hrep = { A = [[1.0, 0.0]], b = [0.02] } }", "W[0]",
-                 id="disturbance"),
+                 "sets.state.hrep", id="state"),
+    pytest.param(BOX_U, "input = { hrep = { A = [[1.0]], b = [1.0] } }", "sets.input.hrep",
+                 id="input"),
+    pytest.param(BOX_W, "disturbance = { hrep = { A = [[1.0, 0.0]], b = [0.02] } }",
+                 "sets.disturbance.hrep", id="disturbance"),
     pytest.param(BOX_T, "terminal = { hrep = { A = [[1.0, 0.0], [-1.0, 0.0]], b = [1.0, 1.0] } }",
-                 "X[5]", id="terminal"),
+                 "sets.terminal.hrep", id="terminal"),
 ])
 def test_unbounded_set_raises_typed_error_naming_the_set(old: str, new: str, name: str) -> None:
-    """An unbounded H-representation where a compact set is required raises UnboundedSetError."""
-    sc = parse(edit(TINY, old, new))  # parsing is fine; compactness is checked on build
-    with pytest.raises(UnboundedSetError,
-                       match=re.escape(f"`{name}` must be compact (Assumption 2.2); "
-                                       "it is unbounded")):
-        build_problem(sc)
+    """An unbounded set where a compact one is required is rejected at parse time by its key."""
+    with pytest.raises(ProblemFileError,
+                       match=re.escape(f"`{name}` is unbounded; every set of the problem must "
+                                       "be compact (Assumption 2.2)")):
+        parse(edit(TINY, old, new))
 
 
-def test_empty_hrep_set_raises_empty_set_error() -> None:
-    """An H-representation with no point raises EmptySetError naming the set."""
-    sc = parse(edit(TINY, BOX_U, "input = { hrep = { A = [[1.0], [-1.0]], b = [-1.0, -1.0] } }"))
+def test_empty_hrep_set_raises_naming_the_key() -> None:
+    """An H-representation with no point is rejected at parse time, naming its key."""
+    with pytest.raises(ProblemFileError, match=re.escape("`sets.input.hrep` is empty")):
+        parse(edit(TINY, BOX_U, "input = { hrep = { A = [[1.0], [-1.0]], b = [-1.0, -1.0] } }"))
+
+
+def test_problem_rejects_unbounded_sets_from_python() -> None:
+    """Problem (the Python entry point) raises UnboundedSetError naming the set."""
+    from selftrig.sets import Polytope
+    from selftrig.systems import Problem
+
+    half = Polytope([[1.0]], [1.0])
+    with pytest.raises(UnboundedSetError, match=re.escape(
+            "`U[0]` must be compact (Assumption 2.2); it is unbounded")):
+        Problem.time_invariant([[1.0]], [[1.0]], U=half, W=Polytope.point([0.0]),
+                               X=Polytope.box([-1.0], [1.0]), terminal=Polytope.box([-1.0], [1.0]),
+                               horizon=2)
+
+
+def test_problem_rejects_empty_sets_from_python() -> None:
+    """Problem raises EmptySetError naming an empty set."""
+    from selftrig.sets import Polytope
+    from selftrig.systems import Problem
+
+    empty = Polytope([[1.0], [-1.0]], [-1.0, -1.0])
     with pytest.raises(EmptySetError, match=re.escape("`U[0]` is empty")):
-        build_problem(sc)
+        Problem.time_invariant([[1.0]], [[1.0]], U=empty, W=Polytope.point([0.0]),
+                               X=Polytope.box([-1.0], [1.0]), terminal=Polytope.box([-1.0], [1.0]),
+                               horizon=2)
 
 
 def test_x0_outside_tube_raises_infeasible_with_violation() -> None:

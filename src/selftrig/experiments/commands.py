@@ -118,7 +118,7 @@ def check_problem(problem: str, *, variant: str | None, as_json: bool = False) -
     report.update({"feasible": True, **off.summary()})
     x0 = built.problem.x0
     if x0 is not None:
-        report["x0_margin"] = -float(off.tube.sets[0].violation(x0))
+        report["x0_margin"] = 0.0 - float(off.tube.sets[0].violation(x0))  # no "-0"
     if as_json:
         _emit(json.dumps(report, indent=2, default=float))
     else:

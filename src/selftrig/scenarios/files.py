@@ -111,7 +111,23 @@ class SetSpec:
         return self.kind in ("mrpi", "max_rpi")
 
     def build(self, dim: int) -> Polytope:
-        """Return the Polytope (for box, hrep, vertices, point, zero)."""
+        """Return the Polytope (box, hrep, vertices, point, zero); it must be compact.
+
+        Raises
+        ------
+        ProblemFileError
+            Malformed data, or a set that is empty or unbounded (every set of the problem
+            must be compact, Assumption 2.2).
+        """
+        P = self._build(dim)
+        if P.is_empty():
+            raise ProblemFileError(f"{self.source}: `{self.where}` is empty")
+        if not P.is_bounded():
+            raise ProblemFileError(f"{self.source}: `{self.where}` is unbounded; every set of "
+                                   "the problem must be compact (Assumption 2.2)")
+        return P
+
+    def _build(self, dim: int) -> Polytope:
         p, w, s = self.params, self.where, self.source
         if self.kind == "box":
             check_table(p, {"lower": Field("any", True), "upper": Field("any", True)}, w, s)
@@ -284,6 +300,15 @@ def parse_scenario(data: Mapping[str, Any], source: str) -> Scenario:
     nx = int(segments[0].A.shape[0])
     check_table(data["sets"], _SETS, "sets", source)
     sets = {k: _set_spec(v, f"sets.{k}", source) for k, v in data["sets"].items()}
+    nu0 = int(segments[0].B.shape[1])
+    for key, spec in sets.items():  # validate the contents now, not only when built
+        if not spec.is_invariant_kind:
+            spec.build(nu0 if key == "input" else nx)
+    for seg in segments:
+        for key in ("input", "disturbance", "state"):
+            spec = getattr(seg, key)
+            if spec is not None:
+                spec.build(nu0 if key == "input" else nx)
     for key in ("state", "input", "disturbance", "terminal"):
         covered = all(getattr(s, key, None) is not None for s in segments) if key in (
             "state", "input", "disturbance") else False
@@ -348,7 +373,9 @@ def parse_scenario(data: Mapping[str, Any], source: str) -> Scenario:
         for k, v in var.get("sets", {}).items():
             if k not in _SETS:
                 check_table({k: v}, _SETS, f"variants.{name}.sets", source)
-            _set_spec(v, f"variants.{name}.sets.{k}", source)
+            vspec = _set_spec(v, f"variants.{name}.sets.{k}", source)
+            if not vspec.is_invariant_kind:
+                vspec.build(int(segments[0].B.shape[1]) if k == "input" else nx)
         variants[name] = var
     planning = data.get("planning")
     return Scenario(
