@@ -92,7 +92,9 @@ def run_capped(nx: int, nu: int, N: int, seed: int, budget: float
         proc.terminate()
         proc.join()
         return time.perf_counter() - t0, [], [], f">{budget:.0f}s"
-    return q.get()
+    if proc.exitcode != 0:  # e.g. a MemoryError inside the sets layer
+        return time.perf_counter() - t0, [], [], f"crash{proc.exitcode}"
+    return q.get(timeout=10)
 
 
 def per_step_table(name: str, problem: Problem) -> None:
@@ -137,7 +139,7 @@ def main() -> None:
                     continue
                 seed = SEED + 1000 * nx + 100 * nu + N
                 total, facets, _, status = run_capped(nx, nu, N, seed, args.budget)
-                timed_out = status.startswith(">")
+                timed_out = status.startswith((">", "crash"))
                 fm = float(np.mean(facets[:-1])) if facets else float("nan")
                 fx = max(facets) if facets else 0
                 f0 = facets[0] if facets else 0
