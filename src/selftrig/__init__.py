@@ -35,7 +35,7 @@ _SUBMODULES = ("errors", "optim", "sets", "systems", "reachability", "invariant"
                "baselines", "simulation", "scenarios", "campaign", "report", "experiments",
                "plotting", "planning", "tolerance")
 
-__all__ = sorted([*_LAZY, *_SUBMODULES, "__version__"])
+__all__ = [*_LAZY, *_SUBMODULES, "__version__"]  # noqa: PLE0604 (names of the lazy table)
 
 
 def __getattr__(name: str) -> Any:

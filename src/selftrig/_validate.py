@@ -9,7 +9,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from selftrig.errors import DimensionMismatchError, InvalidInputError
 
-__all__ = ["as_matrix", "as_vector", "as_points"]
+__all__ = ["as_matrix", "as_points", "as_vector"]
 
 
 def _as_float(value: ArrayLike, name: str) -> NDArray[np.float64]:

@@ -25,7 +25,7 @@ def test_example1_comparison_on_a_few_runs(tmp_path: Path) -> None:
     assert set(data["methods"]) == {"algorithm1-exact", "algorithm1-paper-milp", "rstmpc",
                                     "periodic"}
     for name, m in data["methods"].items():
-        assert REQUIRED_METHOD_KEYS <= set(m), name
+        assert set(m) >= REQUIRED_METHOD_KEYS, name
         assert m["violations"] == 0 and m["failures"] == 0, name
     assert data["methods"]["periodic"]["mean_inter_sampling_time"] == pytest.approx(1.0)
     # the exact solver is never more conservative than the paper's MILP

@@ -107,7 +107,8 @@ def run_problem_campaign(problem: str, *, variant: str | None, out: Path, runs: 
     from selftrig.experiments.common import write_json
 
     write_json(out / "summary.json", {"scenario": scenario.name, "methods": table,
-                                      "n_jobs": summary.n_jobs, "resumed_skipped": summary.n_skipped})
+                                      "n_jobs": summary.n_jobs,
+                                      "resumed_skipped": summary.n_skipped})
     ok = all(m["violations"] == 0 and m["failures"] == 0 for m in table.values())
     return {"table": format_table(table_rows(table), METRIC_COLUMNS),
             "records_path": records_path, "ok": ok, "methods": table}

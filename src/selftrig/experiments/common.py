@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import time
@@ -91,7 +92,8 @@ def make_controller(method: str | MethodSpec, offline: Offline, **overrides: Any
         if not pb.is_time_invariant or built.scenario.Q is None or built.scenario.R is None:
             raise ValueError(f"method {spec.name!r} needs a time-invariant system with cost.Q, "
                              "cost.R")
-        common: dict[str, Any] = {"X": pb.X[1], "U": pb.U[0], "W": pb.W[0], "terminal": built.terminal,
+        common: dict[str, Any] = {"X": pb.X[1], "U": pb.U[0], "W": pb.W[0],
+                                  "terminal": built.terminal,
                   "Q": built.scenario.Q, "R": built.scenario.R, "K": built.K, "P": built.P}
         opts = _rstmpc_options(built, spec)
         opts.update(overrides)
@@ -99,11 +101,10 @@ def make_controller(method: str | MethodSpec, offline: Offline, **overrides: Any
             opts = {k: v for k, v in opts.items() if k in ("horizon",)}
             ctrl = PeriodicRobustMPC(pb.A[0], pb.B[0], **common, **opts, name=spec.name)
         else:
-            ctrl = RobustSelfTriggeredMPC(pb.A[0], pb.B[0], **common, **opts, name=spec.name)
-    try:
+            ctrl = RobustSelfTriggeredMPC(pb.A[0], pb.B[0], **common, **opts,
+                                          name=spec.name)
+    with contextlib.suppress(AttributeError):  # a read-only name keeps its own
         ctrl.name = spec.name
-    except AttributeError:  # pragma: no cover - read-only name
-        pass
     result: Controller = ctrl
     return result
 

@@ -92,12 +92,12 @@ def run(out: Path, *, seed: int | None = None, progress: bool = False) -> Exampl
     out_dir = out / "example3"
     out_dir.mkdir(parents=True, exist_ok=True)
     results = []
-    for case in planning.cases:
-        if seed is not None and case.method == "algorithm1":
-            from dataclasses import replace
+    from dataclasses import replace
 
-            case = replace(case, seed=int(seed))
-        res = run_case(planning, case)
+    for case in planning.cases:
+        chosen = (replace(case, seed=int(seed))
+                  if seed is not None and case.method == "algorithm1" else case)
+        res = run_case(planning, chosen)
         log.info("example3 %s: %d control updates, arrivals %s, %d violations, offline %.2f s",
                  res.name, res.n_updates, res.compiled.arrival_times, res.violations,
                  res.timings.get("offline", 0.0))

@@ -48,7 +48,8 @@ def example1(out: Path, *, runs: int | None = None, seed: int | None = None,
     res.results["horizon_study"] = horizon_study(res, n_trade, progress=progress)
     write_json(res.out_dir / "results.json", res.results)
     points = points + [{"group": "Algorithm 1 (exact), horizon N", "label": f"N={h['N']}",
-                        "cost": h["mean_cost"], "inter_sampling_time": h["mean_inter_sampling_time"]}
+                        "cost": h["mean_cost"],
+                        "inter_sampling_time": h["mean_inter_sampling_time"]}
                        for h in res.results["horizon_study"]]
     res.figures += figure_tradeoff(res, points)
     return res

@@ -70,7 +70,7 @@ def _lqr(scenario: Scenario) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     return np.asarray(res.K), np.asarray(res.P)
 
 
-def _terminal(scenario: Scenario, X: Polytope, U: Polytope, W: Polytope,
+def _terminal(scenario: Scenario, X: Polytope, U: Polytope, W: Polytope, *,
               K: NDArray[np.float64] | None, info: dict[str, Any]) -> Polytope:
     spec = scenario.sets.get("terminal")
     nx = scenario.nx
@@ -139,7 +139,7 @@ def build_problem(scenario: Scenario, *, x0_index: int = 0) -> BuiltProblem:
         X = _sets_at(scenario, "state", 0, nx, cache)
         U = _sets_at(scenario, "input", 0, nu, cache)
         W = _sets_at(scenario, "disturbance", 0, nx, cache)
-        terminal = _terminal(scenario, X, U, W, K, info)
+        terminal = _terminal(scenario, X, U, W, K=K, info=info)
         initial = scenario.sets["initial"].build(nx) if "initial" in scenario.sets else None
         if scenario.horizon == "minimal":
             if x0 is None:
@@ -170,7 +170,7 @@ def build_problem(scenario: Scenario, *, x0_index: int = 0) -> BuiltProblem:
             Xs.append(_sets_at(scenario, "state", k, nx, cache))
     if "initial" in scenario.sets:
         Xs[0] = scenario.sets["initial"].build(nx)
-    terminal = _terminal(scenario, Xs[-1], Us[-1], Ws[-1], K, info)
+    terminal = _terminal(scenario, Xs[-1], Us[-1], Ws[-1], K=K, info=info)
     info["horizon"] = {"N": N, "search": "given by the segments"}
     problem = Problem(A=tuple(A), B=tuple(B), U=tuple(Us), W=tuple(Ws),
                       X=(*Xs, terminal), x0=x0, name=scenario.name)

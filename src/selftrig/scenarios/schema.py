@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from selftrig.errors import ProblemFileError
 
-__all__ = ["Field", "Table", "check_table", "number", "matrix", "vector"]
+__all__ = ["Field", "Table", "check_table", "matrix", "number", "vector"]
 
 
 @dataclass(frozen=True)

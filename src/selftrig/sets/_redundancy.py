@@ -89,7 +89,7 @@ def _interval(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance
     return A[sel], b[sel]
 
 
-def remove_redundant(  # noqa: PLR0911  (one return per outcome: empty / 1-D / fast / LP)
+def remove_redundant(
         A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance, *,
                      method: str = "auto"
                      ) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:

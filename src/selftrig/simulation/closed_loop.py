@@ -36,7 +36,7 @@ logger = logging.getLogger(__name__)
 StopRule = Literal["horizon", "terminal"]
 
 
-def to_jsonable(value: Any) -> Any:  # noqa: PLR0911 (one return per JSON type is clearest)
+def to_jsonable(value: Any) -> Any:
     """Return ``value`` as plain JSON types (lists, floats, str, None).
 
     Non-finite floats become the strings ``"inf"``, ``"-inf"``, ``"nan"`` so that the output
