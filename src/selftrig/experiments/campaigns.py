@@ -110,16 +110,46 @@ def run_problem_campaign(problem: str, *, variant: str | None, out: Path, runs: 
                                       "n_jobs": summary.n_jobs,
                                       "resumed_skipped": summary.n_skipped})
     ok = all(m["violations"] == 0 and m["failures"] == 0 for m in table.values())
+    figures = campaign_figures(records, out)
     return {"table": format_table(table_rows(table), METRIC_COLUMNS),
-            "records_path": records_path, "ok": ok, "methods": table}
+            "records_path": records_path, "ok": ok, "methods": table, "figures": figures}
+
+
+def campaign_figures(records: Sequence[dict[str, Any]], out: Path) -> list[Path]:
+    """Box plots per method of the samplings per run, the mean hold and the cost J."""
+    import matplotlib.pyplot as plt
+
+    from selftrig.experiments.common import save_figure
+
+    groups: dict[str, list[dict[str, Any]]] = {}
+    for r in records:
+        if not r.get("failed") and not r.get("result", {}).get("failed"):
+            groups.setdefault(r.get("params", {}).get("method", "?"), []).append(r["result"])
+    if not groups:
+        return []
+    names = sorted(groups)
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.8))
+    for ax, key, label in zip(axes, ("samplings", "mean_inter_sampling_time", "cost"),
+                              ("samplings per run", "mean inter-sampling time", "cost J"),
+                              strict=True):
+        data = [[float(r[key]) for r in groups[n] if r.get(key) is not None] for n in names]
+        ax.boxplot(data, tick_labels=names)
+        ax.set_title(label, fontsize=9)
+        ax.tick_params(axis="x", labelrotation=20, labelsize=7)
+    fig.tight_layout()
+    return save_figure(fig, out, "campaign")
 
 
 def aggregate_campaign(records: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
     """Metrics per method from campaign records (a crashed job counts as a failure)."""
     groups: dict[str, list[dict[str, Any]]] = {}
+    dists = {r.get("params", {}).get("dist") for r in records}
     for r in records:
-        method = r.get("params", {}).get("method", "?")
-        groups.setdefault(method, []).append(r)
+        params = r.get("params", {})
+        key = params.get("method", "?")
+        if len(dists) > 1:  # one row per method and disturbance model
+            key = f"{key} [{params.get('dist')}]"
+        groups.setdefault(key, []).append(r)
     table: dict[str, dict[str, Any]] = {}
     for method, recs in groups.items():
         ok = [r["result"] for r in recs if not r.get("failed") and not r["result"].get("failed")]

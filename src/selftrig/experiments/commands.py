@@ -143,6 +143,8 @@ def campaign(problem: str, *, variant: str | None, out: Path, runs: int, seed: i
                                    scheduler=scheduler, resume=resume, progress=progress)
     _emit(summary["table"])
     _emit(f"records: {summary['records_path']}")
+    if summary["figures"]:
+        _emit(f"figure: {summary['figures'][0]}")
     return 0 if summary["ok"] else 1
 
 
