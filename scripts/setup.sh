@@ -8,9 +8,11 @@ if [ ! -x .venv/bin/python ]; then
   "$PY" -m venv .venv
 fi
 . .venv/bin/activate
-python -m pip install -q --upgrade pip >/dev/null
+# pip's notes about this machine's extra (absent) package indexes are noise: filter them
+quiet() { "$@" 2> >(grep -v "is neither a file nor a directory" >&2); }
+quiet python -m pip install -q --upgrade pip >/dev/null
 if [ -n "$extras" ]; then
-  python -m pip install -q -e ".[$extras]"
+  quiet python -m pip install -q -e ".[$extras]"
 else
-  python -m pip install -q -e .
+  quiet python -m pip install -q -e .
 fi

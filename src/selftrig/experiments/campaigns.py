@@ -151,7 +151,7 @@ def aggregate_campaign(records: Sequence[dict[str, Any]]) -> dict[str, dict[str,
             key = f"{key} [{params.get('dist')}]"
         groups.setdefault(key, []).append(r)
     table: dict[str, dict[str, Any]] = {}
-    for method, recs in groups.items():
+    for method, recs in sorted(groups.items()):
         ok = [r["result"] for r in recs if not r.get("failed") and not r["result"].get("failed")]
         steps = sum(r["steps"] for r in ok)
         samplings = sum(r["samplings"] for r in ok)
