@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from selftrig.errors import EmptySetError, InfeasibleProblemError, ProblemFileError
-from selftrig.experiments.common import compute_offline, save_figure, write_json
+from selftrig.experiments.common import compute_offline, write_json
 from selftrig.experiments.comparison import ComparisonResult, run_comparison
 from selftrig.scenarios import build_problem, load, scenario_path
 
@@ -150,58 +150,24 @@ def campaign(problem: str, *, variant: str | None, out: Path, runs: int, seed: i
 
 def state_space_map(problem: str, *, variant: str | None, grid: int, out: Path) -> int:
     """Heat map of the hold M(x) Algorithm 1 would pick at k = 0 over a grid of X*_0."""
-    import matplotlib.pyplot as plt
-
-    from selftrig.control import SelfTriggeredController
-    from selftrig.plotting.sets import plot_polytope
-    from selftrig.plotting.trajectories import plot_heatmap
+    from selftrig.experiments.statemap import compute_map, figure_map
 
     scenario = _load(problem, variant)
     built = build_problem(scenario)
     if built.problem.nx != 2:
         raise ProblemFileError(f"{scenario.source}: the state-space map needs n_x = 2; "
                                f"got {built.problem.nx}")
-    try:
-        off = compute_offline(built)
-    except InfeasibleProblemError:  # the map does not need x0 to be feasible
-        from selftrig.reachability import compute_tube
+    from selftrig.reachability import compute_tube
 
-        off = type("Off", (), {})()
-        off.tube = compute_tube(built.problem)
-    ctrl = SelfTriggeredController(off.tube, solver="exact")
-    S0 = off.tube.sets[0]
-    lo = -S0.support(-np.eye(2))
-    hi = S0.support(np.eye(2))
-    xs = np.linspace(lo[0], hi[0], grid)
-    ys = np.linspace(lo[1], hi[1], grid)
-    M = np.full((grid, grid), np.nan)
-    refused = 0
-    for j, y in enumerate(ys):
-        for i, x in enumerate(xs):
-            p = np.array([x, y])
-            if S0.contains(p) and S0.violation(p) <= 0:
-                try:
-                    M[j, i] = ctrl.decide(0, p).hold
-                except InfeasibleProblemError:
-                    # boundary points: the controller rounds toward safety (inward), so a
-                    # state with zero margin may be refused; such cells stay blank
-                    refused += 1
-    fig, ax = plt.subplots(figsize=(6, 4.6))
-    plot_heatmap(xs, ys, M, ax, label="hold M(x) at k = 0")
-    plot_polytope(S0, ax, facecolor="none", edgecolor="w")
-    ax.set_title(f"{scenario.name}: inter-sampling time chosen by Algorithm 1 over X*_0",
-                 fontsize=9)
+    tube = compute_tube(built.problem)  # the map does not need x0 to be feasible
+    smap = compute_map(tube, grid)
     out_dir = out / scenario.name
-    paths = save_figure(fig, out_dir, "state_space_map")
-    write_json(out_dir / "state_space_map.json", {"x": xs, "y": ys, "hold": M.tolist()})
-    finite = M[np.isfinite(M)]
-    if finite.size == 0:
+    paths = figure_map(smap, tube, out_dir, title=scenario.name)
+    write_json(out_dir / "state_space_map.json", smap.to_dict())
+    if smap.n_points == 0:
         _emit(f"{scenario.name}: no grid point strictly inside X*_0; use a finer --grid")
         return 1
-    _emit(f"{scenario.name}: M(x) over {finite.size} grid points of X*_0: min {finite.min():.0f}, "
-          f"median {np.median(finite):.0f}, max {finite.max():.0f}"
-          + (f" ({refused} boundary points refused by the inward rounding)" if refused else "")
-          + f"; figure {paths[0]}")
+    _emit(f"{scenario.name}: {smap.describe()}; figure {paths[0]}")
     return 0
 
 

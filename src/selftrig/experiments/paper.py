@@ -52,6 +52,12 @@ def example1(out: Path, *, runs: int | None = None, seed: int | None = None,
                         "inter_sampling_time": h["mean_inter_sampling_time"]}
                        for h in res.results["horizon_study"]]
     res.figures += figure_tradeoff(res, points)
+    from selftrig.experiments.statemap import compute_map, figure_map
+
+    smap = compute_map(res.offline.tube, 61)
+    res.results["state_space_map"] = {"summary": smap.describe(), **smap.to_dict()}
+    write_json(res.out_dir / "results.json", res.results)
+    res.figures += figure_map(smap, res.offline.tube, res.out_dir, title="Example 1")
     return res
 
 

@@ -19,6 +19,8 @@ _CAPTIONS = {
     "tradeoff": "Communication/performance trade-off: mean inter-sampling time against mean "
                 "cost J over the RSTMPC parameter beta and input modes and over Algorithm 1's "
                 "input-selection rules.",
+    "state_space_map": "State-space map: the inter-sampling time M(x) that Algorithm 1 picks "
+                       "at k = 0 over a grid of X*_0 (blank: outside X*_0).",
     "fig2": "Analogue of Fig. 2: (a) the sets X*_k, the target set and one state trajectory "
             "(dots: sampling instants); (b) the input with its bounds and sampling instants.",
 }
