@@ -21,6 +21,7 @@ import time
 import numpy as np
 
 from selftrig.errors import EmptySetError
+from selftrig.experiments.benchmarks import random_problem
 from selftrig.reachability import compute_tube
 from selftrig.sets import Polytope
 from selftrig.systems import Problem
@@ -49,22 +50,6 @@ def example2(h: float = 0.1) -> Problem:
                    + (Polytope.box([-h, -h], [h, h]),), x0=[10.0, -2.0])
 
 
-def random_problem(nx: int, nu: int, N: int, rng: np.random.Generator) -> Problem:
-    """A random controllable (hence stabilisable) system, spectral radius 1.05."""
-    while True:
-        A = rng.normal(size=(nx, nx))
-        A *= 1.05 / max(abs(np.linalg.eigvals(A)))
-        B = rng.normal(size=(nx, nu))
-        ctrb = np.hstack([np.linalg.matrix_power(A, i) @ B for i in range(nx)])
-        if np.linalg.matrix_rank(ctrb) == nx:
-            break
-    return Problem.time_invariant(
-        A, B, U=Polytope.box(-np.ones(nu), np.ones(nu)),
-        W=Polytope.box(-0.02 * np.ones(nx), 0.02 * np.ones(nx)),
-        X=Polytope.box(-10 * np.ones(nx), 10 * np.ones(nx)),
-        terminal=Polytope.box(-np.ones(nx), np.ones(nx)), horizon=N)
-
-
 def run(problem: Problem) -> tuple[float, list[int], list[float], str]:
     """Return (total seconds, facets per step, seconds per step, status)."""
     t0 = time.perf_counter()
@@ -77,7 +62,7 @@ def run(problem: Problem) -> tuple[float, list[int], list[float], str]:
 
 
 def _child(nx: int, nu: int, N: int, seed: int, out: mp.Queue) -> None:  # type: ignore[type-arg]
-    out.put(run(random_problem(nx, nu, N, np.random.default_rng(seed))))
+    out.put(run(random_problem(nx, nu, N, seed)))
 
 
 def run_capped(nx: int, nu: int, N: int, seed: int, budget: float

@@ -7,9 +7,10 @@ import os
 import platform
 import sys
 from datetime import UTC, datetime
-from importlib import metadata
 from pathlib import Path
 from typing import Any
+
+from selftrig import _env
 
 __all__ = ["meta_path_for", "package_versions", "update_meta", "utc_now"]
 
@@ -23,13 +24,7 @@ def utc_now() -> str:
 
 def package_versions(packages: tuple[str, ...] = _PACKAGES) -> dict[str, str]:
     """Installed versions of ``packages`` plus the Python version ("absent" if missing)."""
-    out = {"python": platform.python_version()}
-    for name in packages:
-        try:
-            out[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            out[name] = "absent"
-    return out
+    return _env.package_versions(packages)
 
 
 def meta_path_for(out_path: Path) -> Path:

@@ -10,10 +10,11 @@ import platform
 from collections.abc import Mapping, Sequence
 from datetime import UTC, datetime
 from html import escape
-from importlib import metadata, resources
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from selftrig._env import package_versions
 from selftrig.errors import InvalidInputError
 from selftrig.report.model import Figure, Section, Table
 
@@ -36,12 +37,7 @@ _CSP = "default-src 'none'; img-src data:; style-src 'unsafe-inline'"
 
 def environment() -> dict[str, Any]:
     """Versions of the packages behind the results, the machine and the generation date."""
-    versions = {"python": platform.python_version()}
-    for name in REPORT_PACKAGES:
-        try:
-            versions[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            versions[name] = "absent"
+    versions = package_versions(REPORT_PACKAGES)
     return {
         "versions": versions,
         "machine": {
