@@ -1,6 +1,9 @@
 """Online solve time per sampling instant of each P^1 solver, Example 1 (figures, not assertions).
 
 Run: ``python benchmarks/bench_online.py [--runs R] [--repeats K] [--rule RULE] [--terminal T]``.
+Multi-input case: ``python benchmarks/bench_online.py --multi-input [--repeats K] [--rule RULE]``
+(Example 3, n_u = 2, and a random n_x = 4, n_u = 2, N = 50 system: small dense kernel vs the
+HiGHS binary search vs exact-milp on the same states; see :func:`multi_input`).
 
 Example 1 (erratum 1: B = [0.5; 1]): |x1| <= 20, |x2| <= 8, |u| <= 4.5, W = box ±0.25,
 terminal set Ω = ε-minimal RPI set of A + BK (LQR, Q = I, R = 0.1) or a box, horizon the
@@ -87,6 +90,75 @@ def time_solver(ctrl: SelfTriggeredController, states, repeats: int):  # type: i
     return np.asarray(times), holds[: len(states)]
 
 
+def _multi_input_cases(seed: int):  # type: ignore[no-untyped-def]
+    """(name, tube, problem, states): Example 3 closed loop; random 4x2 closed loop + samples."""
+    from selftrig.experiments.benchmarks import _interior_start, random_problem
+    from selftrig.planning import load_example
+    from selftrig.reachability import compute_tube
+    from selftrig.scenarios import load
+    from selftrig.simulation import simulate
+    from selftrig.simulation.disturbances import disturbance_from_name
+
+    pp = load_example(load("example3"))
+    case = next(c for c in pp.cases if c.method == "algorithm1")
+    comp = pp.compile(case.W)
+    pb = random_problem(4, 2, 50, 20240611)
+    rand_tube = compute_tube(pb)
+    rng = np.random.default_rng(seed)
+    for name, tube, prob, x0 in (("example3", comp.tube, comp.problem, None),
+                                 ("random nx=4 nu=2 N=50", rand_tube, pb,
+                                  _interior_start(rand_tube.sets[0], rng))):
+        ctrl = SelfTriggeredController(tube, solver="exact")
+        states: list[tuple[int, np.ndarray]] = []
+        for run in range(2):
+            rec = simulate(ctrl, prob, disturbance_from_name("uniform"),
+                           np.random.default_rng([seed, run]), x0=x0)
+            states += [(int(k), rec.states[k].copy()) for k in rec.sampling_instants
+                       if k < prob.N]
+        for k in rng.integers(0, prob.N, 40):  # plus random points of X*_k
+            V = tube.sets[int(k)].vertices()
+            states.append((int(k), rng.dirichlet(np.ones(V.shape[0])) @ V))
+        yield name, tube, states
+
+
+def multi_input(repeats: int, rule: str, seed: int) -> None:
+    """Time the multi-input solvers on the same states; print median/p95 and hold mismatches."""
+    from selftrig.errors import InfeasibleProblemError
+
+    for name, tube, states in _multi_input_cases(seed):
+        configs = [("exact (small kernel)", "exact", {}),
+                   ("exact (HiGHS LP)", "exact", {"small_kernel": False}),
+                   ("exact-milp", "exact-milp", {})]
+        print(f"\n{name}: {len(states)} states, {repeats} passes, input rule {rule!r}")
+        print(f"{'solver':<22}{'median us':>11}{'p95 us':>10}{'max us':>10}{'mean hold':>11}"
+              f"{'fallbacks':>11}")
+        holds: dict[str, list[int]] = {}
+        for label, solver, kw in configs:
+            ctrl = SelfTriggeredController(tube, solver=solver, input_rule=rule, **kw)
+            per_state, hs, fb = [], [], 0
+            for k, x in states:
+                ts = []
+                try:
+                    for _ in range(repeats):
+                        d = ctrl.decide(k, x)
+                        ts.append(d.solve_time)
+                except InfeasibleProblemError:
+                    hs.append(-1)
+                    continue
+                fb += "small_kernel" in d.info
+                per_state.append(np.median(ts))
+                hs.append(d.hold)
+            us = np.asarray(per_state) * 1e6
+            holds[label] = hs
+            valid = [h for h in hs if h >= 0]
+            print(f"{label:<22}{np.median(us):>11.1f}{np.percentile(us, 95):>10.1f}"
+                  f"{us.max():>10.1f}{np.mean(valid):>11.2f}{fb:>11d}")
+        ref = holds["exact (small kernel)"]
+        for label in ("exact (HiGHS LP)", "exact-milp"):
+            diff = sum(a != b for a, b in zip(ref, holds[label], strict=True))
+            print(f"hold of {label} differs from the small kernel on {diff} of {len(ref)} states")
+
+
 def main() -> None:
     """Run the benchmark and print a table."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -97,7 +169,12 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--horizon", type=int, default=None,
                     help="fixed horizon N instead of the minimal one (longer holds, larger MILPs)")
+    ap.add_argument("--multi-input", action="store_true",
+                    help="time the n_u = 2 cases (Example 3, random 4x2) instead of Example 1")
     args = ap.parse_args()
+    if args.multi_input:
+        multi_input(args.repeats, args.rule, args.seed)
+        return
 
     term, label = terminal_set(args.terminal)
     t0 = time.perf_counter()

@@ -5,7 +5,8 @@ import pytest
 from ctrl_instances import brute_hold, random_instance, random_point_in
 
 from selftrig.control import TriggerTables
-from selftrig.control.solvers import lp_hold, milp_hold, scalar_hold, scalar_hold_x
+from selftrig.control.precompute import SmallRows
+from selftrig.control.solvers import lp_hold, milp_hold, scalar_hold, scalar_hold_x, small_hold
 
 # (seed, nx, nu, N, disturbance): small random systems with random polytope sequences.
 CASES = [
@@ -17,6 +18,7 @@ CASES = [
     (5, 2, 1, 6, "poly"),
     (6, 3, 1, 3, "poly"),
     (7, 2, 2, 4, "zero"),
+    (8, 2, 3, 5, "poly"),
 ]
 
 
@@ -30,7 +32,7 @@ def _instance(seed, nx, nu, N, dist):
 
 @pytest.mark.parametrize(("seed", "nx", "nu", "N", "dist"), CASES)
 def test_all_solvers_give_the_same_hold(seed, nx, nu, N, dist):
-    """exact (closed form / LP search) == exact-milp == brute force; paper-milp never larger."""
+    """exact (closed form / small kernel / LP search) == exact-milp == brute force; paper <=."""
     rng, tube, tables = _instance(seed, nx, nu, N, dist)
     holds = []
     for k in range(N):
@@ -42,6 +44,9 @@ def test_all_solvers_give_the_same_hold(seed, nx, nu, N, dist):
             M_milp, _ = milp_hold(tab, b, tables.gamma(k, "exact"))
             M_brute = brute_hold(tube, k, x)
             assert M_lp == M_milp == M_brute, (k, x, M_lp, M_milp, M_brute)
+            if nu in (2, 3):
+                M_small, _, status = small_hold(tab, SmallRows.build(tab), b)
+                assert status != "unsure" and M_small == M_lp
             if nu == 1:
                 assert scalar_hold(tab, b)[0] == M_lp
                 assert scalar_hold_x(tab, x)[0] == M_lp

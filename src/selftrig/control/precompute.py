@@ -33,7 +33,7 @@ from selftrig.optim import solve_lp
 from selftrig.sets import Polytope, support_of_vertices
 from selftrig.systems import Problem
 
-__all__ = ["KIND_INPUT", "KIND_STATE", "StepTable", "TriggerTables"]
+__all__ = ["KIND_INPUT", "KIND_STATE", "SmallRows", "StepTable", "TriggerTables"]
 
 _LOG = logging.getLogger(__name__)
 
@@ -152,6 +152,38 @@ def _scalar_rows(A_u: NDArray[np.float64], G_x: NDArray[np.float64], b: NDArray[
         c=np.concatenate(cs), D=np.ascontiguousarray(np.vstack(Ds)),
         starts=np.concatenate(starts).astype(np.int64), T=T,
         b_zero=b[z], G_zero=np.ascontiguousarray(G_x[z]), t_zero=step_index[z])
+
+
+@dataclass(frozen=True, eq=False)
+class SmallRows:
+    """x-independent data of the small dense kernel (``2 <= nu <= 3``) for one StepTable.
+
+    Attributes
+    ----------
+    step0 : ndarray of int, shape (R,)
+        0-based step index of every row (``step - k - 1``).
+    u_bound : float
+        ``max ||u||_inf`` over the box of ``U_k`` (bounds u on every prefix: the rows of
+        ``U_k`` come first).
+    row_scale : ndarray, shape (R,)
+        ``1 + ||a_r||_1 u_bound``: the size of the rounding of a row's slack.
+    u_center : ndarray, shape (nu,)
+        Centre of the box of ``U_k`` (default reference point of the kernel's QP).
+    """
+
+    step0: NDArray[np.int64]
+    u_bound: float
+    row_scale: NDArray[np.float64]
+    u_center: NDArray[np.float64]
+
+    @classmethod
+    def build(cls, tab: StepTable) -> SmallRows:
+        """Derive the kernel's data from a StepTable (``O(R nu)``, offline)."""
+        lo, hi = tab.u_box
+        ub = float(max(np.abs(lo).max(initial=0.0), np.abs(hi).max(initial=0.0)))
+        return cls(step0=np.ascontiguousarray(tab.step - tab.k - 1),
+                   u_bound=ub, row_scale=1.0 + np.abs(tab.A_u).sum(axis=1) * ub,
+                   u_center=0.5 * (lo + hi))
 
 
 def _prepare_support(P: Polytope) -> None:

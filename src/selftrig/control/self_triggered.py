@@ -10,19 +10,23 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from selftrig._validate import as_matrix, as_vector
+from selftrig.control._smalllp import HOLD_UNSURE
 from selftrig.control.base import Certificate, Decision
-from selftrig.control.precompute import KIND_INPUT, StepTable, TriggerTables
+from selftrig.control.precompute import KIND_INPUT, SmallRows, StepTable, TriggerTables
 from selftrig.control.solvers import (
     INPUT_RULES,
+    SMALL_NU,
     CostData,
     _scalar_choice,
     _scalar_interval_at,
     choose_input,
+    choose_input_small,
     exact_slack,
     lp_hold,
     milp_hold,
     scalar_hold,
     scalar_hold_x,
+    small_hold,
 )
 from selftrig.errors import InfeasibleProblemError, InvalidInputError
 from selftrig.sets import Polytope
@@ -71,8 +75,11 @@ class SelfTriggeredController:
     tube_or_problem : TargetTube or Problem
         ``X*_0..X*_N`` with their problem, or a Problem (then the tube is computed).
     solver : {"exact", "exact-milp", "paper-milp"}
-        ``"exact"``: closed form for scalar input, binary search over M with one
-        feasibility LP per probe otherwise (exact containment, erratum 3). ``"exact-milp"``:
+        ``"exact"``: closed form for scalar input; for ``2 <= nu <= 3`` one pass of a dense
+        dual active-set kernel over the steps (:func:`selftrig.control.solvers.small_hold`,
+        HiGHS only when the kernel is unsure) and DAQP for the input rule; binary search
+        over M with one HiGHS feasibility LP per probe otherwise (exact containment,
+        erratum 3). ``"exact-milp"``:
         the MILP (11) with the exact rows. ``"paper-milp"``: the MILP (11) with the paper's
         conservative rows ``f - S v`` of LP (10) (never a longer hold than the exact ones).
     input_rule : {"least-cost", "closest-to-feedback", "max-margin", "solver"}
@@ -85,6 +92,9 @@ class SelfTriggeredController:
         Weights of ``"least-cost"`` and of the default LQR gain (identities by default).
     scalar_closed_form : bool
         For ``nu = 1``, use the closed form (default). ``False`` forces the LP path (tests).
+    small_kernel : bool
+        For ``2 <= nu <= 3`` and ``solver="exact"``, use the small dense kernel (default).
+        ``False`` forces the HiGHS binary search (tests, benchmarks).
     gamma_factor : float
         Safety factor of the big-M (12) (``Γ = factor * bound + 1``).
     milp_time_limit : float, optional
@@ -108,6 +118,7 @@ class SelfTriggeredController:
         R: ArrayLike | None = None,
         *,
         scalar_closed_form: bool = True,
+        small_kernel: bool = True,
         gamma_factor: float = 1.5,
         milp_time_limit: float | None = None,
     ) -> None:
@@ -127,6 +138,7 @@ class SelfTriggeredController:
         self.Q = np.eye(nx) if Q is None else as_matrix(Q, "Q", rows=nx, cols=nx)
         self.R = np.eye(nu) if R is None else as_matrix(R, "R", rows=nu, cols=nu)
         self.scalar = bool(scalar_closed_form) and nu == 1
+        self.small = bool(small_kernel) and solver == "exact" and 2 <= nu <= SMALL_NU
         self.gamma_factor = float(gamma_factor)
         self.milp_time_limit = milp_time_limit
         self.K: NDArray[np.float64] | None = None
@@ -150,6 +162,8 @@ class SelfTriggeredController:
         # least-cost closed form for scalar u: target(M) = -(L_M x) / P_M
         self._lc = (tuple((c.L[:, 0, :].copy(), c.P[:, 0, 0].tolist()) for c in self._cost)
                     if self._cost is not None and self.scalar else None)
+        self._small: tuple[SmallRows, ...] = (
+            tuple(SmallRows.build(t) for t in self.tables.tables) if self.small else ())
         # python lists for the certificate lookups of the scalar hot path
         self._fast = tuple((np.ascontiguousarray(t.A_u[:, 0]), t.kind.tolist(), t.step.tolist(),
                             t.row.tolist()) for t in self.tables.tables)
@@ -193,7 +207,10 @@ class SelfTriggeredController:
         b_var = b_exact if self._variant == "exact" else tab.rhs(xv, "paper")
         info: dict[str, Any] = {}
         u_solver: NDArray[np.float64] | None = None
-        if self.solver == "exact":
+        u: NDArray[np.float64] | None = None
+        if self.small:
+            u, M0, M, used = self._decide_small(tab, xv, b_exact, info)
+        elif self.solver == "exact":
             if self.scalar:
                 M0, _, _ = scalar_hold(tab, b_var)
             else:
@@ -201,14 +218,15 @@ class SelfTriggeredController:
         else:
             gamma = self.tables.gamma(k, self._variant, factor=self.gamma_factor)
             M0, u_solver = milp_hold(tab, b_var, gamma, time_limit=self.milp_time_limit)
-        if M0 == 0 and self._variant == "paper":
+        if not self.small and M0 == 0 and self._variant == "paper":
             # The paper's S-rows are conservative: they may refuse a state of X*_k that the
             # exact rows accept. Fall back to the exact one-step condition (logged).
             _LOG.warning("paper-milp: no hold at k=%d under the S-rows; exact one-step fallback",
                          k)
             info["fallback"] = "exact-one-step"
             b_var, M0, u_solver = b_exact, 1, None
-        u, M, used = self._select(tab, xv, b_var, b_exact, M0=M0, u_solver=u_solver)
+        if not self.small:
+            u, M, used = self._select(tab, xv, b_var, b_exact, M0=M0, u_solver=u_solver)
         if u is None:
             raise InfeasibleProblemError(
                 f"no input keeps the tube of step {k + 1} inside X*_{k + 1} from x = "
@@ -278,6 +296,38 @@ class SelfTriggeredController:
         info: dict[str, Any] = {} if M == M0 else {"hold_reduced_from": M0}
         return Decision(u=u, inputs=np.repeat(u, M)[:, None], hold=M, next_sample=k + M,
                         certificate=cert, solve_time=time.perf_counter() - t0, info=info)
+
+    def _decide_small(
+        self, tab: StepTable, x: NDArray[np.float64], b_exact: NDArray[np.float64],
+        info: dict[str, Any],
+    ) -> tuple[NDArray[np.float64] | None, int, int, str]:
+        """Hold and input for ``2 <= nu <= 3`` without HiGHS in the common case.
+
+        Returns ``(u, M0, M, rule_used)``. The kernel's hold ``M0`` is final unless the
+        input rule finds no input passing the exact check at ``M0``; then the generic
+        HiGHS selection (:meth:`_select`) runs from ``M0`` down, exactly as the LP path.
+        HiGHS is also used, for the whole decision, when the kernel is unsure
+        (``info["small_kernel"] = "unsure"``).
+        """
+        sr = self._small[tab.k]
+        rule = self.input_rule
+        u_ref = self.K @ x if (rule == "closest-to-feedback" and self.K is not None) else None
+        M0, u_k, status = small_hold(tab, sr, b_exact, u_ref=u_ref)
+        if status == HOLD_UNSURE:
+            info["small_kernel"] = "unsure"
+            M0, u_solver = lp_hold(tab, b_exact)
+            u, M, used = self._select(tab, x, b_exact, b_exact, M0=M0, u_solver=u_solver)
+            return u, M0, M, used
+        if M0 == 0:
+            return None, 0, 0, rule
+        cost = self._cost[tab.k] if self._cost is not None else None
+        u, used = choose_input_small(rule, tab, sr, b_exact, M0, x=x, cost=cost, K=self.K,
+                                     u_kernel=u_k)
+        if u is not None and bool(np.all(exact_slack(tab, b_exact, M0, u) >= 0.0)):
+            return u, M0, M0, used
+        info["small_kernel"] = "input-fallback"
+        u, M, used = self._select(tab, x, b_exact, b_exact, M0=M0, u_solver=u_k)
+        return u, M0, M, used
 
     def _select(
         self, tab: StepTable, x: NDArray[np.float64], b_var: NDArray[np.float64],

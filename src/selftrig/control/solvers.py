@@ -1,11 +1,14 @@
 """Online solvers of P^1 (Proposition 3.2) and the input rules.
 
-Three ways to find the largest hold ``M_i``:
+Four ways to find the largest hold ``M_i``:
 
 * :func:`scalar_hold` -- closed form for ``nu = 1``: every row ``a u <= b`` is an interval
   for ``u``; running intersections over the steps; ``M_i`` is the number of leading steps
   with a non-empty intersection (the feasible sets ``U_M(x)`` are nested in ``M``, so the
   test is monotone). ``O(R)`` numpy work, no LP.
+* :func:`small_hold` -- ``2 <= nu <= 3``: one pass of a dense dual active-set kernel over
+  the steps (:mod:`selftrig.control._smalllp`), no LP; infeasibility of step ``M + 1`` is
+  a verified Farkas certificate; ``"unsure"`` (rare) sends the caller to :func:`lp_hold`.
 * :func:`lp_hold` -- any ``nu``: binary search over ``M`` with one feasibility LP per probe
   (``nu`` variables), ``ceil(log2(N - k)) + 1`` LPs at most.
 * :func:`milp_hold` -- the MILP P^3 of Theorem 4.1, (11a)-(11e), with the big-M Γ of (12);
@@ -24,19 +27,23 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from selftrig.control.precompute import StepTable
+from selftrig.control._smalllp import chebyshev_point, hold_search, qp_point
+from selftrig.control.precompute import SmallRows, StepTable
 from selftrig.errors import SolverError
 from selftrig.optim import Status, solve_lp, solve_milp, solve_qp
 
 __all__ = [
     "INPUT_RULES",
+    "SMALL_NU",
     "CostData",
     "choose_input",
+    "choose_input_small",
     "exact_slack",
     "lp_hold",
     "milp_hold",
     "scalar_hold",
     "scalar_hold_x",
+    "small_hold",
 ]
 
 _LOG = logging.getLogger(__name__)
@@ -52,6 +59,8 @@ _SHRINK = 1e-9
 # feasible for the tightened rows satisfies the exact rows with slack >= 0.
 _TIGHTEN = 1e-6
 _RADIUS_CAP = 1e6
+# Largest input dimension of the small dense kernel (its algebra is O(nu^3) Python floats).
+SMALL_NU = 3
 
 
 @dataclass(frozen=True)
@@ -166,6 +175,45 @@ def lp_hold(tab: StepTable, b: NDArray[np.float64]) -> tuple[int, NDArray[np.flo
         else:
             lo, u_best = mid, u
     return lo, u_best
+
+
+def small_hold(tab: StepTable, sr: SmallRows, b: NDArray[np.float64], *,
+               u_ref: NDArray[np.float64] | None = None,
+               ) -> tuple[int, NDArray[np.float64] | None, str]:
+    """Largest hold by the small dense kernel (``2 <= nu <= 3``), no LP.
+
+    Parameters
+    ----------
+    tab, sr : StepTable, SmallRows
+        Offline rows of the sampling instant and the kernel's scales.
+    b : ndarray
+        Right-hand sides ``b(x)``.
+    u_ref : ndarray, optional
+        Reference of the kernel's QP (default the centre of the box of ``U_k``); the point
+        returned is the projection of ``u_ref`` onto ``U_M(x)`` (up to 1e-11 of the row
+        scales).
+
+    Returns
+    -------
+    (M, u, status)
+        ``status`` is ``"feasible"`` (M = N - k), ``"infeasible"`` (step M + 1 certified
+        empty: a Farkas certificate on <= nu + 1 rows whose verified margin exceeds the
+        rounding of the exact check, so no input passes that check for a longer hold) or
+        ``"unsure"`` (iteration cap, dependent active rows, weak certificate): then M and u
+        are not to be used and the caller runs :func:`lp_hold`.
+
+    Notes
+    -----
+    Same M as :func:`lp_hold` whenever HiGHS's verdicts are exact; it can be smaller by one
+    where HiGHS's tolerance (1e-7) admits a step that is infeasible by less than that --
+    a hold that no input passing the exact check can realise, so the controller's final
+    hold is the same. Cost: ``O(R nu)`` per active-set change (see
+    :func:`selftrig.control._smalllp.hold_search`).
+    """
+    ref = sr.u_center if u_ref is None else u_ref
+    res = hold_search(tab.A_u, b, tab.ends, sr.step0, ref, u_bound=sr.u_bound,
+                      row_scale=sr.row_scale)
+    return res.M, res.u, res.status
 
 
 def _milp_matrix(tab: StepTable, gamma: float) -> NDArray[np.float64]:
@@ -320,6 +368,59 @@ def choose_input(
     if u is not None and np.all(A_l @ u <= b_l):
         return u, rule
     return _chebyshev(A_l, b_l) if A_l.shape[0] else np.zeros(nu), "max-margin"
+
+
+def choose_input_small(
+    rule: str,
+    tab: StepTable,
+    sr: SmallRows,
+    b: NDArray[np.float64],
+    M: int,
+    *,
+    x: NDArray[np.float64],
+    cost: CostData | None,
+    K: NDArray[np.float64] | None,
+    u_kernel: NDArray[np.float64] | None,
+) -> tuple[NDArray[np.float64] | None, str]:
+    """:func:`choose_input` for ``2 <= nu <= 3`` with DAQP instead of HiGHS.
+
+    Same rules, same tightening ``1e-6 (1 + |b|)`` of the QP rows and the same fallback to
+    the Chebyshev centre (``"max-margin"``) as :func:`choose_input`; ``"solver"`` returns
+    the kernel's point (the projection of the centre of the box of ``U_k`` onto
+    ``U_M(x)``) when it passes the exact rows, else the tightened projection.
+
+    Returns
+    -------
+    (u, used)
+        ``u`` is ``None`` when DAQP reports no optimum for every fallback; the caller
+        checks the exact rows and, on failure, falls back to :func:`choose_input` (HiGHS).
+
+    Notes
+    -----
+    Cost: one or two DAQP solves (tens of microseconds for a few hundred rows).
+    """
+    e = int(tab.ends[M - 1])
+    A, bb = tab.A_u[:e], b[:e]
+    live = np.any(A != 0.0, axis=1)
+    if not live.all():
+        if np.any(bb[~live] < 0.0):
+            return None, rule
+        A, bb = A[live], bb[live]
+    nu = A.shape[1]
+    b_t = bb - _TIGHTEN * (1.0 + np.abs(bb))
+    u: NDArray[np.float64] | None = None
+    if rule == "least-cost" and cost is not None:
+        u = qp_point(2.0 * cost.P[M - 1], 2.0 * (cost.L[M - 1] @ x), A, b_t)
+    elif rule == "closest-to-feedback" and K is not None:
+        u = qp_point(2.0 * np.eye(nu), -2.0 * (K @ x), A, b_t)
+    elif rule == "solver":
+        if u_kernel is not None and np.all(A @ u_kernel <= bb):
+            return u_kernel, rule
+        u = qp_point(2.0 * np.eye(nu), -2.0 * sr.u_center, A, b_t)
+    if u is not None and np.all(A @ u <= bb):
+        return u, rule
+    c = chebyshev_point(A, bb, radius_cap=_RADIUS_CAP)
+    return (None if c is None else c[0]), "max-margin"
 
 
 def _qp(H: NDArray[np.float64], c: NDArray[np.float64], A: NDArray[np.float64],

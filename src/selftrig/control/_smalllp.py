@@ -1,0 +1,359 @@
+"""Small dense kernels for the multi-input path of P^1 (few variables, many rows).
+
+The feasible input set of a hold of ``t`` steps is ``U_t(x) = {u : A[:e_t] u <= b[:e_t]}``
+with ``nu <= 3`` columns and hundreds of rows, nested in ``t`` (Proposition 3.2: the
+conditions of a longer hold contain those of a shorter one). HiGHS spends most of its time
+in per-call overhead on such LPs; the kernels here avoid it.
+
+* :func:`hold_search` -- the largest ``t`` with ``U_t(x)`` non-empty, in one pass: a
+  Goldfarb-Idnani dual active-set method for ``min ||u - u_ref||^2`` over the growing prefix
+  of rows. Adding rows that the current optimum satisfies does not move it, so each pass
+  over all rows jumps to the first step that cuts the current point; only violated rows
+  enter the active set (<= nu rows). An empty prefix ends with a Farkas certificate
+  (``y >= 0`` on <= nu + 1 rows, ``y'A = 0``, ``y'b < 0``) that :func:`farkas_margin`
+  re-checks on the original rows with a rounding bound.
+* :func:`qp_point` / :func:`chebyshev_point` -- the input rules' QP and the Chebyshev
+  centre LP through DAQP (dense dual active set, microsecond overhead). Floating point
+  with tolerances: their points are always checked by the caller against the exact rows.
+
+Nothing here decides soundness: a returned point is sound only after the exact check
+``b - A u >= 0`` of the caller, and an "infeasible" verdict is used only with a verified
+certificate margin; every other outcome is reported as ``UNSURE`` so that the caller can
+fall back to HiGHS.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = [
+    "HOLD_FEASIBLE",
+    "HOLD_INFEASIBLE",
+    "HOLD_UNSURE",
+    "HoldResult",
+    "chebyshev_point",
+    "farkas_margin",
+    "hold_search",
+    "qp_point",
+]
+
+_LOG = logging.getLogger(__name__)
+
+HOLD_FEASIBLE = "feasible"      # every step feasible: M = horizon
+HOLD_INFEASIBLE = "infeasible"  # step M+1 certified infeasible (verified Farkas margin)
+HOLD_UNSURE = "unsure"          # iteration cap, degeneracy or a certificate too weak
+
+_EPS = float(np.finfo(float).eps)
+# A row counts as violated by the kernel's point if its slack is below -_VIOL * scale_r,
+# scale_r = 1 + |b_r| + ||a_r||_1 * ||u||_inf-bound (the size of the rounding of the slack).
+# The kernel's "feasible" therefore means "a point violating no row by more than about
+# 1e-11 of its scale": far inside HiGHS's primal tolerance (1e-7), far outside round-off.
+_VIOL = 1e-11
+# a_p is treated as a combination of the active normals if ||z||^2 <= _DEP ||a_p||^2
+_DEP = 1e-20
+_RATIO_EPS = 1e-14
+# A certificate counts only if its verified margin exceeds the rounding of the exact check
+# (a few ulps of the row scale): then no input can pass that check (no tolerance).
+_CERT = 1e-12
+
+
+@dataclass(frozen=True)
+class HoldResult:
+    """Outcome of :func:`hold_search`.
+
+    Attributes
+    ----------
+    M : int
+        Number of leading steps whose rows the point ``u`` satisfies (up to ``_VIOL``);
+        meaningful for ``status`` FEASIBLE or INFEASIBLE.
+    u : ndarray or None
+        The minimiser of ``||u - u_ref||`` over the rows of the first M steps (up to the
+        tolerance), ``None`` if ``M = 0``.
+    status : str
+        ``"feasible"``, ``"infeasible"`` (step M+1 empty, certificate verified) or
+        ``"unsure"`` (use another method).
+    margin : float
+        Verified lower bound of the uniform relaxation of the certificate rows needed to
+        make step M+1 feasible (``nan`` unless INFEASIBLE).
+    rows : ndarray of int
+        The certificate's rows (empty unless INFEASIBLE).
+    y : ndarray
+        The certificate's multipliers (``y >= 0``).
+    iterations : int
+        Active-set changes.
+    """
+
+    M: int
+    u: NDArray[np.float64] | None
+    status: str
+    margin: float = float("nan")
+    rows: NDArray[np.int64] | None = None
+    y: NDArray[np.float64] | None = None
+    iterations: int = 0
+
+
+def farkas_margin(A: NDArray[np.float64], b: NDArray[np.float64], rows: NDArray[np.int64],
+                  y: NDArray[np.float64], u_bound: float) -> float:
+    """Verified infeasibility margin of the certificate ``y`` on ``rows`` of ``A u <= b``.
+
+    If some ``u`` with ``||u||_inf <= u_bound`` satisfied the rows, then
+    ``y'b >= (y'A) u >= -||y'A||_1 u_bound``. The returned value is
+    ``(-y'b - ||y'A||_1 u_bound - err) / sum(y)``, with ``err`` a bound of the rounding of
+    both products (``4 (n + 1) eps`` times the sums of the absolute terms, a standard
+    dot-product error bound with a factor 2 of room). Positive means: no such ``u`` exists,
+    and every row of the set would have to be relaxed by at least the returned amount
+    (uniformly) for one to exist.
+
+    Notes
+    -----
+    ``u_bound`` must bound ``||u||_inf`` over the feasible set; the callers use the box of
+    ``U_k``, whose rows are the first rows of every prefix. Cost ``O(|rows| nu)``.
+    """
+    As, bs = A[rows], b[rows]
+    s = float(y.sum())
+    if not (s > 0.0 and np.all(y >= 0.0)):
+        return float("-inf")
+    n = rows.size + 1
+    res = y @ As
+    yb = float(y @ bs)
+    err = 4.0 * n * _EPS * (float(np.abs(y) @ np.abs(bs))
+                            + u_bound * float((np.abs(y) @ np.abs(As)).sum()))
+    return (-yb - float(np.abs(res).sum()) * u_bound - err) / s
+
+
+def _solve_small(G: list[list[float]], rhs: list[float]) -> list[float] | None:
+    """Solve the k x k system ``G r = rhs`` (k <= nu, tiny) by Gaussian elimination."""
+    k = len(rhs)
+    if k == 1:
+        return [rhs[0] / G[0][0]] if G[0][0] != 0.0 else None
+    if k == 2:
+        det = G[0][0] * G[1][1] - G[0][1] * G[1][0]
+        if det == 0.0:
+            return None
+        return [(rhs[0] * G[1][1] - G[0][1] * rhs[1]) / det,
+                (G[0][0] * rhs[1] - G[1][0] * rhs[0]) / det]
+    M = [[*row[:], r] for row, r in zip(G, rhs, strict=True)]
+    for c in range(k):
+        piv = max(range(c, k), key=lambda i: abs(M[i][c]))
+        if M[piv][c] == 0.0:
+            return None
+        M[c], M[piv] = M[piv], M[c]
+        for i in range(c + 1, k):
+            f = M[i][c] / M[c][c]
+            if f != 0.0:
+                Mi, Mc = M[i], M[c]
+                for jj in range(c, k + 1):
+                    Mi[jj] -= f * Mc[jj]
+    out = [0.0] * k
+    for i in range(k - 1, -1, -1):
+        acc = M[i][k] - sum(M[i][jj] * out[jj] for jj in range(i + 1, k))
+        out[i] = acc / M[i][i]
+    return out
+
+
+def hold_search(
+    A: NDArray[np.float64],
+    b: NDArray[np.float64],
+    ends: NDArray[np.int64],
+    step_of_row: NDArray[np.int64],
+    u_ref: NDArray[np.float64],
+    *,
+    u_bound: float,
+    row_scale: NDArray[np.float64],
+    max_iter: int = 200,
+) -> HoldResult:
+    """Largest hold ``M`` with ``{u : A[:ends[M-1]] u <= b[:ends[M-1]]}`` non-empty.
+
+    Goldfarb-Idnani dual active set for ``min 1/2 ||u - u_ref||^2`` (identity Hessian) over
+    a prefix of rows that only grows: the prefix is extended to the end of the step of the
+    first row that the current optimum violates; within the prefix the most violated row
+    (relative to its threshold) enters the active set, with partial steps dropping active
+    rows whose multiplier reaches zero. When the entering row is a non-positive combination
+    of the active normals, the prefix is empty: ``y = [1, -r]`` on the entering and active
+    rows is a Farkas certificate, verified by :func:`farkas_margin`.
+
+    Parameters
+    ----------
+    A : ndarray, shape (R, nu)
+        Rows of all steps, in step order (the rows of U_k first: they bound u).
+    b : ndarray, shape (R,)
+        Right-hand sides ``b(x)``.
+    ends : ndarray of int, shape (T,)
+        ``ends[t-1]`` = number of rows of the first t steps.
+    step_of_row : ndarray of int, shape (R,)
+        0-based step index of every row.
+    u_ref : ndarray, shape (nu,)
+        Reference point of the QP (any; ``K x`` gives the closest-to-feedback point).
+    u_bound : float
+        Bound of ``||u||_inf`` on the first step's set (box of ``U_k``), for the certificate.
+    row_scale : ndarray, shape (R,)
+        ``1 + ||a_r||_1 u_bound`` (x-independent); the violation threshold of row r is
+        ``1e-11 (row_scale_r + |b_r|)``.
+    max_iter : int
+        Cap on active-set changes (then UNSURE).
+
+    Returns
+    -------
+    HoldResult
+
+    Notes
+    -----
+    Cost per active-set change: one matrix-vector product over the current prefix and
+    ``O(nu^3)`` scalar work; plus one product over the remaining rows whenever the prefix
+    is clean. Exactness: FEASIBLE / INFEASIBLE verdicts need no tolerance beyond ``1e-11``
+    of the row scale (feasible) and a verified certificate margin above the rounding of the
+    exact check (infeasible); anything else is UNSURE.
+    """
+    _R, nu = A.shape
+    T = int(ends.size)
+    inv_tol = 1.0 / (_VIOL * (row_scale + np.abs(b)))
+    u = [float(c) for c in u_ref]
+    W: list[int] = []
+    Wn: list[list[float]] = []  # the active rows as Python floats (the algebra is tiny)
+    lam: list[float] = []
+    e = 0            # current prefix (rows); only grows
+    t_pref = 0       # step index of the row that extended the prefix last
+    u_ok: list[float] | None = None  # optimum at the last extension: feasible for steps < t_pref
+    it = 0
+    while True:
+        un = np.array(u)
+        p = -1
+        if e:
+            rel = (b[:e] - A[:e] @ un) * inv_tol[:e]
+            p = int(rel.argmin())
+            if rel[p] >= -1.0:
+                p = -1
+        if p < 0:  # the prefix is clean: extend it to the first violated step
+            relr = (b[e:] - A[e:] @ un) * inv_tol[e:]
+            viol = relr < -1.0
+            if not viol.any():
+                return HoldResult(M=T, u=un, status=HOLD_FEASIBLE, iterations=it)
+            i = e + int(viol.argmax())
+            t_pref = int(step_of_row[i])
+            u_ok = u[:] if t_pref > 0 else None
+            e_new = int(ends[t_pref])
+            # most violated of the new prefix (old rows are clean)
+            sub = relr[: e_new - e]
+            p = e + int(sub.argmin())
+            e = e_new
+        a = A[p].tolist()
+        bp = float(b[p])
+        lam_p = 0.0
+        while True:  # add row p (partial steps drop active rows)
+            it += 1
+            if it > max_iter:
+                _LOG.debug("hold_search: iteration cap %d reached", max_iter)
+                return _unsure(t_pref, u_ok, it)
+            k = len(W)
+            if k:
+                G = [[sum(x * y for x, y in zip(Wn[i], Wn[j], strict=True)) for j in range(k)]
+                     for i in range(k)]
+                r = _solve_small(G, [sum(x * y for x, y in zip(n, a, strict=True)) for n in Wn])
+                if r is None:  # the active normals became dependent: give up (rare)
+                    return _unsure(t_pref, u_ok, it)
+                z = [a[c] - sum(r[i] * Wn[i][c] for i in range(k)) for c in range(nu)]
+            else:
+                r = []
+                z = list(a)
+            zz = sum(c * c for c in z)
+            dependent = zz <= _DEP * sum(c * c for c in a)
+            viol_p = sum(x * y for x, y in zip(a, u, strict=True)) - bp
+            t1 = np.inf if dependent else viol_p / zz
+            t2, j = np.inf, -1
+            for idx in range(k):
+                if r[idx] > _RATIO_EPS:
+                    q = lam[idx] / r[idx]
+                    if q < t2:
+                        t2, j = q, idx
+            if dependent and j < 0:
+                crow = np.asarray([p, *W], dtype=np.int64)
+                y = np.maximum(np.array([1.0, *(-ri for ri in r)]), 0.0)
+                m = farkas_margin(A, b, crow, y, u_bound)
+                need = _CERT * float((row_scale[crow] + np.abs(b[crow])).max())
+                if m > need:
+                    return HoldResult(M=t_pref, u=None if u_ok is None else np.array(u_ok),
+                                      status=HOLD_INFEASIBLE, margin=m, rows=crow, y=y,
+                                      iterations=it)
+                _LOG.debug("hold_search: certificate margin %.3g below %.3g", m, need)
+                return _unsure(t_pref, u_ok, it)
+            t = t1 if t1 <= t2 else t2
+            u = [uc - t * zc for uc, zc in zip(u, z, strict=True)]
+            lam = [li - t * ri for li, ri in zip(lam, r, strict=True)]
+            lam_p += t
+            if t1 <= t2:
+                W.append(p)
+                Wn.append(a)
+                lam.append(lam_p)
+                break
+            del W[j]
+            del Wn[j]
+            del lam[j]
+
+
+def _unsure(t_pref: int, u_ok: list[float] | None, it: int) -> HoldResult:
+    return HoldResult(M=t_pref, u=None if u_ok is None else np.array(u_ok), status=HOLD_UNSURE,
+                      iterations=it)
+
+
+# ---------------------------------------------------------------------- DAQP wrappers
+_DAQP_OPTIMAL = 1
+# Primal tolerance of the QP solves: well below the callers' tightening of the rows (1e-6),
+# so that a tightened point is strictly feasible for the exact rows.
+_DAQP_PRIMAL_TOL = 1e-9
+# Proximal weight of DAQP for LPs (H = 0): it solves a short sequence of regularised QPs
+# whose limit is an LP optimum; 1e-2 converged in 2-3 outer iterations on the tubes tried.
+_EPS_PROX = 1e-2
+
+
+def qp_point(H: NDArray[np.float64], f: NDArray[np.float64], A: NDArray[np.float64],
+             b: NDArray[np.float64]) -> NDArray[np.float64] | None:
+    """``argmin 1/2 u'H u + f'u`` s.t. ``A u <= b`` by DAQP, or ``None`` if not solved.
+
+    Notes
+    -----
+    ``H`` must be positive definite. DAQP runs with primal tolerance 1e-9: the point may
+    violate rows by that much; the callers pass tightened rows and check the exact ones.
+    Cost: tens of microseconds for a few hundred rows in <= 3 variables.
+    """
+    import daqp
+
+    x, _, flag, _ = daqp.solve(np.ascontiguousarray(H), np.ascontiguousarray(f),
+                               np.ascontiguousarray(A), np.ascontiguousarray(b),
+                               primal_tol=_DAQP_PRIMAL_TOL)
+    if flag != _DAQP_OPTIMAL or not np.all(np.isfinite(x)):
+        return None
+    return np.asarray(x, dtype=np.float64)
+
+
+def chebyshev_point(A: NDArray[np.float64], b: NDArray[np.float64], *,
+                    radius_cap: float) -> tuple[NDArray[np.float64], float] | None:
+    """Chebyshev centre of ``{u : A u <= b}``: ``max t`` s.t. ``A u + ||a_r|| t <= b``.
+
+    An LP in ``nu + 1`` variables solved by DAQP's proximal-point iterations; returns
+    ``(u, t)`` or ``None`` if DAQP does not report an optimum or ``t < 0`` (empty set).
+
+    Notes
+    -----
+    The LP optimum need not be unique (any centre of a maximal ball); the radius is DAQP's
+    (tolerance 1e-6), the caller checks the exact rows at ``u``.
+    """
+    import daqp
+
+    nu = A.shape[1]
+    norms = np.sqrt(np.einsum("ij,ij->i", A, A))
+    Ac = np.empty((A.shape[0] + 1, nu + 1))
+    Ac[:-1, :nu] = A
+    Ac[:-1, nu] = norms
+    Ac[-1] = 0.0
+    Ac[-1, nu] = 1.0
+    bc = np.append(b, radius_cap)
+    f = np.zeros(nu + 1)
+    f[nu] = -1.0
+    x, _, flag, _ = daqp.solve(np.zeros((nu + 1, nu + 1)), f, Ac, bc, eps_prox=_EPS_PROX)
+    if flag != _DAQP_OPTIMAL or not np.all(np.isfinite(x)) or x[nu] < 0.0:
+        return None
+    return np.asarray(x[:nu], dtype=np.float64), float(x[nu])
