@@ -247,7 +247,7 @@ def test_map_writes_figure(capsys: pytest.CaptureFixture[str], tmp_path: Path) -
     assert (d / "state_space_map.png").stat().st_size > 0
     assert (d / "state_space_map.svg").is_file()
     data = json.loads((d / "state_space_map.json").read_text())
-    holds = [h for row in data["hold"] for h in row if h == h]  # drop NaN (outside X*_0)
+    holds = [h for row in data["hold"] for h in row if h is not None]  # None: outside X*_0
     assert holds and all(1 <= h <= 8 for h in holds)
     assert "M(x) over" in out
 
@@ -259,7 +259,7 @@ def test_map_grid_through_a_vertex_of_the_tube(capsys: pytest.CaptureFixture[str
                            "--out", str(tmp_path / "m"), "-q")
     assert code == 0, err
     data = json.loads((tmp_path / "m" / "tiny-cli" / "state_space_map.json").read_text())
-    holds = [h for row in data["hold"] for h in row if h == h]
+    holds = [h for row in data["hold"] for h in row if h is not None]
     assert len(holds) >= 7 and all(1 <= h <= 4 for h in holds)
 
 

@@ -119,7 +119,12 @@ def facet_rows_dual_hull(A: NDArray[np.float64], b: NDArray[np.float64],
     keep[hull.vertices] = True
     drop = np.flatnonzero(~keep)
     if drop.size:
-        viol = (V @ A[drop].T - b[drop]).max(axis=0)
+        # chunked over the polar facets: V can have 1e5+ rows (the 6-D, 70 GiB failure)
+        Ad, bd = A[drop], b[drop]
+        viol = np.full(drop.size, -np.inf)
+        step = max(1, 4_000_000 // drop.size)
+        for s in range(0, V.shape[0], step):
+            np.maximum(viol, (V[s:s + step] @ Ad.T - bd).max(axis=0), out=viol)
         keep[drop[viol > tol.abs * (1.0 + np.abs(b[drop]))]] = True
     return keep
 

@@ -89,6 +89,17 @@ def _interval(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance
     return A[sel], b[sel]
 
 
+def _polar_hull_pays(m: int, n: int) -> bool:
+    """Whether the qhull polar-hull path is expected to beat one LP per row.
+
+    Measured (``benchmarks/bench_projection.py``): qhull's hull cost grows like the number
+    of hull facets, about m^(n/2); in 8-D a 130-row set took 2.0 s (130 LPs: 0.1 s) and a
+    1484-row set did not finish in 3 min (LPs: 3.9 s); in 6-D the polar points of
+    projected sets are nearly degenerate and qhull often fails after a second of work.
+    """
+    return n <= 4 or (n <= 6 and m <= 300)
+
+
 def remove_redundant(
         A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance, *,
                      method: str = "auto"
@@ -131,7 +142,7 @@ def remove_redundant(
     except EmptySetError:
         return None
     thick = radius > 1e-7 * (1.0 + float(np.abs(center).max()))
-    if method == "auto" and np.isfinite(radius) and thick:
+    if method == "auto" and np.isfinite(radius) and thick and _polar_hull_pays(m, n):
         keep = _hv.facet_rows_dual_hull(A, b, center, tol)
         if keep is not None:
             return A[keep], b[keep]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Sequence
 from typing import Any, Literal
 
@@ -18,12 +19,16 @@ from selftrig.errors import (
 )
 from selftrig.sets import _hv
 from selftrig.sets._lp import lp_chebyshev, lp_feasible_point, lp_has_positive_dual, lp_support
-from selftrig.sets._redundancy import fourier_motzkin, normalise_rows, remove_redundant
+from selftrig.sets._projection import DEFAULT_ROW_LIMIT, adjacency_eliminate, fm_eliminate
+from selftrig.sets._redundancy import normalise_rows, remove_redundant
 from selftrig.tolerance import Tolerance, resolve
 
-__all__ = ["Polytope", "support_of_vertices"]
+__all__ = ["AUTO_FM_MAX_DIM", "Polytope", "support_of_vertices"]
+
+_LOG = logging.getLogger(__name__)
 
 VertexBackend = Literal["auto", "qhull", "cdd"]
+ProjectionMethod = Literal["auto", "adjacency", "fourier-motzkin", "vertices"]
 
 
 def support_of_vertices(V: ArrayLike, directions: ArrayLike) -> NDArray[np.float64]:
@@ -36,6 +41,30 @@ def support_of_vertices(V: ArrayLike, directions: ArrayLike) -> NDArray[np.float
     Vm = np.asarray(V, dtype=np.float64)
     D = np.atleast_2d(np.asarray(directions, dtype=np.float64))
     return np.asarray((D @ Vm.T).max(axis=1), dtype=np.float64)
+
+
+#: ``eliminate(method="auto")`` uses Fourier-Motzkin up to this (lifted) dimension
+AUTO_FM_MAX_DIM = 5
+
+
+def _projection_probe_ok(lifted: Polytope, keep: list[int], A: NDArray[np.float64],
+                         b: NDArray[np.float64]) -> bool:
+    """Whether the candidate projection {A z <= b} is no larger than the true projection.
+
+    Every row of a projection candidate is a valid inequality (a non-negative combination),
+    so the candidate contains the true projection; a missed facet would make it larger.
+    Compare support values along the axes and 16 seeded random directions: the candidate's
+    (LP on its rows) must not exceed the true one (LP over the lifted set).
+    """
+    n = len(keep)
+    rng = np.random.default_rng(n)
+    D = np.vstack([np.eye(n), -np.eye(n), rng.normal(size=(16, n))])
+    D /= np.linalg.norm(D, axis=1, keepdims=True)
+    cand, _ = lp_support(A, b, D)
+    Dl = np.zeros((D.shape[0], lifted.dim))
+    Dl[:, keep] = D
+    true, _ = lp_support(np.asarray(lifted.A), np.asarray(lifted.b), Dl)
+    return bool(np.all(cand <= true + 1e-7 * (1.0 + np.abs(true))))
 
 
 class Polytope:
@@ -673,24 +702,36 @@ class Polytope:
         return Polytope._raw(self._A @ Mm, b)
 
     def eliminate(self, dims: Sequence[int] | range, tol: Tolerance | None = None,
-                  method: Literal["fourier-motzkin", "vertices"] = "fourier-motzkin"
-                  ) -> Polytope:
-        """Return the projection that removes the coordinates ``dims``.
+                  method: ProjectionMethod = "auto", *,
+                  row_limit: int = DEFAULT_ROW_LIMIT) -> Polytope:
+        """Return the projection that removes the coordinates ``dims`` (exact).
 
         Parameters
         ----------
         dims : sequence of int
             Coordinates to eliminate.
-        method : {"fourier-motzkin", "vertices"}
-            Fourier-Motzkin with redundancy removal after each eliminated variable
-            (default; exact, works for unbounded sets), or projection of the vertices
-            followed by a convex hull (bounded sets only; used to cross-check).
+        method : {"auto", "adjacency", "fourier-motzkin", "vertices"}
+            ``"fourier-motzkin"``: FM with redundancy removal after each eliminated variable
+            (works for unbounded sets). ``"adjacency"``: FM restricted to pairs of adjacent
+            facets, decided from one vertex enumeration of the set
+            (:func:`selftrig.sets._projection.adjacency_eliminate`; compact full-dimensional
+            sets; falls back to FM otherwise). ``"vertices"``: projection of the vertices
+            and one convex hull (bounded sets only; for cross-checks). ``"auto"`` (default):
+            adjacency for compact sets of dimension <= 10, else FM (rule and measurements
+            in ``benchmarks/bench_projection.py``).
+        row_limit : int
+            Largest FM intermediate system; above it :class:`ProjectionTooLargeError`
+            (raised instead of exhausting memory).
 
         Notes
         -----
         Serves eq. (6b): the ``⊕ (-B_k U_k)`` step eliminates the input coordinates.
-        One FM step turns p positive and q negative rows into p q rows; redundancy
-        removal (one LP per row) keeps the growth in check. Exact in both methods.
+        Every method is exact; direction: only rows implied up to ``tol.abs (1 + |b_i|)``
+        (1e-9 by default) are ever dropped, so the result can exceed the exact projection
+        by at most that much along a normal, and never loses a facet because of a
+        numerically borderline decision (those rows are kept or LP-tested). The result is
+        not guaranteed minimal for "adjacency" (numerically tiny facets are kept); call
+        :meth:`minimal`.
         """
         drop = sorted({int(d) for d in dims})
         if any(d < 0 or d >= self.dim for d in drop):
@@ -698,36 +739,47 @@ class Polytope:
         keep = [j for j in range(self.dim) if j not in drop]
         if not keep:
             raise InvalidInputError("cannot eliminate every coordinate")
+        if method not in ("auto", "adjacency", "fourier-motzkin", "vertices"):
+            raise InvalidInputError(
+                f"unknown projection method {method!r}; use auto, adjacency, "
+                f"fourier-motzkin or vertices")
         if not drop:
             return self
         if self.is_empty():
             return Polytope.empty(len(keep))
         if method == "vertices":
             return Polytope.from_vertices(self.vertices()[:, keep])
-        if method != "fourier-motzkin":
-            raise InvalidInputError(f"unknown projection method {method!r}")
         t = resolve(tol)
         cur = self.minimal(t)
-        A, b = cur.A, cur.b
-        for j in reversed(drop):
-            A, b = fourier_motzkin(A, b, j, t)
-            A, b, empty = normalise_rows(A, b, t)
-            if empty:
-                return Polytope.empty(len(keep))
-            red = remove_redundant(A, b, t)
+        if cur.is_empty():
+            return Polytope.empty(len(keep))
+        bounded = cur.is_bounded()
+        red: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+        minimal = True
+        use_adjacency = method == "adjacency" or (
+            method == "auto" and AUTO_FM_MAX_DIM < self.dim <= 10)
+        if bounded and use_adjacency:
+            red = adjacency_eliminate(np.array(cur.A), np.array(cur.b), drop, t)
+            if red is not None and not _projection_probe_ok(cur, keep, *red):
+                _LOG.warning("adjacency projection failed its support probe (a vertex "
+                             "enumeration missed a facet); recomputing by Fourier-Motzkin")
+                red = None
+            minimal = False
+        if red is None:
+            minimal = True
+            red = fm_eliminate(np.array(cur.A), np.array(cur.b), drop, t,
+                               row_limit=row_limit, bounded=bounded)
             if red is None:
                 return Polytope.empty(len(keep))
-            A, b = red
-        P = Polytope._raw(A, b)
-        P._minimal = True
+        P = Polytope._raw(*red)
+        P._minimal = minimal
         P._empty = False
-        if self._bounded is True:
+        if bounded:
             P._bounded = True
         return P
 
     def project(self, dims: Sequence[int], tol: Tolerance | None = None,
-                method: Literal["fourier-motzkin", "vertices"] = "fourier-motzkin"
-                ) -> Polytope:
+                method: ProjectionMethod = "auto") -> Polytope:
         """Return the projection onto the coordinates ``dims`` (in increasing order)."""
         keep = sorted({int(d) for d in dims})
         return self.eliminate([j for j in range(self.dim) if j not in keep], tol, method)

@@ -1,0 +1,416 @@
+"""Exact projection (variable elimination) of H-polytopes, used by eq. (6b) / Lemma 4.1.
+
+Two exact methods, both returning the projection of {x : A x <= b} onto the kept
+coordinates:
+
+* :func:`fm_eliminate` -- Fourier-Motzkin with redundancy removal after each eliminated
+  variable (MPT's ``ifourier``). Works for unbounded sets. The pairwise product of one
+  step is built in blocks with cheap exact pruning (bounding-box "strictly inactive" test,
+  deduplication), never as one ``p q`` array, and a configurable row limit turns an
+  explosion into :class:`ProjectionTooLargeError` instead of a ``MemoryError``.
+* :func:`adjacency_eliminate` -- Fourier-Motzkin restricted to *adjacent* pairs (Chernikov's
+  rule in its exact, combinatorial form): for a compact full-dimensional polytope in
+  irredundant H-form, the facets of the projection along x_j are exactly the facets
+  parallel to e_j and the combinations of the adjacent pairs (p, q) with opposite signs of
+  x_j (facets sharing a ridge). Adjacency is decided from one vertex enumeration of the
+  lifted polytope (qhull) and the incidence of the vertices with the facets; the vertex set
+  and its incidences are carried through the successive eliminations (a projected vertex
+  lies on a combined row iff it lay on both parents), so eliminating ``n_u`` inputs costs
+  one enumeration. No LP per row: the output is already irredundant, except for the few
+  pairs whose adjacency is numerically borderline, which get the usual LP test.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial import HalfspaceIntersection, QhullError
+
+from selftrig.errors import SelfTrigError, SolverError
+from selftrig.optim import LPModel, Status
+from selftrig.sets._lp import lp_chebyshev
+from selftrig.sets._redundancy import (
+    bounding_box,
+    dedupe_rows,
+    normalise_rows,
+    remove_redundant,
+)
+from selftrig.tolerance import Tolerance
+
+__all__ = [
+    "DEFAULT_ROW_LIMIT",
+    "ProjectionTooLargeError",
+    "adjacency_eliminate",
+    "fm_eliminate",
+    "fm_step",
+]
+
+logger = logging.getLogger(__name__)
+
+#: default bound on the rows of one Fourier-Motzkin intermediate system (after pruning);
+#: 2e6 rows of a 10-D system are 160 MB, the redundancy LPs on them would take hours
+DEFAULT_ROW_LIMIT = 2_000_000
+#: float64 elements of one block of the pairwise product (64 MB)
+_BLOCK_ELEMENTS = 8_000_000
+#: vertices x facets above which the adjacency method declines (incidence bits = /8 bytes)
+_MAX_INCIDENCE = 2_000_000_000
+#: incidence thresholds on the slack ``b_i - a_i'v`` (relative to ``1 + |b_i|``): "strict"
+#: is a few hundred ulps of qhull's vertex accuracy, "loose" is what the LP tests accept
+_EPS_STRICT = 1e-9
+_EPS_LOOSE = 1e-6
+#: singular-value thresholds (relative to the face diameter) for the affine rank of a face
+_RANK_SMALL = 1e-9
+_RANK_BIG = 1e-6
+
+
+class ProjectionTooLargeError(SelfTrigError, RuntimeError):
+    """A projection would exceed its configured size limit.
+
+    Parameters
+    ----------
+    message : str
+        What exploded.
+    rows : int
+        The number of rows reached (or about to be built).
+    limit : int
+        The configured limit.
+    """
+
+    def __init__(self, message: str, *, rows: int, limit: int) -> None:
+        super().__init__(message)
+        self.rows = rows
+        self.limit = limit
+
+
+class _DeclineError(Exception):
+    """Internal: the adjacency method cannot handle this input (caller falls back to FM)."""
+
+
+def _split(A: NDArray[np.float64], j: int, tol: Tolerance
+           ) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.intp]]:
+    col = A[:, j]
+    return (np.flatnonzero(col > tol.zero), np.flatnonzero(col < -tol.zero),
+            np.flatnonzero(np.abs(col) <= tol.zero))
+
+
+def _combine(A: NDArray[np.float64], b: NDArray[np.float64], j: int,
+             P: NDArray[np.intp], N: NDArray[np.intp]
+             ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Rows ``a_p / a_pj + a_q / |a_qj|`` for the index pairs (P[k], N[k]), column j removed."""
+    cp = A[P, j][:, None]
+    cn = -A[N, j][:, None]
+    Ac = A[P] / cp + A[N] / cn
+    bc = b[P] / cp[:, 0] + b[N] / cn[:, 0]
+    return np.delete(Ac, j, axis=1), bc
+
+
+def _box_inactive(A: NDArray[np.float64], b: NDArray[np.float64],
+                  lower: NDArray[np.float64], upper: NDArray[np.float64],
+                  tol: Tolerance) -> NDArray[np.bool_]:
+    """Mask of rows strictly inactive on the box (hence redundant for any subset of it)."""
+    with np.errstate(invalid="ignore"):
+        h = np.where(A > 0, A * upper, A * lower)
+    h = np.where(A == 0, 0.0, h).sum(axis=1)
+    return np.asarray(b >= h + tol.abs * (1.0 + np.abs(b)))
+
+
+def fm_step(A: NDArray[np.float64], b: NDArray[np.float64], j: int, tol: Tolerance, *,
+            box: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
+            row_limit: int = DEFAULT_ROW_LIMIT
+            ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """One Fourier-Motzkin step eliminating x_j, built in blocks with exact pruning.
+
+    Parameters
+    ----------
+    A, b : the system (unit rows)
+    j : the eliminated coordinate
+    box : (lower, upper) of the *kept* coordinates, optional
+        A box containing the projection (e.g. the bounding box of the lifted set without
+        coordinate j). Combined rows strictly inactive on it are dropped.
+    row_limit : int
+        Largest number of surviving rows; above it :class:`ProjectionTooLargeError`.
+
+    Returns
+    -------
+    (A', b') : the projected system (normalised, deduplicated, not minimal).
+
+    Notes
+    -----
+    Exact: FM (positive and negative rows combined pairwise) is the exact projection, and the
+    only rows dropped are duplicates (the tighter copy kept) and rows that are strictly
+    inactive on a box containing the projection, which are redundant even several at once.
+    Memory: blocks of at most ``_BLOCK_ELEMENTS`` floats; peak about the surviving rows.
+    """
+    P, N, Z = _split(A, j, tol)
+    n = A.shape[1]
+    keep_A = [np.delete(A[Z], j, axis=1)]
+    keep_b = [b[Z]]
+    total = Z.size
+    if P.size and N.size:
+        per_block = max(1, _BLOCK_ELEMENTS // max(1, N.size * n))
+        for s in range(0, P.size, per_block):
+            Pb = P[s:s + per_block]
+            pi = np.repeat(Pb, N.size)
+            ni = np.tile(N, Pb.size)
+            Ac, bc = _combine(A, b, j, pi, ni)
+            Ac, bc, empty = normalise_rows(Ac, bc, tol)
+            if empty:
+                # 0 <= negative: the projection (hence the set) is empty
+                return np.zeros((1, n - 1)), np.array([-1.0])
+            if box is not None and Ac.shape[0]:
+                live = ~_box_inactive(Ac, bc, box[0], box[1], tol)
+                Ac, bc = Ac[live], bc[live]
+            Ac, bc = dedupe_rows(Ac, bc, tol)
+            total += Ac.shape[0]
+            if total > row_limit:
+                raise ProjectionTooLargeError(
+                    f"Fourier-Motzkin elimination of x_{j} exceeds the row limit: "
+                    f"{total} rows after pruning (p = {P.size} positive x q = {N.size} "
+                    f"negative rows), limit {row_limit}; use method='adjacency' or raise "
+                    f"`row_limit`", rows=total, limit=row_limit)
+            keep_A.append(Ac)
+            keep_b.append(bc)
+    A_out = np.vstack(keep_A)
+    b_out = np.concatenate(keep_b)
+    A_out[np.abs(A_out) <= tol.zero * 1e-2] = 0.0
+    A_out, b_out, empty = normalise_rows(A_out, b_out, tol)
+    if empty:
+        return np.zeros((1, n - 1)), np.array([-1.0])
+    return dedupe_rows(A_out, b_out, tol)
+
+
+def fm_eliminate(A: NDArray[np.float64], b: NDArray[np.float64], drop: Sequence[int],
+                 tol: Tolerance, *, row_limit: int = DEFAULT_ROW_LIMIT,
+                 bounded: bool = False
+                 ) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+    """Eliminate the coordinates ``drop`` by Fourier-Motzkin + redundancy removal per step.
+
+    Returns the minimal H-form of the projection, or ``None`` if it is empty. For bounded
+    sets the bounding box (2n LPs) of the input prunes every intermediate product.
+    Exact (see :func:`fm_step`); redundancy removal drops a row only if it is implied up
+    to ``tol.abs (1 + |b_i|)``.
+    """
+    box = bounding_box(A, b) if bounded else None
+    if bounded and box is None:
+        return None
+    cols = list(range(A.shape[1]))
+    for j in sorted(drop, reverse=True):
+        sub = None
+        if box is not None:
+            kept_cols = [c for c in range(len(cols)) if c != j]
+            sub = (box[0][kept_cols], box[1][kept_cols])
+        A, b = fm_step(A, b, j, tol, box=sub, row_limit=row_limit)
+        if box is not None:
+            kc = [c for c in range(len(cols)) if c != j]
+            box = (box[0][kc], box[1][kc])
+        del cols[j]
+        red = remove_redundant(A, b, tol)
+        if red is None:
+            return None
+        A, b = red
+    return A, b
+
+
+# ---------------------------------------------------------------------------- adjacency
+def _vertices_full_dim(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance
+                       ) -> NDArray[np.float64]:
+    """All vertices (with repeats for degenerate ones) of a compact, thick {A x <= b}."""
+    center, radius = lp_chebyshev(A, b)
+    if not (np.isfinite(radius) and radius > 1e-7 * (1.0 + float(np.abs(center).max()))):
+        raise _DeclineError("set is unbounded or thin")
+    try:
+        hs = HalfspaceIntersection(np.hstack([A, -b[:, None]]), center)
+    except (QhullError, ValueError) as exc:
+        raise _DeclineError(f"qhull failed: {exc}") from exc
+    V = np.asarray(hs.intersections, dtype=np.float64)
+    if V.size == 0 or not np.all(np.isfinite(V)):
+        raise _DeclineError("qhull returned no finite vertex")
+    scale = 1.0 + np.abs(b)
+    viol = float(((V @ A.T - b) / scale).max())
+    if viol > _EPS_LOOSE:
+        raise _DeclineError(f"qhull vertices violate the H-form by {viol:.3g}")
+    key = np.round(V * 1e10)
+    _, idx = np.unique(key, axis=0, return_index=True)
+    return V[np.sort(idx)]
+
+
+def _incidence(A: NDArray[np.float64], b: NDArray[np.float64], V: NDArray[np.float64],
+               eps: float) -> NDArray[np.uint64]:
+    """Packed bit matrix (m, ceil(k/64)): vertex v lies on facet i within eps (1 + |b_i|)."""
+    m = A.shape[0]
+    k = V.shape[0]
+    words = (k + 63) // 64
+    out = np.zeros((m, words * 8), dtype=np.uint8)
+    step = max(1, 4_000_000 // max(1, m))
+    thr = eps * (1.0 + np.abs(b))
+    for s in range(0, k, step):
+        S = b[:, None] - A @ V[s:s + step].T
+        bits = np.packbits(thr[:, None] >= S, axis=1, bitorder="little")
+        out[:, s // 8:s // 8 + bits.shape[1]] |= bits
+    return out.view(np.uint64)
+
+
+def _affine_rank(points: NDArray[np.float64], rel: float) -> int:
+    if points.shape[0] <= 1:
+        return 0
+    X = points[1:] - points[0]
+    s = np.linalg.svd(X, compute_uv=False)
+    scale = max(float(s[0]) if s.size else 0.0, 1e-300)
+    return int(np.sum(s > rel * scale))
+
+
+def _bits_to_index(row: NDArray[np.uint64], k: int) -> NDArray[np.intp]:
+    bits = np.unpackbits(row.view(np.uint8), bitorder="little")[:k]
+    return np.flatnonzero(bits)
+
+
+def adjacency_eliminate(A: NDArray[np.float64], b: NDArray[np.float64],
+                        drop: Sequence[int], tol: Tolerance
+                        ) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+    """Exact projection of a compact full-dimensional polytope by adjacency-pruned FM.
+
+    Parameters
+    ----------
+    A, b : an irredundant H-form (unit rows) of a compact set with non-empty interior
+    drop : coordinates to eliminate
+
+    Returns
+    -------
+    The minimal H-form of the projection, or ``None`` when the adjacency method declines
+    (thin, unbounded, qhull failure, too many vertices): the caller then uses FM.
+
+    Notes
+    -----
+    Theory (exact arithmetic): with an irredundant H-form of a full-dimensional polytope L
+    and a generating point set V (all vertices, possibly more points), the face
+    F_p ∩ F_q is a ridge iff the points of V on both facets have affine rank d - 2; the
+    projection along x_j has exactly the facets parallel to e_j and one facet per ridge
+    whose two facets have opposite signs in x_j (so the output is irredundant), and the
+    projected points generate the projection, with incidences ``I(p, q) = I(p) ∩ I(q)``.
+
+    Floating point, direction toward safety: a pair is dropped only if the points that are
+    on both facets *loosely* (slack <= 1e-6 (1 + |b|)) have affine rank < d - 2 even with
+    a tiny singular-value threshold, so an incidence rounding error can only keep a pair.
+    Pairs whose verdict depends on the thresholds (rank >= d - 2 loosely but < d - 2 with
+    strict incidences 1e-9 and threshold 1e-6) are kept and then tested by the exact LP
+    redundancy test (one LP each on one :class:`LPModel`). Cost: one qhull halfspace
+    intersection in dimension d, ``m k / 64`` words of incidence bits (k vertices), and one
+    small SVD per candidate pair with >= d - 1 common vertices.
+    """
+    m, d = A.shape
+    try:
+        V = _vertices_full_dim(A, b, tol)
+    except _DeclineError as exc:
+        logger.debug("adjacency projection declined: %s", exc)
+        return None
+    k = V.shape[0]
+    if k * m > _MAX_INCIDENCE:
+        logger.debug("adjacency projection declined: %d vertices x %d facets", k, m)
+        return None
+    loose = _incidence(A, b, V, _EPS_LOOSE)
+    strict = _incidence(A, b, V, _EPS_STRICT)
+    # sanity: every facet of an irredundant H-form of a d-polytope has >= d vertices
+    if np.any(np.bitwise_count(strict).sum(axis=1) < d):
+        logger.debug("adjacency projection declined: a facet has < d strict vertices")
+        return None
+    uncertain_mask = np.zeros(m, dtype=bool)
+    for j in sorted(drop, reverse=True):
+        P, N, Z = _split(A, j, tol)
+        dd = A.shape[1]  # current dimension
+        pairs_p: list[NDArray[np.intp]] = []
+        pairs_n: list[NDArray[np.intp]] = []
+        unsure: list[NDArray[np.bool_]] = []
+        if P.size and N.size:
+            for p in P:
+                C = loose[p] & loose[N]
+                cnt = np.bitwise_count(C).sum(axis=1)
+                cand = np.flatnonzero(cnt >= dd - 1)
+                if cand.size == 0:
+                    continue
+                Cs = strict[p] & strict[N[cand]]
+                kp, ku = [], []
+                for ci, qi in enumerate(cand):
+                    idx = _bits_to_index(C[qi], k)
+                    pts = V[idx]
+                    if _affine_rank(pts, _RANK_SMALL) < dd - 2:
+                        continue  # certainly not a ridge: even loose incidences are too few
+                    idx_s = _bits_to_index(Cs[ci], k)
+                    sure = idx_s.size >= dd - 1 and _affine_rank(V[idx_s], _RANK_BIG) >= dd - 2
+                    kp.append(int(qi))
+                    ku.append(not sure)
+                if kp:
+                    pairs_p.append(np.full(len(kp), p, dtype=np.intp))
+                    pairs_n.append(N[np.array(kp, dtype=np.intp)])
+                    unsure.append(np.array(ku, dtype=bool))
+        if pairs_p:
+            pi = np.concatenate(pairs_p)
+            ni = np.concatenate(pairs_n)
+            un = np.concatenate(unsure)
+        else:
+            pi = ni = np.zeros(0, dtype=np.intp)
+            un = np.zeros(0, dtype=bool)
+        Ac, bc = _combine(A, b, j, pi, ni)
+        A_new = np.vstack([np.delete(A[Z], j, axis=1), Ac])
+        b_new = np.concatenate([b[Z], bc])
+        loose = np.vstack([loose[Z], loose[pi] & loose[ni]])
+        strict = np.vstack([strict[Z], strict[pi] & strict[ni]])
+        uncertain_mask = np.concatenate(
+            [uncertain_mask[Z], uncertain_mask[pi] | uncertain_mask[ni] | un])
+        norms = np.linalg.norm(A_new, axis=1)
+        if np.any(norms <= tol.zero):
+            # a combined row 0 <= beta: only possible for degenerate input; let FM decide
+            logger.debug("adjacency projection declined: zero combined row")
+            return None
+        A, b = A_new / norms[:, None], b_new / norms
+        V = np.delete(V, j, axis=1)
+    uncertain_rows = list(np.flatnonzero(uncertain_mask))
+    # numerical duplicates (same facet reached twice): keep the tighter copy
+    key_A, key_b = A, b
+    A, b = dedupe_rows(key_A, key_b, tol)
+    if uncertain_rows:
+        keep = _lp_redundant_subset(A, b, _match_rows(A, key_A[uncertain_rows]), tol)
+        if keep is None:
+            return None
+        A, b = A[keep], b[keep]
+    return A, b
+
+
+def _match_rows(A: NDArray[np.float64], rows: NDArray[np.float64]) -> NDArray[np.intp]:
+    """Indices into A of rows equal to the given ones (on the dedupe grid); missing skipped."""
+    if rows.shape[0] == 0:
+        return np.zeros(0, dtype=np.intp)
+    key = {tuple(r): i for i, r in enumerate(np.round(A * 1e12).astype(np.int64))}
+    out = [key.get(tuple(r)) for r in np.round(rows * 1e12).astype(np.int64)]
+    return np.array(sorted({i for i in out if i is not None}), dtype=np.intp)
+
+
+def _lp_redundant_subset(A: NDArray[np.float64], b: NDArray[np.float64],
+                         test: NDArray[np.intp], tol: Tolerance) -> NDArray[np.bool_] | None:
+    """Keep-mask after testing only the rows ``test`` for redundancy (one LP each, one model).
+
+    Same criterion as :func:`remove_redundant`: row i is dropped if ``max a_i'x`` over the
+    other kept rows is ``<= b_i + tol.abs (1 + |b_i|)``. Returns ``None`` if infeasible.
+    """
+    kept = np.ones(A.shape[0], dtype=bool)
+    if test.size == 0:
+        return kept
+    model = LPModel(A, b)
+    rhs = b.copy()
+    for i in test:
+        rhs[i] = b[i] + 1.0 + abs(b[i])
+        model.set_rhs(rhs)
+        res = model.maximize(A[i])
+        if res.status is Status.OPTIMAL and res.fun <= b[i] + tol.abs * (1.0 + abs(b[i])):
+            kept[i] = False
+            rhs[i] = 1e30
+            continue
+        if res.status is Status.INFEASIBLE:
+            return None
+        if res.status not in (Status.OPTIMAL, Status.UNBOUNDED):
+            raise SolverError(f"redundancy LP failed: {res.status.value} ({res.message})",
+                              status=res.status, backend=res.backend)
+        rhs[i] = b[i]
+    return kept
