@@ -41,6 +41,9 @@ __all__ = [
     "qp_point",
 ]
 
+#: an iterate beyond this magnitude means a near-dependent active set: answer UNSURE
+_U_BLOWUP = 1e12
+
 _LOG = logging.getLogger(__name__)
 
 HOLD_FEASIBLE = "feasible"      # every step feasible: M = horizon
@@ -221,6 +224,9 @@ def hold_search(
     it = 0
     while True:
         un = np.array(u)
+        if not np.all(np.abs(un) <= _U_BLOWUP):  # ill-conditioned step (or NaN): give up
+            _LOG.debug("hold_search: the iterate left the finite range; unsure")
+            return _unsure(t_pref, u_ok, it)
         p = -1
         if e:
             rel = (b[:e] - A[:e] @ un) * inv_tol[:e]

@@ -932,9 +932,10 @@ def render_markdown(res: dict[str, Any]) -> str:
             lines += ["", f"Profile of n_x={r['nx']}, n_u={r['nu']}, N={r['N']} ({r['status']}):"
                       f" {r['tube_steps_done']} of {r['N']} backward steps done; facets of "
                       f"X*_N, X*_N-1, ...: {', '.join(map(str, f))}; seconds per step: "
-                      f"{', '.join(f'{x:.2f}' for x in s)}. The unfinished step is a "
-                      "Fourier-Motzkin elimination of the inputs (p q combined rows, one "
-                      "redundancy LP per row)."]
+                      f"{', '.join(f'{x:.2f}' for x in s)}. The unfinished step eliminates "
+                      "the inputs (Fourier-Motzkin up to lifted dimension 5, adjacency-pruned "
+                      "FM above) and removes redundant rows (one LP per row); the exact sets "
+                      "themselves grow by an order of magnitude in facets per step."]
         if r.get("online_profile"):
             top = "; ".join(f"`{p['function']}` {100 * p['tottime_share']:.0f} % "
                             f"({p['calls_per_decide']:.1f}/decision)"
