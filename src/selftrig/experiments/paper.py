@@ -178,8 +178,6 @@ def example2(out: Path, *, runs: int | None = None, seed: int | None = None,
     except EmptySetError as exc:
         diagnosis = str(exc)
     scenario = load("example2")
-    for note in scenario.notes:
-        log.info("example2: %s", note)
     res = run_comparison(scenario, out=out, runs=runs, seed=seed, progress=progress,
                          figures=False)
     tube = res.offline.tube
