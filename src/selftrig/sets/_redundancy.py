@@ -178,27 +178,3 @@ def remove_redundant(
                               status=res.status, backend=res.backend)
         rhs[i] = bc[i]
     return Ac[kept], bc[kept]
-
-
-def fourier_motzkin(A: NDArray[np.float64], b: NDArray[np.float64], j: int, tol: Tolerance
-                    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Eliminate variable ``j`` from {A x <= b} (exact projection; no redundancy removal).
-
-    Notes
-    -----
-    Rows with positive and negative coefficient of x_j are combined pairwise, so ``p``
-    positive and ``q`` negative rows give ``p q`` new rows plus the rows free of x_j.
-    """
-    col = A[:, j]
-    pos = col > tol.zero
-    neg = col < -tol.zero
-    zero = ~(pos | neg)
-    Ap, bp = A[pos] / col[pos, None], b[pos] / col[pos]
-    An, bn = A[neg] / (-col[neg, None]), b[neg] / (-col[neg])
-    new_A = (Ap[:, None, :] + An[None, :, :]).reshape(-1, A.shape[1])
-    new_b = (bp[:, None] + bn[None, :]).reshape(-1)
-    A_out = np.vstack([A[zero], new_A])
-    b_out = np.concatenate([b[zero], new_b])
-    A_out = np.delete(A_out, j, axis=1)
-    A_out[np.abs(A_out) <= tol.zero * 1e-2] = 0.0
-    return A_out, b_out
