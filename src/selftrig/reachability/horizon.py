@@ -60,7 +60,7 @@ def _search(A: ArrayLike, B: ArrayLike, *, U: Polytope, W: Polytope, X: Polytope
         margin = -float(Sj.violation(x))
         best = max(best, margin)
         logger.debug("horizon %d: %d facets, margin of x0 %.4g", j, Sj.n_constraints, margin)
-        if Sj.contains(x, t):
+        if margin >= 0.0:  # exact membership: the horizon must be one Algorithm 1 can act on
             return base, S, Qs, secs
         if Sj.is_equivalent(S[-2], t):
             raise BackwardSetsConvergedError(

@@ -205,12 +205,14 @@ def check_initial_state(tube: TargetTube, x0: ArrayLike | None = None,
     x0 : array_like, optional
         Default: ``tube.problem.x0``.
     tol : Tolerance, optional
-        Membership slack (``A x <= b + feas (1 + |b|)``).
+        Unused (kept for compatibility): the verdict is exact, ``A x0 <= b`` with no slack,
+        so that every certified x0 is one Algorithm 1 can act on (a lenient verdict could
+        certify a point just outside X*_0 that the controller's exact check then refuses).
 
     Returns
     -------
     float
-        The signed margin of x0 in X*_0 (>= 0 up to the slack; see TargetTube.margin).
+        The margin of x0 in X*_0 (>= 0; see TargetTube.margin).
 
     Raises
     ------
@@ -226,7 +228,7 @@ def check_initial_state(tube: TargetTube, x0: ArrayLike | None = None,
         x0 = tube.problem.x0
     x = as_vector(x0, "x0", size=tube.problem.nx)
     violation = float(tube.sets[0].violation(x))
-    if not tube.sets[0].contains(x, tol):
+    if violation > 0.0:  # exact: toward safety (see `tol`)
         i = int(np.argmax(tube.sets[0].A @ x - tube.sets[0].b))
         raise InfeasibleProblemError(
             f"x0 = {_step._fmt(x)} is not in X*_0: it violates the constraint "

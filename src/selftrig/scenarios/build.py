@@ -184,7 +184,7 @@ def check_x0(built: BuiltProblem, tube_sets: tuple[Polytope, ...]) -> None:
         return
     S0 = tube_sets[0]
     viol = float(S0.violation(x0))
-    if not S0.contains(x0):
+    if viol > 0.0:  # exact, toward safety: the controller certifies only exact members
         raise InfeasibleProblemError(
             f"x0 = {np.array2string(x0, precision=4)} is outside X*_0: the target tube is not "
             f"reachable from it (largest constraint violation {viol:.4g})", margin=-viol)
