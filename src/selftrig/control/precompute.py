@@ -33,7 +33,7 @@ from selftrig.optim import solve_lp
 from selftrig.sets import Polytope, support_of_vertices
 from selftrig.systems import Problem
 
-__all__ = ["KIND_INPUT", "KIND_STATE", "SmallRows", "StepTable", "TriggerTables"]
+__all__ = ["KIND_INPUT", "KIND_STATE", "FusedScalarRows", "SmallRows", "StepTable", "TriggerTables"]
 
 _LOG = logging.getLogger(__name__)
 
@@ -152,6 +152,73 @@ def _scalar_rows(A_u: NDArray[np.float64], G_x: NDArray[np.float64], b: NDArray[
         c=np.concatenate(cs), D=np.ascontiguousarray(np.vstack(Ds)),
         starts=np.concatenate(starts).astype(np.int64), T=T,
         b_zero=b[z], G_zero=np.ascontiguousarray(G_x[z]), t_zero=step_index[z])
+
+
+@dataclass(frozen=True, eq=False)
+class FusedScalarRows:
+    """Every x-dependent quantity of one scalar-input decision as one affine map of x.
+
+    ``v = off - mat.dot(x)`` stacks, in this order: the exact right-hand sides
+    ``b_exact - G_x x`` of :class:`StepTable` (``R`` rows, the exact check reads
+    ``v[:ends[M-1]]``), the membership slacks of ``X*_k`` (``b - A x``), the pre-divided
+    bounds of :class:`ScalarRows` (``c - D x``) and its u-independent rows
+    (``b_zero - G_zero x``). One ``minimum.reduceat(v, seg_starts)`` then gives, in one
+    array: the largest membership violation, the per-step minima of the upper and of the
+    negated lower bounds, and the per-step minima of the u-independent rows (the exact
+    rows before ``seg_starts[0]`` are not reduced).
+
+    Each entry of ``v`` is the same arithmetic as in the unfused computation (a row of a
+    matrix-vector product minus its right-hand side; the BLAS kernel computes every row of
+    a product the same way whatever the number of rows, which the tests check bit for
+    bit), so fusing does not change the rounding of any quantity.
+
+    Attributes
+    ----------
+    mat : ndarray, shape (R + m + 2 R_s + z, nx)
+    off : ndarray, same length
+    seg_starts : ndarray of int
+        ``1 + 2T + n_zero_steps`` segment starts: the membership segment, the ``T`` upper
+        bound segments, the ``T`` negated lower bound segments, the u-independent ones.
+    zero_steps : tuple of int
+        0-based step index of each u-independent segment (ascending).
+    T : int
+        Number of steps (the horizon ``N - k``).
+
+    Notes
+    -----
+    Memory: ``(2R + m + z) (nx + 1)`` floats per sampling instant (each row of the table
+    appears twice: as an exact row and, pre-divided, as a bound).
+    """
+
+    mat: NDArray[np.float64]
+    off: NDArray[np.float64]
+    seg_starts: NDArray[np.intp]
+    zero_steps: tuple[int, ...]
+    T: int
+
+    @classmethod
+    def build(cls, tab: StepTable, member_A: NDArray[np.float64],
+              member_b: NDArray[np.float64]) -> FusedScalarRows:
+        """Stack the rows (offline, ``O(R nx)``); ``member_A x <= member_b`` is ``X*_k``.
+
+        Raises
+        ------
+        InvalidInputError
+            If ``tab`` has no scalar rows or ``member_A`` no rows (an empty segment would
+            make ``reduceat`` return a neighbour's value instead of a minimum).
+        """
+        sr = tab.scalar
+        if sr is None or member_A.shape[0] == 0:
+            raise InvalidInputError(
+                "`tab` must have scalar rows and `member_A` at least one row for the fused path")
+        R, m, nD = tab.G_x.shape[0], member_A.shape[0], sr.D.shape[0]
+        zsteps, zstarts = np.unique(sr.t_zero, return_index=True)  # t_zero is ascending
+        starts = np.concatenate([[R], R + m + sr.starts, R + m + nD + zstarts]).astype(np.intp)
+        mat = np.ascontiguousarray(np.vstack([tab.G_x, member_A, sr.D, sr.G_zero]),
+                                   dtype=np.float64)
+        off = np.concatenate([tab.b_exact, member_b, sr.c, sr.b_zero]).astype(np.float64)
+        return cls(mat=mat, off=off, seg_starts=starts,
+                   zero_steps=tuple(int(t) for t in zsteps), T=sr.T)
 
 
 @dataclass(frozen=True, eq=False)

@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import dataclasses
 import logging
+import math
 import time
+import types
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -12,8 +16,15 @@ from numpy.typing import ArrayLike, NDArray
 from selftrig._validate import as_matrix, as_vector
 from selftrig.control._smalllp import HOLD_UNSURE
 from selftrig.control.base import Certificate, Decision
-from selftrig.control.precompute import KIND_INPUT, SmallRows, StepTable, TriggerTables
+from selftrig.control.precompute import (
+    KIND_INPUT,
+    FusedScalarRows,
+    SmallRows,
+    StepTable,
+    TriggerTables,
+)
 from selftrig.control.solvers import (
+    _SHRINK,
     INPUT_RULES,
     SMALL_NU,
     CostData,
@@ -41,6 +52,75 @@ SOLVERS = ("exact", "exact-milp", "paper-milp")
 # outside by more than this is refused; a state outside by less is accepted only if an input
 # satisfying the exact rows (no tolerance) exists.
 _MEMBER_FEAS = 1e-6
+_F64 = np.dtype(np.float64)
+_perf = time.perf_counter
+_min_reduceat = np.minimum.reduceat
+_array = np.array
+_ndarray = np.ndarray
+_isfinite = math.isfinite
+_INF = math.inf
+# input rule of the fused scalar path: the target is the midpoint, -(L_M x) / P_M, or K x
+_RULE_MID, _RULE_COST, _RULE_FEEDBACK = 0, 1, 2
+# The fused path takes states with |x_i| < _X_SCALE / (1 + max |row entry|): far from any
+# overflow in its products (np.dot, unlike `@`, warns on one).
+_X_SCALE = 1e150
+
+
+def _slot_builder(cls: type, names: tuple[str, ...]) -> list[Any] | None:
+    """The slot setters of a frozen slotted dataclass with exactly these fields, else None.
+
+    A frozen dataclass's ``__init__`` stores each field through ``object.__setattr__``
+    (about 0.15 us per field). Setting the slots through their descriptors builds the same
+    object (same fields, equality, hash, repr, pickling) for a third of that; it is used
+    only when the class is still a plain slotted dataclass without ``__post_init__``, so a
+    change of control/base.py falls back to the ordinary constructor instead of breaking.
+    """
+    fields = tuple(f.name for f in dataclasses.fields(cls))
+    slots = getattr(cls, "__slots__", ())
+    if fields != names or tuple(slots) != names or hasattr(cls, "__post_init__"):
+        return None
+    descr = [cls.__dict__.get(n) for n in names]
+    setters = [d.__set__ for d in descr if isinstance(d, types.MemberDescriptorType)]
+    return setters if len(setters) == len(names) else None
+
+
+_CERT_FIELDS = ("binding_step", "binding_row", "binding_kind", "margin", "limiting_step")
+_DEC_FIELDS = ("u", "inputs", "hold", "next_sample", "certificate", "solve_time", "info")
+_cert_set = _slot_builder(Certificate, _CERT_FIELDS)
+_dec_set = _slot_builder(Decision, _DEC_FIELDS)
+_new_certificate: Callable[[int, int, str, float, int | None], Certificate]
+_new_decision: Callable[..., Decision]
+if _cert_set is not None and _dec_set is not None:
+    _c0, _c1, _c2, _c3, _c4 = _cert_set
+    _d0, _d1, _d2, _d3, _d4, _d5, _d6 = _dec_set
+
+    def _new_certificate(bs: int, br: int, bk: str, m: float, lim: int | None,
+                         _new: Any = object.__new__, _cls: type = Certificate) -> Certificate:
+        c: Certificate = _new(_cls)
+        _c0(c, bs)
+        _c1(c, br)
+        _c2(c, bk)
+        _c3(c, m)
+        _c4(c, lim)
+        return c
+
+    def _new_decision(  # noqa: PLR0917 - the field order of Decision
+        u: NDArray[np.float64], inputs: NDArray[np.float64], hold: int, nxt: int,
+        cert: Certificate, st: float, info: dict[str, Any],
+        _new: Any = object.__new__, _cls: type = Decision,
+    ) -> Decision:
+        d: Decision = _new(_cls)
+        _d0(d, u)
+        _d1(d, inputs)
+        _d2(d, hold)
+        _d3(d, nxt)
+        _d4(d, cert)
+        _d5(d, st)
+        _d6(d, info)
+        return d
+else:  # pragma: no cover - base.py changed: use the dataclass constructors
+    _new_certificate = Certificate
+    _new_decision = Decision
 
 
 def resolve_tube(tube_or_problem: Any) -> tuple[Problem, tuple[Polytope, ...], Any]:
@@ -167,6 +247,49 @@ class SelfTriggeredController:
         # python lists for the certificate lookups of the scalar hot path
         self._fast = tuple((np.ascontiguousarray(t.A_u[:, 0]), t.kind.tolist(), t.step.tolist(),
                             t.row.tolist()) for t in self.tables.tables)
+        self._N, self._xshape = problem.N, (nx,)
+        self._plans: tuple[tuple[Any, ...] | None, ...] = tuple(
+            self._fused_plan(k) for k in range(problem.N))
+
+    def _fused_plan(self, k: int) -> tuple[Any, ...] | None:
+        """Offline data of the fused scalar path at ``k`` (None where it does not apply).
+
+        Everything of a decision that does not depend on x: the stacked rows
+        (:class:`FusedScalarRows`), the per-hold views of the u-coefficients and slices of
+        the exact rows, and the certificate fields of every row as Python objects.
+        """
+        tab = self.tables.tables[k]
+        Ak, bk, thr = self._Xk[k]
+        if not (self.solver == "exact" and self.scalar and tab.scalar is not None
+                and Ak.shape[0]):
+            return None
+        N = self.problem.N
+        # the target's vectors as 1-D rows: `row.dot(x)` is the same BLAS dot as the
+        # reference's `L[M-1] @ x` (a row of a matrix product may round differently)
+        mode: int = _RULE_MID
+        rows: list[NDArray[np.float64]] = []
+        P: list[float] = []
+        if self.input_rule == "least-cost" and self._lc is not None:
+            mode, (L, P) = _RULE_COST, self._lc[k]
+            rows = [np.ascontiguousarray(r) for r in L]
+        elif self.input_rule == "closest-to-feedback" and self.K is not None:
+            mode, rows = _RULE_FEEDBACK, [np.ascontiguousarray(self.K[0])]
+        fr = FusedScalarRows.build(tab, Ak, bk)
+        T = fr.T
+        ends = tab.ends.tolist()
+        # u-coefficients as columns: `col.dot(u)` is a u0 row by row (one product per row,
+        # so the same value; only a zero's sign may differ, which no comparison sees)
+        a = np.ascontiguousarray(tab.A_u[:, :1])
+        kind_in = tab.kind == KIND_INPUT
+        return (
+            fr.mat, fr.off, fr.seg_starts, float(thr),
+            _X_SCALE / (1.0 + float(np.abs(fr.mat).max(initial=0.0))), T,
+            tuple((1 + 2 * T + j, t) for j, t in enumerate(fr.zero_steps)),
+            mode, P, rows, [slice(0, e) for e in ends], [a[:e] for e in ends],
+            (tab.step - kind_in).tolist(), tab.row.tolist(),
+            ["input" if f else "state" for f in kind_in.tolist()],
+            [k + M + 1 if k + M < N else None for M in range(T + 1)],
+        )
 
     # ------------------------------------------------------------------ online
     def decide(self, k: int, x: ArrayLike) -> Decision:
@@ -182,13 +305,99 @@ class SelfTriggeredController:
         SolverError
             If an LP/MILP backend fails.
         """
+        if type(k) is int and 0 <= k < self._N:
+            plan = self._plans[k]
+            if (plan is not None and type(x) is _ndarray and x.dtype is _F64
+                    and x.shape == self._xshape):
+                d = self._decide_fused(k, x, plan)
+                if d is not None:
+                    return d
+        return self._decide_general(k, x)
+
+    def _decide_fused(self, k: int, x: NDArray[np.float64],
+                      plan: tuple[Any, ...]) -> Decision | None:
+        """The scalar-input decision in one pass (the hot path of ``solver="exact"``).
+
+        Same hold, input and certificate as :meth:`_decide_scalar` (the reference; the
+        tests compare both): one matrix-vector product and one ``minimum.reduceat`` give
+        the membership slack, the per-step interval bounds and the input rule's target
+        (:class:`FusedScalarRows`); the running intersection of the intervals is a Python
+        loop over the steps that stops at the first empty one (``O(M_i)``); then the exact
+        check ``b(x) - a u >= 0`` of the rows of the hold, with no tolerance.
+
+        Returns None, having decided nothing, in the uncommon cases: ``x`` outside
+        ``X*_k`` (by more than the tolerance), not finite or huge, no feasible step, or an input
+        that fails the exact check (then the hold must be shortened). The caller then runs
+        the general path, which raises or shortens exactly as before.
+        """
+        t0 = _perf()
+        (mat, off, starts, thr, xb, T, zsegs, mode, P, rows, bsl, acol, bstep, brow, bkind,
+         lim) = plan
+        for xi in x.tolist():  # NaN, inf and huge entries go to the general path, where
+            if not -xb < xi < xb:  # they raise without a RuntimeWarning from the dot
+                return None
+        v = off - mat.dot(x)
+        sl = _min_reduceat(v, starts).tolist()
+        if not sl[0] >= thr:  # also NaN (a non-finite x): the general path raises
+            return None
+        Mz = T
+        for j, t in zsegs:  # a violated u-independent row of step t ends the hold there
+            if sl[j] < 0.0:
+                Mz = t
+                break
+        # running intersection of the intervals [lo, hi] of steps 1..M (Proposition 3.2)
+        ub = nlb = _INF
+        hi = nl = _INF
+        M = 0
+        for t in range(1, Mz + 1):
+            h = sl[t]
+            if h < ub:  # noqa: PLR1730 - a comparison, not a call of min(), per step
+                ub = h
+            g = sl[t + T]
+            if g < nlb:  # noqa: PLR1730
+                nlb = g
+            if not ub + nlb >= 0.0:
+                break
+            M, hi, nl = t, ub, nlb
+        if M == 0:
+            return None
+        lo = -nl
+        target: float | None = None
+        if mode == _RULE_COST:
+            p = P[M - 1]
+            target = -float(rows[M - 1].dot(x)) / p if p > 0 else None
+        elif mode == _RULE_FEEDBACK:
+            target = float(rows[0].dot(x))
+        # the input rule inside the interval shrunk inward (as solvers._scalar_choice)
+        w = _SHRINK * (1.0 + max(abs(lo), abs(hi)))
+        w = min(w, 0.5 * (hi - lo))
+        a0, z0 = lo + w, hi - w
+        if target is None or not _isfinite(target):
+            u0 = 0.5 * (a0 + z0)
+        else:
+            u0 = min(max(target, a0), z0)
+        u = _array((u0,))
+        s = v[bsl[M - 1]] - acol[M - 1].dot(u)  # exact rows of the hold: the soundness check
+        i = s.argmin()
+        margin = s.item(i)
+        if not margin >= 0.0:
+            return None
+        inputs = np.empty((M, 1))
+        inputs.fill(u0)
+        cert = _new_certificate(bstep[i], brow[i], bkind[i], margin, lim[M])
+        return _new_decision(u, inputs, M, k + M, cert, _perf() - t0, {})
+
+    def _decide_general(self, k: int, x: ArrayLike) -> Decision:
+        """:meth:`decide` with full validation, every solver and the uncommon cases."""
         N = self.problem.N
         if not isinstance(k, (int, np.integer)) or not 0 <= int(k) < N:
             raise InvalidInputError(f"`k` must be an integer in [0, {N - 1}]; got {k!r}")
         k = int(k)
         t0 = time.perf_counter()
         if isinstance(x, np.ndarray) and x.dtype == np.float64 and x.shape == (self.problem.nx,):
-            xv = x  # finiteness is checked through the membership slack below (NaN-safe)
+            xv = x
+            if not np.isfinite(xv).all():  # before the product: inf * 0 would warn there
+                raise InvalidInputError(f"`x` must be finite; got {xv.tolist()}")
         else:
             xv = as_vector(x, "x", size=self.problem.nx)
         Ak, bk, thr = self._Xk[k]
