@@ -37,8 +37,6 @@ def _double_integrator_1u() -> Problem:
                                   W=W, X=_X, terminal=_T, horizon=5)
 
 
-@pytest.mark.xfail(strict=True, reason="'solver' rule returns zero-margin u; next decide "
-                   "finds x on/outside the tight tube boundary and raises (lost feasibility)")
 @pytest.mark.parametrize("small_kernel", [True, False])
 def test_solver_rule_keeps_feasibility_from_interior_x0(small_kernel: bool) -> None:
     """From x0 deep inside X*_0 (margin ~1), W = {0}: the run must not fail."""
@@ -52,8 +50,6 @@ def test_solver_rule_keeps_feasibility_from_interior_x0(small_kernel: bool) -> N
     assert not rec.failed, rec.cause
 
 
-@pytest.mark.xfail(strict=True, reason="exact check with zero tolerance: states on a facet "
-                   "of X*_0 (A x <= b exactly) are refused as infeasible")
 def test_decide_accepts_every_edge_midpoint_of_X0() -> None:
     """Every edge midpoint of X*_0 that satisfies A x <= b exactly must get a decision."""
     tube = compute_tube(_double_integrator_1u())

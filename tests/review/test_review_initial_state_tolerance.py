@@ -9,7 +9,6 @@ InfeasibleProblemError at k = 0 for the very x0 (and N) those functions returned
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from selftrig.control import SelfTriggeredController
 from selftrig.reachability import check_initial_state, compute_tube, minimal_horizon

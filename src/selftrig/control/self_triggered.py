@@ -40,6 +40,7 @@ from selftrig.control.solvers import (
     small_hold,
 )
 from selftrig.errors import InfeasibleProblemError, InvalidInputError
+from selftrig.optim import Status, solve_lp
 from selftrig.sets import Polytope
 from selftrig.systems import Problem
 
@@ -140,6 +141,27 @@ def resolve_tube(tube_or_problem: Any) -> tuple[Problem, tuple[Polytope, ...], A
             "`tube_or_problem` must be a Problem or have `.problem` (a Problem) and `.sets` "
             f"(X*_0..X*_N); got {type(tube_or_problem).__name__}")
     return problem, tuple(sets), tube_or_problem
+
+
+#: relative slack accepted at states on the boundary of X*_k (see _boundary_decision)
+BOUNDARY_SLACK = 1e-9
+
+
+def _max_slack_input(A: NDArray[np.float64], b: NDArray[np.float64],
+                     u_box: tuple[NDArray[np.float64], NDArray[np.float64]]
+                     ) -> NDArray[np.float64] | None:
+    """Return the u in the box of U_k maximising min_i (b_i - a_i u) / ||a_i|| (one LP)."""
+    norms = np.linalg.norm(A, axis=1)
+    live = norms > 0.0
+    nu = A.shape[1]
+    c = np.zeros(nu + 1)
+    c[-1] = -1.0
+    lb = np.concatenate([u_box[0], [-np.inf]])
+    ub = np.concatenate([u_box[1], [1.0]])
+    res = solve_lp(c, np.hstack([A[live], norms[live, None]]), b[live], bounds=(lb, ub))
+    if res.status is not Status.OPTIMAL or res.x is None:
+        return None
+    return np.asarray(res.x[:nu], dtype=np.float64)
 
 
 class SelfTriggeredController:
@@ -437,9 +459,7 @@ class SelfTriggeredController:
         if not self.small:
             u, M, used = self._select(tab, xv, b_var, b_exact, M0=M0, u_solver=u_solver)
         if u is None:
-            raise InfeasibleProblemError(
-                f"no input keeps the tube of step {k + 1} inside X*_{k + 1} from x = "
-                f"{xv.tolist()} (membership margin {worst:.3g})", step=k, margin=worst)
+            return self._boundary_decision(tab, xv, t0, worst)
         s = exact_slack(tab, b_exact, M, u)
         i = int(np.argmin(s))
         kind_in = bool(tab.kind[i] == KIND_INPUT)
@@ -490,9 +510,7 @@ class SelfTriggeredController:
             if M:
                 _, lo, hi = _scalar_interval_at(tab, b, M)
         if M == 0:
-            raise InfeasibleProblemError(
-                f"no input keeps the tube of step {k + 1} inside X*_{k + 1} from x = "
-                f"{x.tolist()} (membership margin {worst:.3g})", step=k, margin=worst)
+            return self._boundary_decision(tab, x, t0, worst)
         kind_in = kinds[i] == KIND_INPUT
         cert = Certificate(
             binding_step=steps[i] - (1 if kind_in else 0),
@@ -505,6 +523,41 @@ class SelfTriggeredController:
         info: dict[str, Any] = {} if M == M0 else {"hold_reduced_from": M0}
         return Decision(u=u, inputs=np.repeat(u, M)[:, None], hold=M, next_sample=k + M,
                         certificate=cert, solve_time=time.perf_counter() - t0, info=info)
+
+    def _boundary_decision(self, tab: StepTable, x: NDArray[np.float64], t0: float,
+                           worst: float) -> Decision:
+        """Decide at a state on the boundary of X*_k, where rounding leaves no slack.
+
+        On the boundary the admissible inputs of the first step may form a single point, so
+        no floating-point input passes the exact check with slack >= 0. Take the input that
+        maximises the smallest slack of the first step's rows (one LP) and accept it, with
+        hold 1, when that slack is >= ``-BOUNDARY_SLACK (1 + |b|)`` row by row: the
+        predicted tube then exceeds X*_{k+1} by at most 1e-9 (1 + |b|), a thousand times
+        below the membership tolerance. The slack is reported in
+        ``Decision.info["boundary_slack"]``. Otherwise raise InfeasibleProblemError.
+        """
+        k, N = tab.k, self.problem.N
+        e = int(tab.ends[0])
+        A = tab.A_u[:e]
+        b = tab.b_exact[:e] - tab.G_x[:e] @ x
+        allow = BOUNDARY_SLACK * (1.0 + np.abs(b))
+        u = _max_slack_input(A, b, tab.u_box)
+        s = None if u is None else b - A @ u
+        if u is None or s is None or not bool(np.all(s >= -allow)):
+            raise InfeasibleProblemError(
+                f"no input keeps the tube of step {k + 1} inside X*_{k + 1} from x = "
+                f"{x.tolist()} (membership margin {worst:.3g})", step=k, margin=worst)
+        i = int(np.argmin(s))
+        kind_in = bool(tab.kind[i] == KIND_INPUT)
+        cert = Certificate(binding_step=int(tab.step[i]) - (1 if kind_in else 0),
+                           binding_row=int(tab.row[i]),
+                           binding_kind="input" if kind_in else "state",
+                           margin=float(s[i]), limiting_step=k + 2 if k + 1 < N else None)
+        _LOG.info("k=%d: state on the boundary of X*_%d; max-slack input with slack %.3g",
+                  k, k, float(s[i]))
+        return Decision(u=u, inputs=u[None, :].copy(), hold=1, next_sample=k + 1,
+                        certificate=cert, solve_time=time.perf_counter() - t0,
+                        info={"boundary_slack": float(s[i])})
 
     def _decide_small(
         self, tab: StepTable, x: NDArray[np.float64], b_exact: NDArray[np.float64],

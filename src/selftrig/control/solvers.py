@@ -321,7 +321,8 @@ def choose_input(
         input against errors in u.
     ``"solver"``
         The solver's own point: the MILP's u, the feasibility LP's u, or the midpoint of
-        the interval of the closed form.
+        the interval of the closed form; a point without the inward margin below (a
+        vertex of ``U_M(x)``) is replaced by a feasibility LP on the tightened rows.
 
     Returns
     -------
@@ -362,7 +363,9 @@ def choose_input(
     elif rule == "closest-to-feedback" and K is not None:
         u = _qp(2.0 * np.eye(nu), -2.0 * (K @ x), A_l, b_t)
     elif rule == "solver":
-        if u_solver is not None and np.all(A_l @ u_solver <= b_l):
+        # the solver's point is a vertex of U_M(x) (zero slack on some tube row): accept it
+        # only with the same inward margin as the other rules, else re-solve tightened
+        if u_solver is not None and np.all(A_l @ u_solver <= b_t):
             return u_solver, rule
         u = _feasible_lp(A_l, b_t) if A_l.shape[0] else np.zeros(nu)
     if u is not None and np.all(A_l @ u <= b_l):
@@ -414,7 +417,7 @@ def choose_input_small(
     elif rule == "closest-to-feedback" and K is not None:
         u = qp_point(2.0 * np.eye(nu), -2.0 * (K @ x), A, b_t)
     elif rule == "solver":
-        if u_kernel is not None and np.all(A @ u_kernel <= bb):
+        if u_kernel is not None and np.all(A @ u_kernel <= b_t):  # inward margin, as above
             return u_kernel, rule
         u = qp_point(2.0 * np.eye(nu), -2.0 * sr.u_center, A, b_t)
     if u is not None and np.all(A @ u <= bb):
