@@ -4,30 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-TINY_CLI = """\
-name = "tiny-cli"
-description = "double integrator, box sets, N = 4"
+from problem_texts import tiny_problem
 
-[problem]
-horizon = 4
-
-[system]
-A = [[1.0, 0.5], [0.0, 1.0]]
-B = [[0.125], [0.5]]
-
-[sets]
-state = { box = { lower = [-5.0, -2.0], upper = [5.0, 2.0] } }
-input = { box = { lower = [-1.0], upper = [1.0] } }
-disturbance = { box = { lower = [-0.02, -0.02], upper = [0.02, 0.02] } }
-terminal = { box = { lower = [-1.0, -1.0], upper = [1.0, 1.0] } }
-
-[initial]
-x0 = [1.5, 0.0]
-
-[cost]
-Q = [[1.0, 0.0], [0.0, 1.0]]
-R = [[0.1]]
-
+TINY_CLI = tiny_problem("tiny-cli", 4, """\
 [simulation]
 runs = 3
 seed = 0
@@ -37,7 +16,7 @@ figure_trajectories = 3
 
 [comparison]
 methods = ["algorithm1-exact", "algorithm1-paper-milp"]
-"""
+""")
 
 
 def write_problem(directory: Path, text: str = TINY_CLI, name: str = "tiny.toml") -> Path:

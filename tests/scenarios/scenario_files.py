@@ -5,35 +5,10 @@ from __future__ import annotations
 import tomllib
 from typing import Any
 
+from problem_texts import tiny_problem
 from selftrig.scenarios import Scenario, parse_scenario
 
-TINY = """\
-name = "tiny"
-description = "double integrator, box sets, N = 5"
-
-[problem]
-horizon = 5
-
-[system]
-A = [[1.0, 0.5], [0.0, 1.0]]
-B = [[0.125], [0.5]]
-
-[sets]
-state = { box = { lower = [-5.0, -2.0], upper = [5.0, 2.0] } }
-input = { box = { lower = [-1.0], upper = [1.0] } }
-disturbance = { box = { lower = [-0.02, -0.02], upper = [0.02, 0.02] } }
-terminal = { box = { lower = [-1.0, -1.0], upper = [1.0, 1.0] } }
-
-[initial]
-x0 = [1.5, 0.0]
-
-[cost]
-Q = [[1.0, 0.0], [0.0, 1.0]]
-R = [[0.1]]
-
-[comparison]
-methods = ["algorithm1-exact"]
-"""
+TINY = tiny_problem("tiny", 5, '[comparison]\nmethods = ["algorithm1-exact"]\n')
 
 TIME_VARYING = """\
 name = "tv"

@@ -30,7 +30,7 @@ from numpy.typing import NDArray
 from selftrig.control._smalllp import chebyshev_point, hold_search, qp_point
 from selftrig.control.precompute import SmallRows, StepTable
 from selftrig.errors import SolverError
-from selftrig.optim import Status, solve_lp, solve_milp, solve_qp
+from selftrig.optim import Status, feasible_point, solve_lp, solve_milp, solve_qp
 
 __all__ = [
     "INPUT_RULES",
@@ -141,13 +141,7 @@ def scalar_hold_x(tab: StepTable, x: NDArray[np.float64]) -> tuple[int, float, f
 
 
 def _feasible_lp(A: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64] | None:
-    res = solve_lp(np.zeros(A.shape[1]), A, b)
-    if res.status is Status.OPTIMAL and res.x is not None:
-        return res.x
-    if res.status is Status.INFEASIBLE:
-        return None
-    raise SolverError(f"feasibility LP of the hold failed: {res.status.value} ({res.message})",
-                      status=res.status, backend=res.backend)
+    return feasible_point(A, b, what="feasibility LP of the hold")
 
 
 def lp_hold(tab: StepTable, b: NDArray[np.float64]) -> tuple[int, NDArray[np.float64] | None]:

@@ -6,6 +6,7 @@
 
 from selftrig.optim.model import LPModel
 from selftrig.optim.result import OptResult, Status
-from selftrig.optim.solve import Backend, solve_lp, solve_milp, solve_qp
+from selftrig.optim.solve import Backend, feasible_point, solve_lp, solve_milp, solve_qp
 
-__all__ = ["Backend", "LPModel", "OptResult", "Status", "solve_lp", "solve_milp", "solve_qp"]
+__all__ = ["Backend", "LPModel", "OptResult", "Status", "feasible_point", "solve_lp",
+           "solve_milp", "solve_qp"]

@@ -21,11 +21,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from selftrig._validate import as_matrix, as_vector
-from selftrig.errors import DimensionMismatchError, InvalidInputError
+from selftrig.errors import DimensionMismatchError, InvalidInputError, SolverError
 from selftrig.optim import _highs, _scipy
 from selftrig.optim.result import OptResult, Status
 
-__all__ = ["Backend", "solve_lp", "solve_milp", "solve_qp"]
+__all__ = ["Backend", "feasible_point", "solve_lp", "solve_milp", "solve_qp"]
 
 Backend = Literal["highspy", "scipy"]
 _BACKENDS = {"highspy": _highs.solve, "scipy": _scipy.solve}
@@ -277,3 +277,26 @@ def solve_qp(  # noqa: PLR0917 - positional order mirrors scipy.optimize (public
     if crossed is not None:
         return crossed
     return _highs.solve(*parts, hessian=Hm)
+
+
+def feasible_point(A_ub: ArrayLike, b_ub: ArrayLike, *, what: str = "feasibility LP"
+                   ) -> NDArray[np.float64] | None:
+    """Return a point of ``{x : A_ub x <= b_ub}``, or ``None`` if the LP says it is empty.
+
+    ``INFEASIBLE`` means empty; any other non-optimal status raises SolverError naming
+    ``what``. With no rows the origin is returned.
+
+    Notes
+    -----
+    Cost: one zero-objective LP (the point is HiGHS's, feasible within its 1e-7).
+    """
+    A = as_matrix(A_ub, "A_ub")
+    if A.shape[0] == 0:
+        return np.zeros(A.shape[1])
+    res = solve_lp(np.zeros(A.shape[1]), A, b_ub)
+    if res.status is Status.OPTIMAL and res.x is not None:
+        return res.x
+    if res.status is Status.INFEASIBLE:
+        return None
+    raise SolverError(f"{what} failed: {res.status.value} ({res.message})",
+                      status=res.status, backend=res.backend)

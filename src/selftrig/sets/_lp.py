@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from selftrig.errors import EmptySetError, SolverError
-from selftrig.optim import LPModel, Status, solve_lp
+from selftrig.optim import LPModel, Status, feasible_point, solve_lp
 
 
 def _support_failure(status: Status) -> SolverError:
@@ -67,16 +67,7 @@ def lp_support(A: NDArray[np.float64], b: NDArray[np.float64], D: NDArray[np.flo
 
 def lp_feasible_point(A: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64] | None:
     """Return a point of {A x <= b}, or ``None`` if it is empty."""
-    n = A.shape[1]
-    if A.shape[0] == 0:
-        return np.zeros(n)
-    res = solve_lp(np.zeros(n), A, b)
-    if res.status is Status.OPTIMAL and res.x is not None:
-        return res.x
-    if res.status is Status.INFEASIBLE:
-        return None
-    raise SolverError(f"feasibility LP failed: {res.status.value} ({res.message})",
-                      status=res.status, backend=res.backend)
+    return feasible_point(A, b)
 
 
 def lp_chebyshev(A: NDArray[np.float64], b: NDArray[np.float64]
