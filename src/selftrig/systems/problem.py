@@ -82,13 +82,15 @@ class Problem:
         object.__setattr__(self, "U", tuple(self.U))
         object.__setattr__(self, "W", tuple(self.W))
         object.__setattr__(self, "X", tuple(self.X))
-        checked: set[int] = set()
+        # one check per distinct set *and* required dimension: the same object may be
+        # passed as U and W, and must then fit both dimensions
+        checked: set[tuple[int, int]] = set()
         for label, seq, dim in (("U", self.U, nu), ("W", self.W, nx), ("X", self.X, nx)):
             for k, P in enumerate(seq):
-                if id(P) in checked:
+                if (id(P), dim) in checked:
                     continue
                 _check_set(P, f"{label}[{k}]", dim, compact=True)
-                checked.add(id(P))
+                checked.add((id(P), dim))
         if self.x0 is not None:
             object.__setattr__(self, "x0", freeze(as_vector(self.x0, "x0", size=nx)))
 
