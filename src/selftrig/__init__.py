@@ -30,10 +30,11 @@ _LAZY = {
     "Decision": "selftrig.control.base",
     "simulate": "selftrig.simulation",
     "lqr": "selftrig.systems.lqr",
+    "export_c": "selftrig.export",
 }
 _SUBMODULES = ("errors", "optim", "sets", "systems", "reachability", "invariant", "control",
                "baselines", "simulation", "scenarios", "campaign", "report", "experiments",
-               "plotting", "planning", "tolerance")
+               "plotting", "planning", "tolerance", "export")
 
 __all__ = [*_LAZY, *_SUBMODULES, "__version__"]  # noqa: PLE0604 (names of the lazy table)
 

@@ -7,6 +7,7 @@ naturally catch, so ``except ValueError`` keeps working for bad input.
 from __future__ import annotations
 
 __all__ = [
+    "CampaignMismatchError",
     "DimensionMismatchError",
     "EmptySetError",
     "InfeasibleProblemError",
@@ -26,6 +27,23 @@ class SelfTrigError(Exception):
 
 class InvalidInputError(SelfTrigError, ValueError):
     """An argument has a wrong value (NaN/inf, wrong dtype, out of range)."""
+
+
+class CampaignMismatchError(InvalidInputError):
+    """A campaign cannot be resumed: its output holds records of a different campaign.
+
+    Parameters
+    ----------
+    message : str
+        What differs (stored value and requested value).
+    differences : dict, optional
+        ``{name: (stored, requested)}`` for each differing manifest entry.
+    """
+
+    def __init__(self, message: str, *,
+                 differences: dict[str, tuple[object, object]] | None = None) -> None:
+        super().__init__(message)
+        self.differences = dict(differences or {})
 
 
 class DimensionMismatchError(SelfTrigError, ValueError):

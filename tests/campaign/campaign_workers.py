@@ -41,3 +41,30 @@ def slow_worker(job: dict[str, Any]) -> dict[str, Any]:
     """Sleep a little so that a campaign can be killed midway."""
     time.sleep(float(job.get("sleep", 0.15)))
     return square_worker(job)
+
+
+def signal_worker(job: dict[str, Any]) -> dict[str, Any]:
+    """Send ``job['signal']`` to the campaign process when ``job['seed'] == job['at']``.
+
+    In-process (workers=1) that is this process; in a worker process, its parent.
+    """
+    if job["seed"] == job["at"]:
+        target = os.getpid() if job.get("inprocess") else os.getppid()
+        os.kill(target, int(job["signal"]))
+        time.sleep(float(job.get("after", 0.0)))
+    time.sleep(float(job.get("sleep", 0.0)))
+    return square_worker(job)
+
+
+def crash_worker(job: dict[str, Any]) -> dict[str, Any]:
+    """Kill the worker process itself (as a segfault would) for seed 2."""
+    if job["seed"] == 2:
+        os.kill(os.getpid(), 9)
+    return square_worker(job)
+
+
+def env_worker(job: dict[str, Any]) -> dict[str, Any]:
+    """Report the BLAS thread variables the worker process sees."""
+    from selftrig.campaign._executors import BLAS_THREAD_VARS
+
+    return {var: os.environ.get(var) for var in BLAS_THREAD_VARS} | {"pid": os.getpid()}

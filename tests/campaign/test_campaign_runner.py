@@ -175,20 +175,6 @@ def test_resume_after_sigkill(tmp_path):
     _assert_once_each(out, jobs)
 
 
-@pytest.fixture(scope="module")
-def dask_client():
-    """A two-process LocalCluster with its logging silenced."""
-    distributed = pytest.importorskip("distributed")
-    cluster = distributed.LocalCluster(
-        n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None,
-        silence_logs=logging.ERROR, worker_dashboard_address=None,
-    )
-    client = distributed.Client(cluster)
-    yield client
-    client.close()
-    cluster.close()
-
-
 def test_dask_local_cluster(tmp_path, dask_client):
     """The Dask path writes one record per job, with failures recorded, and resumes."""
     jobs = _jobs(n_seeds=4)

@@ -218,7 +218,8 @@ def test_campaign_and_resume(capsys: pytest.CaptureFixture[str], tmp_path: Path)
     assert "algorithm1-exact" in out
     code, _, err = run_cli(capsys, *args)  # same directory without --resume: refused
     assert code == 2
-    assert "pass resume=True" in assert_one_line_error(err, "selftrig: error: ")
+    line = assert_one_line_error(err, "selftrig: error: ")
+    assert "pass --resume" in line and "resume=True" not in line  # CLI words, not Python
     code, _, err = run_cli(capsys, *args, "--resume")
     assert code == 0, err
     again = [json.loads(x) for x in (out_dir / "runs.jsonl").read_text().splitlines()]

@@ -141,7 +141,7 @@ def test_iteration_cap_is_unsure():
 
 def test_controller_falls_back_to_highs_when_unsure(monkeypatch):
     """An 'unsure' kernel verdict gives the LP path's decision, flagged in Decision.info."""
-    import selftrig.control.self_triggered as st
+    import selftrig.control.backends.small as st
 
     rng = np.random.default_rng(44)
     tube = random_instance(rng, nx=2, nu=2, N=4, disturbance="box")

@@ -1,5 +1,6 @@
 """The fused scalar hot path of SelfTriggeredController: same decisions as the reference path."""
 
+import dataclasses
 import pickle
 
 import numpy as np
@@ -7,8 +8,8 @@ import pytest
 from ctrl_instances import Tube, random_instance, random_point_in
 
 from selftrig.control import INPUT_RULES, SelfTriggeredController
-from selftrig.control import self_triggered as st
-from selftrig.control.base import Certificate, Decision
+from selftrig.control.base import Decision
+from selftrig.control.fused import fused_scalar_decision
 from selftrig.control.precompute import FusedScalarRows
 from selftrig.errors import DimensionMismatchError, InfeasibleProblemError, InvalidInputError
 from selftrig.sets import Polytope
@@ -47,16 +48,16 @@ def _states(rng, sets, N, per_step):
     return out
 
 
-def _check_controller(c, states, lp=None):
+def _check_controller(c, ref, states, lp=None):
     """Every state: fused == reference; the hold is the LP path's; u passes the exact rows."""
     used = 0
     for k, x in states:
         d = _outcome(c.decide, k, x)
-        r = _outcome(c._decide_general, k, x)  # the reference closed form (_decide_scalar)
+        r = _outcome(ref.decide, k, x)  # the reference closed form (fused_scalar=False)
         _assert_same(d, r)
         if not isinstance(d, Decision):
             continue
-        used += c._decide_fused(k, x, c._plans[k]) is not None
+        used += fused_scalar_decision(c.plans[k].fused, x) is not None
         A, b = c.hold_conditions(k, x, d.hold)
         s = b - A @ d.u
         assert np.all(s >= 0.0)  # the exact check, no tolerance
@@ -81,12 +82,14 @@ def test_fused_path_equals_reference_on_examples(offline, rule):
     from selftrig.experiments.common import make_controller
 
     c = make_controller("algorithm1-exact", offline, input_rule=rule)
+    ref = make_controller("algorithm1-exact", offline, input_rule=rule, fused_scalar=False)
     lp = make_controller("algorithm1-exact", offline, input_rule=rule, scalar_closed_form=False)
     N = c.problem.N
-    assert all(p is not None for p in c._plans)
+    assert all(p.fused is not None for p in c.plans)
+    assert all(p.fused is None for p in ref.plans)
     rng = np.random.default_rng(20261213)
     states = _states(rng, c.sets, N, 60 if rule == "least-cost" else 25)
-    used = _check_controller(c, states, lp if rule == "least-cost" else None)
+    used = _check_controller(c, ref, states, lp if rule == "least-cost" else None)
     assert used >= 0.8 * len(states)  # the fused path decided, not the fallback
 
 
@@ -96,13 +99,14 @@ def test_fused_path_on_closed_loop_states(offline):
     from selftrig.simulation import Uniform, simulate
 
     c = make_controller("algorithm1-exact", offline)
+    ref = make_controller("algorithm1-exact", offline, fused_scalar=False)
     states = []
     for seed in range(5):
         rec = simulate(c, offline.built.problem, Uniform(), seed, stop="terminal",
                        terminal=offline.built.terminal)
         states += [(int(k), rec.states[k]) for k in rec.sampling_instants if k < c.problem.N]
     assert len(states) >= 10
-    assert _check_controller(c, states) == len(states)
+    assert _check_controller(c, ref, states) == len(states)
 
 
 @pytest.mark.parametrize(("seed", "dist"), [(30, "box"), (31, "zero"), (32, "poly"),
@@ -113,11 +117,13 @@ def test_fused_path_on_random_scalar_instances(seed, dist):
     tube = random_instance(rng, nx=2, nu=1, N=6, disturbance=dist)
     for rule in INPUT_RULES:
         c = SelfTriggeredController(tube, input_rule=rule, reference_gain=[[-0.3, 0.2]])
+        ref = SelfTriggeredController(tube, input_rule=rule, reference_gain=[[-0.3, 0.2]],
+                                      fused_scalar=False)
         lp = SelfTriggeredController(tube, input_rule=rule, reference_gain=[[-0.3, 0.2]],
                                      scalar_closed_form=False)
         states = _states(rng, tube.sets, 6, 8)
         states += [(k, random_point_in(rng, tube.sets[k])) for k in range(6)]
-        _check_controller(c, states, lp)
+        _check_controller(c, ref, states, lp)
 
 
 def _zero_row_tube(N=6):
@@ -134,6 +140,7 @@ def test_u_independent_rows_limit_the_hold():
     """Violated u-independent rows end the hold at their step, as in the reference."""
     tube = _zero_row_tube()
     c = SelfTriggeredController(tube)
+    ref = SelfTriggeredController(tube, fused_scalar=False)
     lp = SelfTriggeredController(tube, scalar_closed_form=False)
     assert c.tables.tables[0].scalar.t_zero.size > 0
     rng = np.random.default_rng(5)
@@ -142,7 +149,7 @@ def test_u_independent_rows_limit_the_hold():
     holds = [d.hold for d in (_outcome(c.decide, k, x) for k, x in states)
              if isinstance(d, Decision)]
     assert any(h < 6 - k for (k, _), h in zip(states, holds, strict=False))
-    _check_controller(c, states, lp)
+    _check_controller(c, ref, states, lp)
     # |x2| = 0.9 leaves X after one step of x2 -> 1.2 x2: infeasible first step (M = 0)
     d = _outcome(c.decide, 0, np.array([0.0, 0.9]))
     assert d[0] is InfeasibleProblemError
@@ -153,14 +160,15 @@ def test_inputs_outside_the_fast_path_give_the_reference_outcome():
     rng = np.random.default_rng(7)
     tube = random_instance(rng, nx=2, nu=1, N=4, disturbance="box")
     c = SelfTriggeredController(tube)
+    general = SelfTriggeredController(tube, fused_scalar=False)
     x = random_point_in(rng, tube.sets[1])
-    ref = c._decide_general(1, x)
+    ref = general.decide(1, x)
     for k, xx in ((1, x.tolist()), (np.int64(1), x), (1, x.astype(np.float32).astype(float)),
                   (1, np.asfortranarray(x)), (1, x[::1])):
-        _assert_same(c.decide(k, xx), c._decide_general(k, xx))
+        _assert_same(c.decide(k, xx), general.decide(k, xx))
     _assert_same(c.decide(1, x.tolist()), ref)
     for bad in (np.array([np.nan, 0.0]), np.array([np.inf, 0.0]), x * 100.0):
-        assert _outcome(c.decide, 1, bad) == _outcome(c._decide_general, 1, bad)
+        assert _outcome(c.decide, 1, bad) == _outcome(general.decide, 1, bad)
     with pytest.raises(InvalidInputError, match="`x` must be finite"):
         c.decide(1, np.array([np.nan, 0.0]))
     with pytest.raises(InvalidInputError, match="`k`"):
@@ -174,38 +182,44 @@ def test_exact_check_is_enforced_on_the_fused_path():
     rng = np.random.default_rng(11)
     tube = random_instance(rng, nx=2, nu=1, N=5, disturbance="box")
     c = SelfTriggeredController(tube, input_rule="max-margin")
+    ref = SelfTriggeredController(tube, input_rule="max-margin", fused_scalar=False)
     states = [(k, random_point_in(rng, tube.sets[k])) for k in range(5) for _ in range(4)]
     ok = [(k, x) for k, x in states if isinstance(_outcome(c.decide, k, x), Decision)]
     assert ok
     # raise every pre-divided upper bound by 10: the midpoint then leaves U (|u| <= 1.5)
-    plans = list(c._plans)
+    plans = list(c.plans)
     for k, plan in enumerate(plans):
         tab = c.tables.tables[k]
-        off = plan[1].copy()
+        off = plan.fused.rows.off.copy()
         R, m, n_up = tab.G_x.shape[0], c.sets[k].A.shape[0], int(tab.scalar.starts[tab.horizon])
         off[R + m:R + m + n_up] += 10.0
-        plans[k] = (plan[0], off, *plan[2:])
-    c._plans = tuple(plans)
+        rows = dataclasses.replace(plan.fused.rows, off=off)
+        plans[k] = dataclasses.replace(plan, fused=dataclasses.replace(plan.fused, rows=rows))
+    c.plans = tuple(plans)
     rejected = 0
     for k, x in ok:
-        rejected += c._decide_fused(k, x, c._plans[k]) is None
-        _assert_same(c.decide(k, x), c._decide_general(k, x))  # the fallback decides
+        rejected += fused_scalar_decision(c.plans[k].fused, x) is None
+        _assert_same(c.decide(k, x), ref.decide(k, x))  # the fallback decides
     assert rejected == len(ok)
 
 
-def test_fast_constructors_build_equal_objects():
-    """Slot-set Certificate/Decision equal the dataclass constructors (eq, repr, pickle)."""
-    cert = st._new_certificate(3, 1, "state", 0.25, None)
-    ref = Certificate(binding_step=3, binding_row=1, binding_kind="state", margin=0.25)
-    assert type(cert) is Certificate and cert == ref and repr(cert) == repr(ref)
-    assert hash(cert) == hash(ref)
-    assert pickle.loads(pickle.dumps(cert)) == ref
-    u = np.array([0.5])
-    d = st._new_decision(u, u[None], 1, 4, cert, 1e-6, {})
-    assert repr(d) == repr(Decision(u=u, inputs=u[None], hold=1, next_sample=4,
-                                    certificate=ref, solve_time=1e-6, info={}))
-    with pytest.raises(AttributeError):
-        d.hold = 2  # still frozen
+def test_fused_decisions_are_plain_dataclasses():
+    """Fused decisions pickle and compare like the reference's (ordinary frozen dataclasses)."""
+    rng = np.random.default_rng(13)
+    tube = random_instance(rng, nx=2, nu=1, N=4, disturbance="box")
+    c = SelfTriggeredController(tube)
+    ref = SelfTriggeredController(tube, fused_scalar=False)
+    for k in range(4):
+        x = random_point_in(rng, tube.sets[k])
+        d, r = _outcome(c.decide, k, x), _outcome(ref.decide, k, x)
+        if not isinstance(d, Decision):
+            continue
+        assert fused_scalar_decision(c.plans[k].fused, x) is not None
+        back = pickle.loads(pickle.dumps(d))
+        assert back.certificate == r.certificate and hash(back.certificate) == hash(d.certificate)
+        assert repr(d.certificate) == repr(r.certificate)
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            d.hold = 2  # still frozen
 
 
 def test_fused_rows_layout():

@@ -32,6 +32,13 @@ def test_quick_suite_writes_json_and_markdown(tmp_path: Path) -> None:
     for desc, _, _ in bm.TARGETS.values():
         assert desc in md
     assert all(r["violations"] == 0 for r in res["campaign"]["runs"])
+    for key in ("inner", "inner_scaling", "export", "long_horizon", "peers"):
+        assert key in res and res["load"].get(key) is not None
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bench.json", "bench.md"]
+    rows = {r["name"]: r for r in res["inner"]["rows"]}
+    assert rows["example2"]["status"].startswith("ok")
+    assert 0.0 < rows["example2"]["volume_ratio_0"] <= 1.0
+    assert res["long_horizon"]["distinct_sets"] < res["long_horizon"]["sets"]
 
 
 def test_scaling_config_times_out_instead_of_hanging() -> None:
@@ -72,11 +79,30 @@ def test_target_rows_report_met_missed_and_missing() -> None:
         "campaign": {"runs": [{"workers": 2, "runs_per_method": 500, "jobs": 2000,
                                "seconds": 30.0}]},
         "scaling": {"rows": [{"nx": 6, "nu": 2, "N": 50, "status": "timeout (tube)"}]},
+        "inner": {"median_volume_ratio_random": 0.79, "random_ok": 3, "random_systems": 4,
+                  "rows": [{"name": "example1", "status": "inner failed: EmptySetError"},
+                           {"name": "example2", "status": "ok", "inter_sampling_ratio": 0.89,
+                            "closed_loop": {m: {"mean_inter_sampling": 3.0, "runs": 5}
+                                            for m in ("exact", "inner")}}]},
+        "inner_scaling": {"rows": [
+            {"kind": "random", "nx": 6, "nu": 2, "N": 50, "status": "ok", "offline_s": 59.0},
+            {"kind": "random", "nx": 10, "nu": 3, "N": 50, "status": "ok", "offline_s": 301.0,
+             "online": {"median_us": 999.0}}]},
     }
     st = {t["key"]: t["status"] for t in bm._target_rows(res, quick=False)}
     assert st == {"exact_median_ex1": "missed", "exact_vs_milp_ex1": "met",
                   "ex3_offline": "not measured", "campaign_500": "met",
-                  "scaling_offline": "not measured", "scaling_online": "not measured"}
+                  "scaling_offline": "not measured", "scaling_online": "not measured",
+                  "inner_volume_median": "missed", "inner_hold_ex1": "not measured",
+                  "inner_hold_ex2": "missed", "inner_offline_6": "met",
+                  "inner_offline_10": "missed", "inner_online_10": "met"}
+    res["inner"]["rows"][1]["inter_sampling_ratio"] = 1.09  # within 10 % from above
+    st = {t["key"]: t["status"] for t in bm._target_rows(res, quick=False)}
+    assert st["inner_hold_ex2"] == "met"
+    res["seconds"] = 1.0
+    res["targets"] = bm._target_rows(res, quick=False)
+    table = bm.summary_table(res)
+    assert all(desc[:72] in table for desc, _, _ in bm.TARGETS.values())
 
 
 def test_random_problem_is_seeded_and_controllable() -> None:
@@ -87,3 +113,41 @@ def test_random_problem_is_seeded_and_controllable() -> None:
     ctrb = np.hstack([np.linalg.matrix_power(A, i) @ B for i in range(4)])
     assert np.linalg.matrix_rank(ctrb) == 4
     assert max(abs(np.linalg.eigvals(A))) == pytest.approx(1.05)
+
+
+def test_radial_coverage_of_scaled_box_is_the_scale() -> None:
+    """Coverage of a box by itself is 1 and of its half-size copy is 0.5 along every ray."""
+    from selftrig.sets import Polytope
+
+    # cubes: their Chebyshev centre is unique (the origin), so the rays start there
+    P = Polytope.box(-np.ones(3), np.ones(3))
+    np.testing.assert_allclose(bm.radial_coverage(P, P, rays=50), 1.0)
+    half = Polytope.box(-0.5 * np.ones(3), 0.5 * np.ones(3))
+    np.testing.assert_allclose(bm.radial_coverage(half, P, rays=50), 0.5)
+
+
+def test_lifted_outer_bound_contains_the_exact_tube() -> None:
+    """Along every ray the lifted outer bound O_k reaches at least as far as X*_k."""
+    from selftrig.reachability import compute_tube
+
+    pb = bm.invariant_box_problem(2, 1, 6, 3)
+    tube = compute_tube(pb, margin=0.0)
+    for k in (0, 3):
+        c, _ = tube.sets[k].chebyshev_ball()
+        D = bm._directions(2, 40)
+        outer = bm.outer_ray_lengths(bm.lifted_outer(pb, k), c, D)
+        exact = bm._ray_lengths(tube.sets[k], c, D)
+        assert np.all(outer >= exact - 1e-7)
+        assert np.all(np.isfinite(outer))
+
+
+def test_tables_bytes_counts_shared_tables_once() -> None:
+    """A table object used by many instants is counted once in bytes and rows."""
+    from types import SimpleNamespace
+
+    t1 = SimpleNamespace(A_u=np.zeros((3, 1)))
+    t2 = SimpleNamespace(A_u=np.zeros((5, 1)))
+    ctrl = SimpleNamespace(tables=SimpleNamespace(tables=[t1, t1, t1, t2]))
+    out = bm._tables_bytes(ctrl)
+    assert out["table_rows"] == 8
+    assert out["distinct_tables"] == 2 and out["instants"] == 4

@@ -79,11 +79,13 @@ def test_default_rule_picks_the_largest_chebyshev_radius(inner_tube):
     from selftrig.tolerance import DEFAULT_TOL
     for k in range(N):
         Q = inner_tube.robust_target(k)
-        P = _step.predecessor(Q, p.A[k], p.B[k], p.U[k], within=WORKSPACE, tol=DEFAULT_TOL)
+        P = _step.predecessor(Q, p.A[k], p.B[k], p.U[k], within=WORKSPACE, tol=DEFAULT_TOL,
+                              margin=inner_tube.margin)
         radii = [(P & C).chebyshev_ball()[1] if not (P & C).is_empty() else -1.0
                  for C in CELLS]
         chosen = inner_tube.stats[k].cell
-        assert radii[chosen] >= max(radii) - 1e-9
+        # ties (two cells of radius 0.15) may be split by the tube margin's 1e-8 (1 + |b|)
+        assert radii[chosen] >= max(radii) - 1e-7
 
 
 def test_single_convex_cell_equals_exact_tube():

@@ -17,37 +17,15 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from problem_texts import tiny_problem
 from selftrig.cli import main
 
-VALID = """\
-name = "fuzz"
-description = "double integrator for the fuzzer"
-
-[problem]
-horizon = 4
-
-[system]
-A = [[1.0, 0.5], [0.0, 1.0]]
-B = [[0.125], [0.5]]
-
-[sets]
-state = { box = { lower = [-5.0, -2.0], upper = [5.0, 2.0] } }
-input = { box = { lower = [-1.0], upper = [1.0] } }
-disturbance = { box = { lower = [-0.02, -0.02], upper = [0.02, 0.02] } }
-terminal = { box = { lower = [-1.0, -1.0], upper = [1.0, 1.0] } }
-
-[initial]
-x0 = [1.5, 0.0]
-
-[cost]
-Q = [[1.0, 0.0], [0.0, 1.0]]
-R = [[0.1]]
-
+VALID = tiny_problem("fuzz", 4, """\
 [simulation]
 runs = 2
 seed = 0
 disturbance = "uniform"
-"""
+""")
 
 TOKENS = ["0", "-1", "1e308", "-1e308", "nan", "inf", "-inf", "1.5", "0.0", "true", '"x"',
           "[]", "[[]]", "[1.0]", "[[1.0, 2.0]]", "[[1.0], [2.0, 3.0]]", "{}", "{ box = {} }",

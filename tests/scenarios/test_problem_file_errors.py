@@ -98,8 +98,9 @@ PARSE_ERRORS = [
                  "`controller.solver` must be one of 'exact', 'exact-milp', 'paper-milp'; "
                  "got 'exakt' (did you mean 'exact'?)", id="bad-solver"),
     pytest.param("[comparison]", '[controller]\ninput_rule = "least_cost"\n[comparison]',
-                 "`controller.input_rule` must be one of 'least-cost', 'closest-to-feedback', "
-                 "'max-margin', 'solver'; got 'least_cost' (did you mean 'least-cost'?)",
+                 "`controller.input_rule` must be one of 'least-cost', 'cost-to-go', "
+                 "'closest-to-feedback', 'max-margin', 'solver'; got 'least_cost' "
+                 "(did you mean 'least-cost'?)",
                  id="bad-input-rule"),
     pytest.param("[comparison]", '[simulation]\nruns = "20"\n[comparison]',
                  "`simulation.runs` must be an integer; got '20'", id="runs-string"),
@@ -224,7 +225,8 @@ def test_x0_outside_tube_raises_infeasible_with_violation() -> None:
     assert built.problem.X[0].contains(built.problem.x0)  # in X_0, so only the tube excludes it
     with pytest.raises(InfeasibleProblemError,
                        match=r"x0 = \[4\.9 1\.9\] is outside X\*_0: the target tube is not "
-                             r"reachable from it \(largest constraint violation [0-9.]+\)"
+                             r"reachable from it \(largest constraint violation [0-9.]+: how far "
+                             r"x0 lies beyond a facet of X\*_0, unit-norm rows, in state units\)"
                        ) as info:
         compute_offline(built)
     assert info.value.margin is not None and info.value.margin < 0
@@ -273,7 +275,8 @@ def test_unknown_variant_lists_the_available_ones() -> None:
     with pytest.raises(ProblemFileError, match=re.escape(
             "unknown variant 'nope'; available: as-printed")):
         load("example2", variant="nope")
-    with pytest.raises(ProblemFileError, match=re.escape("unknown variant 'x'; available: none")):
+    with pytest.raises(ProblemFileError,
+                       match=re.escape("unknown variant 'x'; available: forever")):
         load("example1", variant="x")
 
 

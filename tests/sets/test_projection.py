@@ -2,12 +2,22 @@
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 
 from selftrig.errors import SelfTrigError
 from selftrig.sets import Polytope, ProjectionTooLargeError
-from selftrig.sets._projection import adjacency_eliminate, fm_eliminate, fm_step
+from selftrig.sets._projection import (
+    ProjectionBudgetError,
+    adjacency_eliminate,
+    choose_elimination,
+    eliminate_auto,
+    fm_eliminate,
+    fm_step,
+    vertex_eliminate,
+)
 from selftrig.tolerance import DEFAULT_TOL
 
 
@@ -124,3 +134,78 @@ def test_unknown_method_is_rejected() -> None:
     """An unknown method name raises InvalidInputError naming the choices."""
     with pytest.raises(ValueError, match="adjacency"):
         Polytope.box([0, 0], [1, 1]).eliminate([0], method="esp")  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize(("nx", "nu", "m"), [(3, 2, 10), (4, 2, 10), (5, 1, 10)])
+def test_vertex_route_and_eliminate_auto_agree_with_fm(nx: int, nu: int, m: int) -> None:
+    """vertex_eliminate and every eliminate_auto choice give the FM projection."""
+    rng = np.random.default_rng(100 * nx + nu)
+    L = _lifted(rng, nx, nu, m).minimal()
+    drop = list(range(nx, nx + nu))
+    ref = Polytope(*fm_eliminate(np.array(L.A), np.array(L.b), drop, DEFAULT_TOL))
+    out = vertex_eliminate(np.array(L.A), np.array(L.b), drop, DEFAULT_TOL)
+    assert out is not None and out[0] is not None
+    assert Polytope(*out[0]).is_equivalent(ref)
+    V = out[1]
+    assert V.shape[1] == nx + nu and np.all(L.b[:, None] + 1e-9 >= L.A @ V.T)
+    for prefer in (None, "vertices", "fourier-motzkin"):
+        red, method, _ = eliminate_auto(np.array(L.A), np.array(L.b), drop, DEFAULT_TOL,
+                                        bounded=True, prefer=prefer)
+        assert red is not None and Polytope(*red).is_equivalent(ref), method
+
+
+def test_vertex_route_declines_unbounded_and_thin_sets() -> None:
+    """An unbounded or flat set makes the vertex route decline (None), not guess."""
+    half = Polytope(np.array([[1.0, 0.0, 0.0]]), np.array([1.0]))
+    assert vertex_eliminate(np.array(half.A), np.array(half.b), [2], DEFAULT_TOL) is None
+    flat = Polytope.box([0, 0, 0], [1, 1, 1e-12])
+    assert vertex_eliminate(np.array(flat.A), np.array(flat.b), [2], DEFAULT_TOL) is None
+
+
+def test_choose_elimination_prefers_vertices_for_several_inputs() -> None:
+    """One input with few pairs: FM; two inputs or many pairs: the vertex route."""
+    assert choose_elimination(60, 5, 1, 100, True) == "fourier-motzkin"
+    assert choose_elimination(60, 5, 2, 100, True) == "vertices"
+    assert choose_elimination(600, 4, 1, 90_000, True) == "vertices"
+    assert choose_elimination(600, 5, 2, 100, False) == "fourier-motzkin"
+    assert choose_elimination(600, 12, 2, 100, True) == "fourier-motzkin"
+
+
+def test_fm_deadline_raises_budget_error() -> None:
+    """A passed deadline stops Fourier-Motzkin with ProjectionBudgetError."""
+    rng = np.random.default_rng(7)
+    L = _lifted(rng, 3, 2, 10).minimal()
+    with pytest.raises(ProjectionBudgetError):
+        fm_eliminate(np.array(L.A), np.array(L.b), [3, 4], DEFAULT_TOL,
+                     deadline=time.perf_counter() - 1.0)
+
+
+def test_numerically_failed_redundancy_lp_keeps_or_resolves_the_row(monkeypatch) -> None:
+    """A NUMERICAL_ERROR of the warm model is re-solved cold; an unprovable row is kept."""
+    from selftrig.optim import LPModel, OptResult, Status
+    from selftrig.sets import _redundancy
+
+    rng = np.random.default_rng(3)
+    P = _random_polytope(rng, 7, 40)  # 7-D: the LP path (no polar hull)
+    ref = _redundancy.remove_redundant(np.array(P.A), np.array(P.b), DEFAULT_TOL)
+    assert ref is not None
+    real = LPModel.maximize
+    fails = {"n": 0}
+
+    def flaky(self, c):
+        fails["n"] += 1
+        if fails["n"] % 3 == 0:
+            return OptResult(Status.NUMERICAL_ERROR, None, float("nan"), "highspy",
+                             "Unknown")
+        return real(self, c)
+
+    monkeypatch.setattr(LPModel, "maximize", flaky)
+    out = _redundancy.remove_redundant(np.array(P.A), np.array(P.b), DEFAULT_TOL)
+    assert out is not None and fails["n"] > 3
+    assert Polytope(*out).is_equivalent(Polytope(*ref))
+    # if the cold re-solves fail too, the row is kept: never a larger set
+    monkeypatch.setattr(_redundancy, "retry_max",
+                        lambda c, A, rhs: (Status.NUMERICAL_ERROR, float("nan")))
+    kept = _redundancy.remove_redundant(np.array(P.A), np.array(P.b), DEFAULT_TOL)
+    assert kept is not None and kept[0].shape[0] >= ref[0].shape[0]
+    assert Polytope(*kept).is_equivalent(Polytope(*ref))

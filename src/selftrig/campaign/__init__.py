@@ -10,6 +10,12 @@ Typical use::
 ``my_worker`` is a top-level function ``fn(job: dict) -> dict`` that seeds its randomness
 with :func:`job_rng`. Dask clusters are used with ``scheduler=<address or Client>``
 (``pip install selftrig[dask]``).
+
+SIGINT/SIGTERM stop a campaign within a fraction of a second plus the worker shutdown: the
+finished records are written, the workers are killed and :class:`CampaignInterrupted`
+(a ``KeyboardInterrupt``, ``exit_code`` 130 or 143) is raised; ``resume=True`` continues.
+``manifest=`` stores what defines the campaign; resuming with another one raises
+:class:`selftrig.errors.CampaignMismatchError`.
 """
 
 from selftrig.campaign.records import (
@@ -19,7 +25,13 @@ from selftrig.campaign.records import (
     mean_metrics,
     read_records,
 )
-from selftrig.campaign.runner import CampaignSummary, WorkerFn, execute_job, run_campaign
+from selftrig.campaign.runner import (
+    CampaignInterrupted,
+    CampaignSummary,
+    WorkerFn,
+    execute_job,
+    run_campaign,
+)
 from selftrig.campaign.spec import (
     DEFAULT_SEED_POLICY,
     CampaignSpec,
@@ -31,6 +43,7 @@ from selftrig.campaign.spec import (
 
 __all__ = [
     "DEFAULT_SEED_POLICY",
+    "CampaignInterrupted",
     "CampaignSpec",
     "CampaignSummary",
     "MetricsFn",

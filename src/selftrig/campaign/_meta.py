@@ -32,12 +32,13 @@ def meta_path_for(out_path: Path) -> Path:
     return out_path.with_name(out_path.name + ".meta.json")
 
 
-def update_meta(path: Path, spec: dict[str, Any], run: dict[str, Any], *, run_index: int | None
-                ) -> int:
+def update_meta(path: Path, spec: dict[str, Any], run: dict[str, Any], *, run_index: int | None,
+                manifest: dict[str, Any] | None = None) -> int:
     """Create or update the sidecar atomically and return the index of ``run`` in ``runs``.
 
-    The spec is written on creation and kept on resume (a resume must not rewrite the history
-    of what was asked); every invocation of :func:`run_campaign` appends one ``runs`` entry,
+    The spec and the manifest are written on creation and kept on resume (a resume must not
+    rewrite the history of what was asked; a sidecar of an older version without a manifest
+    gets one); every invocation of :func:`run_campaign` appends one ``runs`` entry,
     which is replaced in place when ``run_index`` is given (the end-of-run update).
     """
     if path.exists():
@@ -50,6 +51,8 @@ def update_meta(path: Path, spec: dict[str, Any], run: dict[str, Any], *, run_in
             "seed_policy": spec.get("seed_policy", ""),
             "runs": [],
         }
+    if manifest is not None:
+        doc.setdefault("manifest", manifest)
     runs = doc.setdefault("runs", [])
     if run_index is None:
         runs.append(run)

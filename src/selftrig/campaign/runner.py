@@ -1,42 +1,57 @@
 """Run independent jobs in parallel and append their records durably.
 
-Three execution paths share one record format and one writer (in the calling process, so
+Three executors share one record format, one writer and one loop in the calling process (so
 only one process ever appends to the file):
 
 * ``workers=1``: in-process, in job order;
-* ``workers>1``: :class:`concurrent.futures.ProcessPoolExecutor` with the ``spawn`` start
-  method (the same on Linux, macOS and Windows, and safe with threaded BLAS libraries);
+* ``workers>1``: ``spawn`` worker processes (the same on Linux, macOS and Windows, and safe
+  with threaded BLAS libraries), each limited to ``cores // workers`` BLAS threads;
 * ``scheduler=...``: a Dask ``distributed`` cluster (``pip install selftrig[dask]``).
+
+SIGINT and SIGTERM stop a campaign cleanly: finished records are written, the workers are
+killed, and :class:`CampaignInterrupted` is raised (see :mod:`selftrig.campaign._signals`).
 """
 
 from __future__ import annotations
 
+import json
 import logging
-import multiprocessing
 import os
 import pickle
 import sys
 import time
-import traceback
-from collections.abc import Callable, Generator, Mapping, Sequence
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from collections import deque
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from itertools import islice
 from pathlib import Path
 from typing import Any
 
+from selftrig.campaign._executors import (
+    DaskExecutor,
+    ProcessExecutor,
+    SerialExecutor,
+    blas_threads_per_worker,
+)
+from selftrig.campaign._jobs import execute_job, failed_record
 from selftrig.campaign._meta import host_info, meta_path_for, package_versions, update_meta, utc_now
+from selftrig.campaign._progress import CampaignProgress
+from selftrig.campaign._signals import CampaignInterrupted, StopOnSignal
 from selftrig.campaign.records import RecordWriter, _scan
 from selftrig.campaign.spec import CampaignSpec, to_jsonable
-from selftrig.errors import InvalidInputError
+from selftrig.errors import CampaignMismatchError, InvalidInputError
 
-__all__ = ["CampaignSummary", "WorkerFn", "execute_job", "run_campaign"]
+__all__ = ["CampaignInterrupted", "CampaignSummary", "WorkerFn", "execute_job", "run_campaign"]
 
 logger = logging.getLogger(__name__)
 
 WorkerFn = Callable[[dict[str, Any]], Mapping[str, Any]]
 
-_TRACEBACK_CHARS = 4000
+# How often the loop wakes up to look at the stop flag and redraw the progress line: it bounds
+# the time from a signal to the start of the shutdown.
+_POLL_S = 0.2
+
+# kept for callers of the former private name
+_failed_record = failed_record
 
 
 @dataclass(frozen=True)
@@ -73,128 +88,54 @@ class CampaignSummary:
         return self.n_skipped + self.n_run == self.n_jobs
 
 
-def execute_job(worker_fn: WorkerFn, job: dict[str, Any]) -> dict[str, Any]:
-    """Run ``worker_fn(job)`` and wrap its output (or its exception) as a record.
+def _flag(flags: Mapping[str, str] | None, name: str, default: str) -> str:
+    return (flags or {}).get(name, default)
 
-    Runs inside the worker process. Any :class:`Exception` (not ``KeyboardInterrupt``) becomes
-    a failed record, so one bad job never stops a campaign; the result is converted to JSON
-    types here, so an unserialisable result is that job's failure too.
+
+def _short(value: Any) -> str:
+    text = json.dumps(value, sort_keys=True) if not isinstance(value, str) else repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def _check_resume(out: Path, meta_doc: dict[str, Any] | None, manifest: Mapping[str, Any] | None,
+                  existing: list[dict[str, Any]], spec: CampaignSpec, *,
+                  flags: Mapping[str, str] | None) -> None:
+    """Refuse to resume ``out`` when it was written by a different campaign.
+
+    Two checks: the stored manifest (if both sides have one) must equal ``manifest`` entry by
+    entry, and every stored record of a job id of ``spec`` must have that job's parameters.
     """
-    params = {k: v for k, v in job.items() if k != "job_id"}
-    t0 = time.perf_counter()
-    record: dict[str, Any] = {"job_id": job["job_id"], "params": params}
-    try:
-        result = worker_fn(dict(job))
-        if not isinstance(result, Mapping):
-            raise InvalidInputError(
-                f"`worker_fn` must return a dict; got {type(result).__name__}"
-            )
-        record.update(failed=False, cause=None, result=to_jsonable(dict(result), "result"))
-    except Exception as exc:
-        tb = traceback.format_exc()
-        record.update(
-            failed=True,
-            cause=f"{type(exc).__name__}: {exc}",
-            traceback=tb[-_TRACEBACK_CHARS:],
-            result={},
-        )
-    record["elapsed_s"] = time.perf_counter() - t0
-    return record
-
-
-def _failed_record(job: dict[str, Any], exc: BaseException, elapsed: float) -> dict[str, Any]:
-    """Record for a job whose execution machinery (not the worker function) failed."""
-    return {
-        "job_id": job["job_id"],
-        "params": {k: v for k, v in job.items() if k != "job_id"},
-        "failed": True,
-        "cause": f"{type(exc).__name__}: {exc}",
-        "result": {},
-        "elapsed_s": elapsed,
-    }
-
-
-def _run_serial(worker_fn: WorkerFn, jobs: Sequence[dict[str, Any]]
-                ) -> Generator[dict[str, Any], None, None]:
-    for job in jobs:
-        yield execute_job(worker_fn, job)
-
-
-def _run_processes(worker_fn: WorkerFn, jobs: Sequence[dict[str, Any]], workers: int
-                   ) -> Generator[dict[str, Any], None, None]:
-    # A bounded window of in-flight jobs keeps memory flat for large campaigns and makes an
-    # interruption lose at most `window` running jobs (which resume reruns).
-    window = 2 * workers
-    ctx = multiprocessing.get_context("spawn")
-    executor = ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
-    try:
-        todo = iter(jobs)
-        running: set[Future[dict[str, Any]]] = set()
-        for job in todo:
-            running.add(executor.submit(execute_job, worker_fn, job))
-            if len(running) >= window:
+    resume = _flag(flags, "resume", "resume=True")
+    other = _flag(flags, "out_path", "another `out_path`")
+    diffs: dict[str, tuple[object, object]] = {}
+    stored = (meta_doc or {}).get("manifest")
+    if manifest is not None and isinstance(stored, Mapping):
+        for key in sorted(set(stored) | set(manifest)):
+            a, b = stored.get(key), to_jsonable(manifest.get(key), f"manifest[{key!r}]")
+            if a != b:
+                diffs[key] = (a, b)
+    if not diffs:
+        params = {job["job_id"]: {k: v for k, v in job.items() if k != "job_id"}
+                  for job in spec.jobs}
+        for rec in existing:
+            want = params.get(rec["job_id"])
+            if want is not None and rec.get("params") != want:
+                got = rec.get("params") or {}
+                keys = sorted(k for k in set(got) | set(want) if got.get(k) != want.get(k))
+                for key in keys[:3]:
+                    diffs[f"job {rec['job_id']!r} parameter {key!r}"] = (got.get(key),
+                                                                        want.get(key))
                 break
-        while running:
-            done, running = wait(running, return_when=FIRST_COMPLETED)
-            for fut in done:
-                # BrokenProcessPool (a worker process died, e.g. a segfault) propagates: the
-                # dead job cannot be identified, so nothing is recorded for the in-flight jobs
-                # and a resume reruns them.
-                yield fut.result()
-                nxt = next(todo, None)
-                if nxt is not None:
-                    running.add(executor.submit(execute_job, worker_fn, nxt))
-    finally:
-        executor.shutdown(wait=True, cancel_futures=True)
-
-
-def _run_dask(worker_fn: WorkerFn, jobs: Sequence[dict[str, Any]], scheduler: Any
-              ) -> Generator[dict[str, Any], None, None]:
-    try:
-        import distributed
-    except ImportError as exc:  # pragma: no cover - depends on the environment
-        raise InvalidInputError(
-            "`scheduler` needs dask.distributed; install it with `pip install selftrig[dask]`"
-        ) from exc
-    if isinstance(scheduler, distributed.Client):
-        client, own = scheduler, False
-    elif isinstance(scheduler, str):
-        client, own = distributed.Client(scheduler), True
-    else:
-        raise InvalidInputError(
-            "`scheduler` must be a scheduler address string or a distributed.Client; "
-            f"got {type(scheduler).__name__}"
+    if diffs:
+        parts = "; ".join(
+            f"{_flag(flags, key, key)}: stored {_short(a)}, now {_short(b)}"
+            for key, (a, b) in diffs.items()
         )
-    try:
-        nthreads = sum(client.nthreads().values()) or 1
-        window = 2 * nthreads
-        todo = iter(jobs)
-        by_key: dict[Any, tuple[dict[str, Any], float]] = {}
-
-        def submit(job: dict[str, Any]) -> Any:
-            fut = client.submit(execute_job, worker_fn, job, pure=False)
-            by_key[fut.key] = (job, time.perf_counter())
-            return fut
-
-        first = [submit(job) for job in islice(todo, window)]
-        pending = distributed.as_completed(first)
-        for fut in pending:
-            job, t0 = by_key.pop(fut.key)
-            try:
-                record = fut.result()
-            except Exception as exc:
-                # Dask isolates the task that killed its workers (KilledWorker after its
-                # allowed retries), so here, unlike a broken process pool, the failure can be
-                # attributed to this job.
-                record = _failed_record(job, exc, time.perf_counter() - t0)
-            fut.release()
-            yield record
-            nxt = next(todo, None)
-            if nxt is not None:
-                pending.add(submit(nxt))
-    finally:
-        if own:
-            client.close()
+        raise CampaignMismatchError(
+            f"cannot {resume} into {out}: it holds records of a different campaign ({parts}); "
+            f"repeat the options it was made with, or choose {other}",
+            differences=diffs,
+        )
 
 
 def _scheduler_label(scheduler: Any) -> str | None:
@@ -214,6 +155,8 @@ def run_campaign(
     scheduler: Any = None,
     resume: bool = False,
     progress: bool = True,
+    manifest: Mapping[str, Any] | None = None,
+    flags: Mapping[str, str] | None = None,
 ) -> CampaignSummary:
     """Run every job and append one JSON-lines record per completed job.
 
@@ -226,10 +169,12 @@ def run_campaign(
         ``workers > 1`` or with ``scheduler``. It must seed its own randomness from the job
         (see :func:`job_rng`).
     out_path : path-like
-        Records file (JSON lines). The sidecar ``<out_path>.meta.json`` holds the spec,
-        package versions, host, start/finish times and the seed policy.
+        Records file (JSON lines). The sidecar ``<out_path>.meta.json`` holds the spec, the
+        manifest, package versions, host, start/finish times and the seed policy.
     workers : int
-        Local worker processes; 1 runs in-process. Ignored when ``scheduler`` is given.
+        Local worker processes; 1 runs in-process. Ignored when ``scheduler`` is given. Each
+        process gets ``max(1, cores // workers)`` BLAS/OpenMP threads (environment variables
+        set for the workers only; smaller values already set by the user are kept).
     scheduler : str or distributed.Client, optional
         Run on a Dask cluster: a scheduler address (a client is opened and closed here) or
         an existing client (left open).
@@ -237,7 +182,16 @@ def run_campaign(
         Continue an existing file: jobs already recorded (failed ones included) are skipped,
         and a truncated last line left by a kill is cut off and its job rerun.
     progress : bool
-        Show a tqdm progress bar on stderr.
+        Show progress on stderr: a line redrawn in place on a terminal, plain lines every
+        10 s otherwise. The ETA ignores the set-up of the workers' first jobs.
+    manifest : mapping, optional
+        What makes this campaign itself (e.g. the problem file's hash, the methods, the seeds,
+        the package version), JSON-serialisable. Stored on creation; a resume with a different
+        manifest is refused.
+    flags : mapping of str to str, optional
+        How options are named in error messages, e.g. ``{"resume": "--resume",
+        "out_path": "another --out", "methods": "--method"}`` for a command line; manifest
+        keys not listed are named as they are.
 
     Returns
     -------
@@ -249,17 +203,23 @@ def run_campaign(
     InvalidInputError
         On bad arguments, duplicate job ids, an unpicklable ``worker_fn`` for parallel runs,
         or an existing non-empty ``out_path`` without ``resume=True`` (never overwritten).
-    concurrent.futures.process.BrokenProcessPool
-        If a local worker process dies (not an exception: e.g. a segfault or an OOM kill).
-        Records already written are kept; a resume reruns the unrecorded jobs.
+    CampaignMismatchError
+        With ``resume=True``, if ``out_path`` holds records of another campaign: a different
+        stored manifest, or a record whose parameters differ from the job of the same id.
+    CampaignInterrupted
+        On SIGINT or SIGTERM (when the default handlers were in place): raised after the
+        finished records are written and the workers are stopped; ``exit_code`` is 130 or
+        143. It subclasses ``KeyboardInterrupt``.
 
     Notes
     -----
     Durability: each record is flushed and fsynced before the next is written, and only the
-    calling process writes, so an interrupted campaign loses only the jobs that were running.
-    Records appear in completion order; :func:`aggregate_records` sorts its groups, so
-    tables do not depend on that order. Job-level failures (the worker raised) are records
-    with ``"failed": true`` and ``"cause": "<Type>: <message>"``.
+    calling process writes, so an interrupted or killed campaign loses only the jobs that were
+    running (at most ``workers``, or ``2 * nthreads`` on Dask), which a resume reruns; a job
+    is never recorded twice. Records appear in completion order; :func:`aggregate_records`
+    sorts its groups, so tables do not depend on that order. Job-level failures (the worker
+    raised, or its process died) are records with ``"failed": true`` and
+    ``"cause": "<Type>: <message>"``.
     """
     spec = jobs if isinstance(jobs, CampaignSpec) else CampaignSpec(jobs=tuple(jobs))
     if not callable(worker_fn):
@@ -288,18 +248,27 @@ def run_campaign(
                 "`worker_fn` must be a picklable top-level function for parallel runs "
                 f"(workers > 1 or scheduler); pickling failed: {exc}"
             ) from exc
+    manifest_doc = None if manifest is None else to_jsonable(dict(manifest), "manifest")
 
     out = Path(out_path)
     meta = meta_path_for(out)
     truncate_to: int | None = None
     done: set[str] = set()
+    meta_doc: dict[str, Any] | None = None
+    if meta.exists():
+        try:
+            meta_doc = json.loads(meta.read_text(encoding="utf-8"))
+        except (OSError, json.JSONDecodeError) as exc:
+            raise InvalidInputError(f"`{meta}` is not a readable campaign sidecar: {exc}") from exc
     if out.exists() and out.stat().st_size > 0:
         if not resume:
             raise InvalidInputError(
-                f"`out_path` {str(out)!r} already has records; pass resume=True to continue "
-                "it or choose another path"
+                f"`out_path` {str(out)!r} already has records; pass "
+                f"{_flag(flags, 'resume', 'resume=True')} to continue it or choose "
+                f"{_flag(flags, 'out_path', 'another path')}"
             )
         existing, good_bytes, truncated = _scan(out)
+        _check_resume(out, meta_doc, manifest_doc, existing, spec, flags=flags)
         done = {rec["job_id"] for rec in existing}
         if truncated:
             logger.warning("%s: dropping a truncated last line; its job will be rerun", out)
@@ -309,10 +278,17 @@ def run_campaign(
             logger.warning("%s holds %d records of jobs not in this campaign (kept)",
                            out, len(unknown))
     else:
+        if resume and meta_doc is not None:
+            _check_resume(out, meta_doc, manifest_doc, [], spec, flags=flags)
+        elif meta_doc is not None:
+            # a sidecar without records describes nothing that must be protected: start over
+            meta.unlink()
+            meta_doc = None
         out.parent.mkdir(parents=True, exist_ok=True)
 
     pending = [job for job in spec.jobs if job["job_id"] not in done]
     n_skipped = len(spec.jobs) - len(pending)
+    blas = blas_threads_per_worker(workers) if scheduler is None and workers > 1 else None
     started = utc_now()
     run_info: dict[str, Any] = {
         "started": started,
@@ -320,44 +296,79 @@ def run_campaign(
         "resumed": bool(done) or truncate_to is not None,
         "workers": workers if scheduler is None else None,
         "scheduler": _scheduler_label(scheduler),
+        "blas_threads_per_worker": blas,
         "n_jobs": len(spec.jobs),
         "versions": package_versions(),
         "host": host_info(),
         "n_pending": len(pending),
+        "interrupted": None,
     }
-    run_index = update_meta(meta, spec.to_dict(), run_info, run_index=None)
-
-    from tqdm import tqdm
+    run_index = update_meta(meta, spec.to_dict(), run_info, run_index=None,
+                            manifest=manifest_doc)
 
     t0 = time.perf_counter()
     n_run = n_failed = 0
-    bar = tqdm(total=len(spec.jobs), initial=n_skipped, disable=not progress, file=sys.stderr,
-               desc=spec.name or out.name, unit="job", dynamic_ncols=True)
-    if not pending:
-        stream: Generator[dict[str, Any], None, None] = _run_serial(worker_fn, [])
-    elif scheduler is not None:
-        stream = _run_dask(worker_fn, pending, scheduler)
-    elif workers > 1:
-        stream = _run_processes(worker_fn, pending, min(workers, len(pending)))
-    else:
-        stream = _run_serial(worker_fn, pending)
-    try:
-        with RecordWriter(out, truncate_to=truncate_to) as writer:
-            for record in stream:
-                writer.write(record)
-                n_run += 1
-                n_failed += bool(record["failed"])
-                if record["failed"]:
-                    logger.info("job %s failed: %s", record["job_id"], record["cause"])
-                bar.update(1)
-    finally:
-        # closing the generator shuts its pool or client down now, even when writing failed
-        stream.close()
-        bar.close()
-        elapsed = time.perf_counter() - t0
-        run_info.update(finished=utc_now(), n_run=n_run, n_failed=n_failed,
-                        elapsed_s=elapsed)
-        update_meta(meta, spec.to_dict(), run_info, run_index=run_index)
+    bar = CampaignProgress(len(spec.jobs), n_skipped, desc=spec.name or out.name,
+                           stream=sys.stderr, enabled=progress)
+    executor: SerialExecutor | ProcessExecutor | DaskExecutor | None = None
+    n_dropped = 0
+    # The handlers stay installed until the workers are stopped, so that a second Ctrl-C
+    # cannot interrupt the shutdown itself.
+    with StopOnSignal() as stop:
+        try:
+            with RecordWriter(out, truncate_to=truncate_to) as writer:
+
+                def write(records: list[dict[str, Any]]) -> None:
+                    nonlocal n_run, n_failed
+                    for record in records:
+                        writer.write(record)
+                        n_run += 1
+                        n_failed += bool(record["failed"])
+                        if record["failed"]:
+                            logger.info("job %s failed: %s", record["job_id"], record["cause"])
+                        bar.update(1)
+
+                try:
+                    bar.refresh()
+                    if not pending:
+                        executor = None
+                    elif scheduler is not None:
+                        executor = DaskExecutor(worker_fn, scheduler)
+                    elif workers > 1:
+                        executor = ProcessExecutor(worker_fn, min(workers, len(pending)),
+                                                   blas_threads=blas or 1)
+                    else:
+                        executor = SerialExecutor(worker_fn, stop.interruptible)
+                    if executor is not None:
+                        bar.set_slots(executor.slots)
+                        todo = deque(pending)
+                        while (todo or executor.busy) and not stop.requested:
+                            while todo and executor.has_capacity():
+                                executor.submit(todo.popleft())
+                            write(executor.poll(_POLL_S))
+                            bar.refresh()
+                except KeyboardInterrupt:
+                    if not stop.requested:
+                        raise  # not our signal (a caller's own handler): just clean up
+                if stop.requested and executor is not None:
+                    write(executor.poll(0.0, final=True))
+        finally:
+            if executor is not None:
+                n_dropped = executor.shutdown()
+            bar.close()
+            elapsed = time.perf_counter() - t0
+            run_info.update(finished=utc_now(), n_run=n_run, n_failed=n_failed,
+                            elapsed_s=elapsed)
+            if stop.signum is not None:
+                run_info["interrupted"] = {"signal": stop.signum, "n_dropped": n_dropped}
+            update_meta(meta, spec.to_dict(), run_info, run_index=run_index,
+                        manifest=manifest_doc)
+    if stop.signum is not None:
+        interrupted = CampaignInterrupted(
+            stop.signum, out_path=out, n_recorded=n_skipped + n_run, n_jobs=len(spec.jobs),
+            n_dropped=n_dropped, resume_flag=_flag(flags, "resume", "resume=True"))
+        logger.debug("campaign %s: %s", out, interrupted)
+        raise interrupted
     summary = CampaignSummary(out_path=out, meta_path=meta, n_jobs=len(spec.jobs),
                               n_skipped=n_skipped, n_run=n_run, n_failed=n_failed,
                               elapsed_s=elapsed)

@@ -24,11 +24,15 @@ class Certificate:
     binding_kind : str
         ``"state"`` (a facet of X*_j) or ``"input"`` (a facet of U_j).
     margin : float
-        Smallest slack ``b - a'x`` over all guaranteed constraints (>= 0 for a sound
-        decision); in the units of the normalised rows.
+        Smallest slack ``b - a'x`` over all guaranteed constraints, in the units of the
+        normalised rows. For Algorithm 1 the rows are those tightened by the tube margin
+        ε (``b_raw - ε (1 + |b_raw|)``): the value is ``>= -(ε/2)(1 + |b_raw|)`` and the
+        slack on the true rows is larger by ``ε (1 + |b_raw|)`` (reported as
+        ``Decision.info["true_slack"]`` on the general path); with ε = 0 it is ``>= 0``
+        (up to ``-1e-9 (1 + |b|)`` at a boundary state, ``info["boundary_slack"]``).
     limiting_step : int or None
         The first step at which holding the input longer would fail (``None`` if the hold
-        reaches the horizon).
+        reaches the horizon or the controller's cap ``max_hold``).
     """
 
     binding_step: int

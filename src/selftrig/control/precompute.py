@@ -22,8 +22,10 @@ side ``f_j - S v`` differs. Using ``F_j`` directly avoids the LP's equality resi
 from __future__ import annotations
 
 import logging
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -54,16 +56,22 @@ class StepTable:
     come first, then the facets of ``X*_j``. The condition for holding the input for ``t``
     steps is ``A_u[:ends[t-1]] u <= b(x)[:ends[t-1]]`` with ``b(x) = b_exact - G_x x``.
 
+    A table may serve several instants (:class:`TriggerTables` shares it between instants
+    with identical windows): ``k`` and ``step`` are those of the instant it was built for;
+    at instant ``k2`` the step of a row is ``step + (k2 - k)``.
+
     Attributes
     ----------
     k : int
-        The sampling instant.
+        The sampling instant it was built for.
     A_u : ndarray, shape (R, nu)
         Coefficients of u (``F_j H_[k,j]`` or ``E_{j-1}``).
     G_x : ndarray, shape (R, nx)
         Coefficients of x (``F_j G_[k,j]``; zero for input rows).
     b_exact : ndarray, shape (R,)
-        ``f_j - h_Z(F_j')`` (state rows) or ``e_{j-1}`` (input rows).
+        ``f_j - h_Z(F_j')`` (state rows) or ``e_{j-1}`` (input rows), tightened by the tube
+        margin: ``b_raw - margin (1 + |b_raw|)`` (HELPERS.md "Tube margin"; equal to the raw
+        rows when ``margin = 0``).
     step : ndarray of int, shape (R,)
         The step j whose condition r_j the row belongs to.
     kind : ndarray of int, shape (R,)
@@ -76,6 +84,13 @@ class StepTable:
         ``G_[k,j]`` and ``H_[k,j]`` of Lemma 4.2 for j = k..N.
     u_box : tuple of ndarray
         Bounding box (lower, upper) of ``U_k`` (bounds of the MILP's u).
+    weight : ndarray, shape (R,)
+        ``1 + |b_raw|`` of every row: the scale of its tightening and of its allowance.
+    margin : float
+        The tube margin ε the rows are tightened by (0: the raw rows).
+    allow : ndarray, shape (R,)
+        ``(ε/2) weight``: a point is accepted when its slack on the tightened rows is
+        ``>= -allow`` row by row, so that its slack on the raw rows is ``>= allow > 0``.
     """
 
     k: int
@@ -98,11 +113,18 @@ class StepTable:
     gamma: dict[str, float] = field(default_factory=dict, repr=False)
     milp: dict[float, NDArray[np.float64]] = field(default_factory=dict, repr=False)
     scalar: ScalarRows | None = field(default=None, repr=False)
+    weight: NDArray[np.float64] | None = field(default=None, repr=False)
+    margin: float = 0.0
+    allow: NDArray[np.float64] | None = field(default=None, repr=False)
 
     @property
     def horizon(self) -> int:
-        """The largest possible hold ``N - k``."""
+        """The largest hold the table covers: ``N - k``, or ``max_hold`` when smaller."""
         return int(self.ends.size)
+
+    def allowance(self, e: int) -> NDArray[np.float64] | float:
+        """Acceptance allowance of the first ``e`` rows (``0.0`` without a margin)."""
+        return 0.0 if self.allow is None else self.allow[:e]
 
     def rhs(self, x: NDArray[np.float64], variant: str = "exact") -> NDArray[np.float64]:
         """Return ``b(x)`` for the exact (erratum 3) or the paper's (Theorem 4.1) rows."""
@@ -278,20 +300,48 @@ class TriggerTables:
     sets : sequence of Polytope
         ``X*_0, ..., X*_N`` (any compact polytopes; the solvers' agreement does not depend
         on them being the true backward reachable sets).
+    margin : float
+        The tube margin ε (``TargetTube.margin``): every row ``a u <= b_raw`` (state rows
+        ``f_j - h_Z(F_j')`` and input rows ``e``) is stored tightened to
+        ``b_raw - ε (1 + |b_raw|)``, the tightening the tube's recursion used for its
+        robust targets and inputs (HELPERS.md "Tube margin"). Direction: toward safety.
+    max_hold : int, optional
+        The largest hold: the table of instant ``k`` holds only the rows of steps
+        ``k+1..min(N, k + max_hold)`` (memory ``O(N max_hold m)`` instead of ``O(N^2 m)``).
+    tail : Tail, optional
+        A checked :class:`~selftrig.control.tail.Tail` (``resolve_tail``): the model and
+        the set ``X*_j = T`` for ``j > N``. Then every window has ``max_hold`` steps (the
+        windows of ``k > N - max_hold`` cross N) and one more table, ``tables[N]``
+        (membership T, window of T's under the tail model), serves every ``k >= N``:
+        memory does not grow with the length of a run. ``max_hold`` is required.
 
     Notes
     -----
-    Cost: ``O(N^2)`` support evaluations of the ``W_m`` (batched over the facets of each
-    ``X*_j``) and ``O(N^2)`` small matrix products; memory ``O(N^2 m)`` rows. The paper's
-    ``S`` matrices (LP (10)) and the big-M constants (12) are computed lazily, only for the
-    MILP solvers.
+    Cost: ``O(N H)`` support evaluations of the ``W_m`` (``H = min(N, max_hold)``, batched
+    over the facets of each ``X*_j``) and ``O(N H)`` small matrix products; memory
+    ``O(N H m)`` rows. The paper's ``S`` matrices (LP (10)) and the big-M constants (12)
+    are computed lazily, only for the MILP solvers.
     """
 
-    def __init__(self, problem: Problem, sets: Sequence[Polytope]) -> None:
+    def __init__(self, problem: Problem, sets: Sequence[Polytope], *, margin: float = 0.0,
+                 max_hold: int | None = None, tail: Any = None) -> None:
         N = problem.N
         if len(sets) != N + 1:
             raise DimensionMismatchError(
                 f"`sets` must hold X*_0..X*_N ({N + 1} polytopes); got {len(sets)}")
+        if not (isinstance(margin, (int, float)) and math.isfinite(margin) and margin >= 0):
+            raise InvalidInputError(f"`margin` must be a finite number >= 0; got {margin!r}")
+        if max_hold is not None and (isinstance(max_hold, bool) or not isinstance(
+                max_hold, (int, np.integer)) or max_hold < 1):
+            raise InvalidInputError(f"`max_hold` must be an integer >= 1 or None; got {max_hold!r}")
+        self.margin = float(margin)
+        self.tail = tail
+        if tail is not None and max_hold is None:
+            raise InvalidInputError("`max_hold` is required with a tail (the holds of the "
+                                    "tail are otherwise unbounded)")
+        self.max_hold = None if max_hold is None else int(max_hold)
+        self.H = (N if max_hold is None else min(N, int(max_hold))) if tail is None \
+            else int(max_hold)  # type: ignore[arg-type]
         for j, P in enumerate(sets):
             if not isinstance(P, Polytope) or P.dim != problem.nx:
                 raise DimensionMismatchError(
@@ -300,60 +350,150 @@ class TriggerTables:
         self.sets = tuple(sets)
         self.N, self.nx, self.nu = N, problem.nx, problem.nu
         seen: set[int] = set()
-        for W in problem.W:
+        for W in (*problem.W, *(() if tail is None else (tail.W,))):
             if id(W) not in seen:
                 _prepare_support(W)
                 seen.add(id(W))
-        self._hz = self._support_tables()
+        self._hz: dict[int, NDArray[np.float64]] = {}
         self._boxes: dict[int, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
-        self.tables = tuple(self._build(k) for k in range(N))
+        self._set_id, self._dyn_id = self._content_ids()
+        built: dict[tuple[Any, ...], StepTable] = {}
+        tables: list[StepTable] = []
+        for k in range(N if tail is None else N + 1):
+            key = self._window_key(k)
+            tab = built.get(key)
+            if tab is None:
+                tab = built[key] = self._build(k)
+            tables.append(tab)
+        #: ``tables[k]`` is the table of instant k; instants whose windows are identical
+        #: (same objects) share one table, whose ``k``/``step`` are those of the first one.
+        #: With a tail, ``tables[N]`` serves every instant ``k >= N`` (membership T)
+        self.tables = tuple(tables)
+        #: number of distinct tables built
+        self.n_distinct = len(built)
         self._paper_done = False
 
-    # ------------------------------------------------------------------ exact tables
-    def _support_tables(self) -> list[NDArray[np.float64]]:
-        """``c[j][m] = h_{W_m}(Phi_{m,j}' F_j')`` for m < j (rows: facets of X*_j).
+    def _content_ids(self) -> tuple[list[int], list[int]]:
+        """Canonical ids of the sets X*_j and of the dynamics ``(A_m, B_m, U_m, W_m)``.
 
-        ``h_Z[k,j](F_j) = sum_{m=k}^{j-1} c[j][m]`` (Lemma 4.2 + additivity of supports).
+        Equal ids mean bit-identical data (compared by the bytes of the arrays; objects
+        seen before are looked up by identity first). Cost ``O(N)`` small byte copies.
         """
-        p = self.problem
-        out: list[NDArray[np.float64]] = [np.zeros((0, self.sets[0].n_constraints))]
-        for j in range(1, self.N + 1):
-            F = self.sets[j].A
-            c = np.zeros((j, F.shape[0]))
-            D = F.copy()  # rows: (Phi_{m,j}' F_l')', starting with Phi_{j-1,j} = I
-            for m in range(j - 1, -1, -1):
-                c[m] = p.W[m].support(D) if D.shape[0] else np.zeros(0)
-                D = D @ p.A[m]
-            out.append(c)
-        return out
+        by_obj: dict[int, bytes] = {}
+
+        def poly(P: Polytope) -> bytes:
+            key = by_obj.get(id(P))
+            if key is None:
+                key = by_obj[id(P)] = (np.asarray(P.A).tobytes() + b"|"
+                                       + np.asarray(P.b).tobytes() + b"|" + str(P.dim).encode())
+            return key
+
+        canon: dict[Any, int] = {}
+        n_sets = self.N + 1 if self.tail is None else self.N + self.H + 1
+        set_id = [canon.setdefault(("X", poly(self._set(j))), len(canon))
+                  for j in range(n_sets)]
+        n_dyn = self.N if self.tail is None else self.N + self.H
+        dyn_id = []
+        for m in range(n_dyn):
+            A, B, U, W = self._dyn(m)
+            dyn_id.append(canon.setdefault((A.tobytes(), B.tobytes(), B.shape, poly(U),
+                                            poly(W)), len(canon)))
+        return set_id, dyn_id
+
+    # ------------------------------------------------------------------ extended index
+    def _set(self, j: int) -> Polytope:
+        """``X*_j``: the tube's set for ``j <= N``, the tail set T after N."""
+        # X*_N stays the constraint at N itself: a hold crossing N keeps the tube's promise
+        return self.sets[j] if j <= self.N else self.tail.T
+
+    def member(self, k: int) -> Polytope:
+        """The set an instant's state must lie in: ``X*_k`` (k < N), T (the tail, k >= N)."""
+        return self.sets[k] if k < self.N else self.tail.T
+
+    def _dyn(self, m: int) -> tuple[NDArray[np.float64], NDArray[np.float64], Polytope,
+                                    Polytope]:
+        """``(A_m, B_m, U_m, W_m)``: the problem's for ``m < N``, the tail's after."""
+        if m < self.N:
+            p = self.problem
+            return p.A[m], p.B[m], p.U[m], p.W[m]
+        t = self.tail
+        return t.A, t.B, t.U, t.W
+
+    def _window(self, k: int) -> tuple[int, bool]:
+        """``(T, ends_at_N)``: the window length of instant k and whether it ends at N."""
+        if self.tail is None:
+            T = min(self.N - k, self.H)
+            return T, k + T == self.N
+        return self.H, False
+
+    def _window_key(self, k: int) -> tuple[Any, ...]:
+        """What table k depends on (equal keys give bit-identical tables).
+
+        The rows of instant k depend on ``T = min(N - k, H)``, on ``A_m, B_m, U_m, W_m``
+        for ``m = k..k+T-1`` and on ``X*_{k+1}..X*_{k+T}``; its big-M (12) also on
+        ``X*_k``; its certificates on whether the window ends at N. In a time-invariant
+        stretch whose sets have converged (X*_k = X*_{k+1}, which ``compute_tube``
+        returns as one object) consecutive keys are equal and one table serves.
+        Cost ``O(T)`` per instant.
+        """
+        T, at_end = self._window(k)
+        member = self._set_id[k] if k < self.N or self.tail is None else self._set_id[k + 1]
+        return (T, at_end, member, tuple(self._set_id[k + 1:k + T + 1]),
+                tuple(self._dyn_id[k:k + T]))
+
+    # ------------------------------------------------------------------ exact tables
+    def _support_table(self, j: int) -> NDArray[np.float64]:
+        """``c[m - j + H] = h_{W_m}(Phi_{m,j}' F_j')`` for ``j - H <= m < j`` (0 padded).
+
+        ``h_Z[k,j](F_j) = sum_{m=k}^{j-1} c[m - j + H]`` (Lemma 4.2 + additivity of
+        supports); only the ``H = min(N, max_hold)`` instants before ``j`` are needed.
+        Computed on first use (only the steps of the tables actually built) and cached.
+        """
+        c = self._hz.get(j)
+        if c is not None:
+            return c
+        H = self.H
+        F = self._set(j).A
+        c = np.zeros((H, F.shape[0]))
+        D = F.copy()  # rows: (Phi_{m,j}' F_l')', starting with Phi_{j-1,j} = I
+        for m in range(j - 1, max(j - H, 0) - 1, -1):
+            A_m, _, _, W_m = self._dyn(m)
+            c[m - j + H] = W_m.support(D) if D.shape[0] else np.zeros(0)
+            D = D @ A_m
+        self._hz[j] = c
+        return c
+
+    def _hz_sum(self, k: int, j: int) -> NDArray[np.float64]:
+        """``h_Z[k,j](F_j')`` for ``k < j <= k + H`` (sum of the stored supports)."""
+        H = self.H
+        return np.asarray(self._support_table(j)[k - j + H:].sum(axis=0), dtype=np.float64)
 
     def _u_box(self, k: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        U = self.problem.U[k]
+        U = self._dyn(k)[2]
         key = id(U)
         if key not in self._boxes:
             self._boxes[key] = _box_of(U)
         return self._boxes[key]
 
     def _build(self, k: int) -> StepTable:
-        p = self.problem
         nx, nu = self.nx, self.nu
-        T = self.N - k
+        T = self._window(k)[0]
         G = np.empty((T + 1, nx, nx))
         H = np.empty((T + 1, nx, nu))
         G[0], H[0] = np.eye(nx), np.zeros((nx, nu))
         for t in range(1, T + 1):
-            m = k + t - 1
-            G[t] = p.A[m] @ G[t - 1]
-            H[t] = p.A[m] @ H[t - 1] + p.B[m]
+            A_m, B_m, _, _ = self._dyn(k + t - 1)
+            G[t] = A_m @ G[t - 1]
+            H[t] = A_m @ H[t - 1] + B_m
         A_blocks, G_blocks, b_blocks = [], [], []
         step, kind, row, ends = [], [], [], []
         total = 0
         for t in range(1, T + 1):
             j = k + t
-            U = p.U[j - 1]
-            Xj = self.sets[j]
+            U = self._dyn(j - 1)[2]
+            Xj = self._set(j)
             mu, mx = U.n_constraints, Xj.n_constraints
-            hz = self._hz[j][k:j].sum(axis=0) if mx else np.zeros(0)
+            hz = self._hz_sum(k, j) if mx else np.zeros(0)
             A_blocks += [U.A, Xj.A @ H[t]]
             G_blocks += [np.zeros((mu, nx)), Xj.A @ G[t]]
             b_blocks += [U.b, Xj.b - hz]
@@ -369,7 +509,11 @@ class TriggerTables:
         pos, neg = a > 0, a < 0
         with np.errstate(divide="ignore"):
             inv_a = np.where(a != 0, 1.0 / np.where(a != 0, a, 1.0), 0.0)
-        G_x, b_exact = np.vstack(G_blocks), np.concatenate(b_blocks)
+        G_x, b_raw = np.vstack(G_blocks), np.concatenate(b_blocks)
+        weight = 1.0 + np.abs(b_raw)
+        eps = self.margin
+        # the tube's tightening (its recursion used these very rows at j = k+1), once here
+        b_exact = b_raw - eps * weight if eps > 0.0 else b_raw
         step_arr = np.concatenate(step).astype(np.int64)
         scalar = _scalar_rows(A_u, G_x, b_exact, step_arr - k - 1, T) if nu == 1 else None
         return StepTable(
@@ -379,6 +523,7 @@ class TriggerTables:
             row=np.concatenate(row).astype(np.int64),
             ends=np.asarray(ends, dtype=np.int64), G=G, H=H, u_box=self._u_box(k),
             inv_a=inv_a, pos=pos, neg=neg, zero=~(pos | neg),
+            weight=weight, margin=eps, allow=(0.5 * eps) * weight if eps > 0.0 else None,
         )
 
     # ------------------------------------------------------------------ paper variant
@@ -394,19 +539,26 @@ class TriggerTables:
         """
         if self._paper_done:
             return
-        p = self.problem
-        for k, tab in enumerate(self.tables):
+        for tab in self.tables:
+            if tab.b_paper is not None:  # a table shared by several instants: done
+                continue
+            k = tab.k
             b_paper = tab.b_exact.copy()
             Z: Polytope | None = None
             for t in range(1, tab.horizon + 1):
                 j = k + t
-                m = j - 1
-                Z = p.W[m] if Z is None else p.A[m] @ Z + p.W[m]
+                A_m, _, _, W_m = self._dyn(j - 1)
+                Z = W_m if Z is None else A_m @ Z + W_m
                 Zm = Z.minimal()
-                sl = slice(tab.ends[t - 1] - self.sets[j].n_constraints, tab.ends[t - 1])
-                sv = _paper_support(Zm, self.sets[j].A)
-                hz = self._hz[j][k:j].sum(axis=0)
-                b_paper[sl] = self.sets[j].b - np.maximum(sv, hz)
+                Xj = self._set(j)
+                sl = slice(tab.ends[t - 1] - Xj.n_constraints, tab.ends[t - 1])
+                sv = _paper_support(Zm, Xj.A)
+                hz = self._hz_sum(k, j)
+                b_paper[sl] = Xj.b - np.maximum(sv, hz)
+                if tab.margin > 0.0:  # the exact rows' tightening, with the same weights
+                    assert tab.weight is not None
+                    b_paper[sl] -= tab.margin * tab.weight[sl]
+            b_paper = np.minimum(b_paper, tab.b_exact)  # never looser than the exact rows
             object.__setattr__(tab, "b_paper", b_paper)
         self._paper_done = True
 
@@ -427,7 +579,7 @@ class TriggerTables:
             return tab.gamma[key]
         lo, hi = tab.u_box
         hu = np.where(tab.A_u > 0, tab.A_u * hi, tab.A_u * lo).sum(axis=1)
-        Vk = self.sets[k].vertices()
+        Vk = self.member(k).vertices()
         hx = support_of_vertices(Vk, tab.G_x) if Vk.shape[0] else np.zeros(tab.G_x.shape[0])
         b = tab.b_exact if variant == "exact" else tab.b_paper
         assert b is not None

@@ -1,134 +1,86 @@
-"""Algorithm 1: robust self-triggered control via reachability (Section 3.1, Theorem 4.1)."""
+"""Algorithm 1: robust self-triggered control via reachability (Section 3.1, Theorem 4.1).
+
+At a sampling instant k with state x (one pass of Algorithm 1):
+
+1. refuse x outside ``X*_k`` (membership with the tolerance ``MEMBER_FEAS``);
+2. the hold backend finds the largest hold ``M`` with ``U_M(x)`` non-empty
+   (:mod:`selftrig.control.backends`); the hold rule may take a shorter one;
+3. the input rule picks ``u`` in ``U_M(x)`` (:mod:`selftrig.control.input_rules`);
+4. the acceptance test checks u on the tightened rows (:mod:`selftrig.control.certify`);
+   a failing point is replaced by the polished max-slack point, then the hold shortened;
+5. the certificate names the binding row; hold 1 ends in the max-slack input.
+
+For scalar input with ``solver="exact"`` steps 1-4 are one pure kernel
+(:func:`selftrig.control.fused.fused_scalar_decision`); the offline data of every
+instant is one :class:`~selftrig.control.plan.InstantPlan`.
+"""
 
 from __future__ import annotations
 
-import dataclasses
 import logging
 import math
+import sys
 import time
-import types
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from selftrig._validate import as_matrix, as_vector
-from selftrig.control._smalllp import HOLD_UNSURE
-from selftrig.control.base import Certificate, Decision
-from selftrig.control.precompute import (
-    KIND_INPUT,
-    FusedScalarRows,
-    SmallRows,
-    StepTable,
-    TriggerTables,
-)
-from selftrig.control.solvers import (
-    _SHRINK,
-    INPUT_RULES,
-    SMALL_NU,
+from selftrig.control.backends import HoldBackend, LPHold, MILPHold, ScalarHold, SmallHold
+from selftrig.control.backends.scalar import interval_at, scalar_hold_x
+from selftrig.control.base import Decision
+from selftrig.control.certify import accepts, certify, exact_slack, max_slack_point
+from selftrig.control.fused import fused_scalar_decision
+from selftrig.control.input_rules import (
     CostData,
-    _scalar_choice,
-    _scalar_interval_at,
     choose_input,
     choose_input_small,
-    exact_slack,
-    lp_hold,
-    milp_hold,
-    scalar_hold,
-    scalar_hold_x,
-    small_hold,
+    hold_costs,
+    scalar_choice,
 )
+from selftrig.control.numerics import BOUNDARY_SLACK, MEMBER_FEAS, SMALL_NU
+from selftrig.control.plan import InstantPlan, PlanOptions, build_plans
+from selftrig.control.precompute import StepTable, TriggerTables
+from selftrig.control.tail import TAIL_KINDS, Tail, resolve_tail
+from selftrig.control.vocabulary import HOLD_RULES, INPUT_RULES, SOLVERS, check_choice
 from selftrig.errors import InfeasibleProblemError, InvalidInputError
-from selftrig.optim import Status, solve_lp
 from selftrig.sets import Polytope
 from selftrig.systems import Problem
 
-__all__ = ["SOLVERS", "SelfTriggeredController", "resolve_tube"]
+__all__ = ["BOUNDARY_SLACK", "SOLVERS", "SelfTriggeredController", "resolve_tube",
+           "tube_margin"]
 
 _LOG = logging.getLogger(__name__)
 
-SOLVERS = ("exact", "exact-milp", "paper-milp")
-# Membership slack of the initial check x in X*_k (the policy of selftrig.tolerance): a state
-# outside by more than this is refused; a state outside by less is accepted only if an input
-# satisfying the exact rows (no tolerance) exists.
-_MEMBER_FEAS = 1e-6
-_F64 = np.dtype(np.float64)
-_perf = time.perf_counter
-_min_reduceat = np.minimum.reduceat
-_array = np.array
-_ndarray = np.ndarray
-_isfinite = math.isfinite
-_INF = math.inf
-# input rule of the fused scalar path: the target is the midpoint, -(L_M x) / P_M, or K x
-_RULE_MID, _RULE_COST, _RULE_FEEDBACK = 0, 1, 2
-# The fused path takes states with |x_i| < _X_SCALE / (1 + max |row entry|): far from any
-# overflow in its products (np.dot, unlike `@`, warns on one).
-_X_SCALE = 1e150
+#: the membership tolerance under its former name (read by selftrig.export; use
+#: selftrig.control.numerics.MEMBER_FEAS)
+_MEMBER_FEAS = MEMBER_FEAS
+_WARNED_NO_MARGIN = False
+#: default cap of the holds of a controller with a tail: max(N, DEFAULT_TAIL_HOLD)
+DEFAULT_TAIL_HOLD = 20
+#: "no end" for the instants of a controller with a tail (a window never ends at N)
+_NO_END = sys.maxsize // 4
 
 
-def _slot_builder(cls: type, names: tuple[str, ...]) -> list[Any] | None:
-    """The slot setters of a frozen slotted dataclass with exactly these fields, else None.
+class _SetsOnly:
+    """A tube stand-in (problem and sets) for ``Tail.converged``."""
 
-    A frozen dataclass's ``__init__`` stores each field through ``object.__setattr__``
-    (about 0.15 us per field). Setting the slots through their descriptors builds the same
-    object (same fields, equality, hash, repr, pickling) for a third of that; it is used
-    only when the class is still a plain slotted dataclass without ``__post_init__``, so a
-    change of control/base.py falls back to the ordinary constructor instead of breaking.
-    """
-    fields = tuple(f.name for f in dataclasses.fields(cls))
-    slots = getattr(cls, "__slots__", ())
-    if fields != names or tuple(slots) != names or hasattr(cls, "__post_init__"):
-        return None
-    descr = [cls.__dict__.get(n) for n in names]
-    setters = [d.__set__ for d in descr if isinstance(d, types.MemberDescriptorType)]
-    return setters if len(setters) == len(names) else None
-
-
-_CERT_FIELDS = ("binding_step", "binding_row", "binding_kind", "margin", "limiting_step")
-_DEC_FIELDS = ("u", "inputs", "hold", "next_sample", "certificate", "solve_time", "info")
-_cert_set = _slot_builder(Certificate, _CERT_FIELDS)
-_dec_set = _slot_builder(Decision, _DEC_FIELDS)
-_new_certificate: Callable[[int, int, str, float, int | None], Certificate]
-_new_decision: Callable[..., Decision]
-if _cert_set is not None and _dec_set is not None:
-    _c0, _c1, _c2, _c3, _c4 = _cert_set
-    _d0, _d1, _d2, _d3, _d4, _d5, _d6 = _dec_set
-
-    def _new_certificate(bs: int, br: int, bk: str, m: float, lim: int | None,
-                         _new: Any = object.__new__, _cls: type = Certificate) -> Certificate:
-        c: Certificate = _new(_cls)
-        _c0(c, bs)
-        _c1(c, br)
-        _c2(c, bk)
-        _c3(c, m)
-        _c4(c, lim)
-        return c
-
-    def _new_decision(  # noqa: PLR0917 - the field order of Decision
-        u: NDArray[np.float64], inputs: NDArray[np.float64], hold: int, nxt: int,
-        cert: Certificate, st: float, info: dict[str, Any],
-        _new: Any = object.__new__, _cls: type = Decision,
-    ) -> Decision:
-        d: Decision = _new(_cls)
-        _d0(d, u)
-        _d1(d, inputs)
-        _d2(d, hold)
-        _d3(d, nxt)
-        _d4(d, cert)
-        _d5(d, st)
-        _d6(d, info)
-        return d
-else:  # pragma: no cover - base.py changed: use the dataclass constructors
-    _new_certificate = Certificate
-    _new_decision = Decision
+    def __init__(self, problem: Problem, sets: tuple[Polytope, ...]) -> None:
+        self.problem, self.sets = problem, sets
 
 
 def resolve_tube(tube_or_problem: Any) -> tuple[Problem, tuple[Polytope, ...], Any]:
     """Return ``(problem, sets, tube)`` from a TargetTube-like object or a Problem.
 
-    A Problem triggers :func:`selftrig.reachability.compute_tube` (imported lazily).
+    A Problem triggers :func:`selftrig.reachability.compute_tube` (imported lazily). An
+    object with a ``target_tube()`` method (a loaded scenario or a built problem of
+    :mod:`selftrig.scenarios`, duck-typed: control does not import that higher layer)
+    gives its tube, computed with the problem file's ``[tube]`` options.
     """
+    make_tube = getattr(tube_or_problem, "target_tube", None)
+    if callable(make_tube):
+        tube_or_problem = make_tube()
     if isinstance(tube_or_problem, Problem):
         from selftrig.reachability import compute_tube
 
@@ -143,25 +95,36 @@ def resolve_tube(tube_or_problem: Any) -> tuple[Problem, tuple[Polytope, ...], A
     return problem, tuple(sets), tube_or_problem
 
 
-#: relative slack accepted at states on the boundary of X*_k (see _boundary_decision)
-BOUNDARY_SLACK = 1e-9
+def tube_margin(tube: Any) -> float:
+    """The tube margin ε of a TargetTube-like object (``tube.margin``), else 0.0.
+
+    Only a finite float >= 0 counts (an older TargetTube had a method of that name, a
+    stand-in tube may have nothing): anything else means "no margin".
+    """
+    m = getattr(tube, "margin", 0.0)
+    if isinstance(m, bool) or not isinstance(m, (int, float, np.floating)):
+        return 0.0
+    m = float(m)
+    return m if math.isfinite(m) and m >= 0.0 else 0.0
 
 
-def _max_slack_input(A: NDArray[np.float64], b: NDArray[np.float64],
-                     u_box: tuple[NDArray[np.float64], NDArray[np.float64]]
-                     ) -> NDArray[np.float64] | None:
-    """Return the u in the box of U_k maximising min_i (b_i - a_i u) / ||a_i|| (one LP)."""
-    norms = np.linalg.norm(A, axis=1)
-    live = norms > 0.0
-    nu = A.shape[1]
-    c = np.zeros(nu + 1)
-    c[-1] = -1.0
-    lb = np.concatenate([u_box[0], [-np.inf]])
-    ub = np.concatenate([u_box[1], [1.0]])
-    res = solve_lp(c, np.hstack([A[live], norms[live, None]]), b[live], bounds=(lb, ub))
-    if res.status is not Status.OPTIMAL or res.x is None:
-        return None
-    return np.asarray(res.x[:nu], dtype=np.float64)
+def _terminal_weight(P: ArrayLike | None, problem: Problem, Q: NDArray[np.float64],
+                     R: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The terminal weight of the cost-to-go: ``P`` or the DARE solution of (A_0, B_0, Q, R)."""
+    nx = problem.nx
+    if P is None:
+        from selftrig.systems.lqr import lqr
+
+        return np.asarray(lqr(problem.A[0], problem.B[0], Q, R).P, dtype=np.float64)
+    Pm = as_matrix(P, "P", rows=nx, cols=nx)
+    scale = max(1.0, float(np.abs(Pm).max()))
+    if not np.allclose(Pm, Pm.T, rtol=0.0, atol=1e-9 * scale):
+        raise InvalidInputError("`P` must be symmetric")
+    Pm = 0.5 * (Pm + Pm.T)
+    low = float(np.linalg.eigvalsh(Pm)[0])
+    if low < -1e-9 * scale:
+        raise InvalidInputError(f"`P` must be positive semidefinite; smallest eigenvalue {low:.3g}")
+    return Pm
 
 
 class SelfTriggeredController:
@@ -174,26 +137,51 @@ class SelfTriggeredController:
 
     Parameters
     ----------
-    tube_or_problem : TargetTube or Problem
-        ``X*_0..X*_N`` with their problem, or a Problem (then the tube is computed).
+    tube_or_problem : TargetTube, Problem, or a loaded scenario / built problem
+        ``X*_0..X*_N`` with their problem, or a Problem (then the tube is computed), or
+        ``selftrig.scenarios.load("file.toml")`` / ``build_problem(...)``: then the tube
+        uses the file's ``[tube]`` options and every argument left as None below takes the
+        file's ``[controller]`` and ``[cost]`` value (the LQR gain as ``reference_gain``),
+        as ``selftrig run`` does.
     solver : {"exact", "exact-milp", "paper-milp"}
         ``"exact"``: closed form for scalar input; for ``2 <= nu <= 3`` one pass of a dense
-        dual active-set kernel over the steps (:func:`selftrig.control.solvers.small_hold`,
+        dual active-set kernel over the steps (:mod:`selftrig.control.backends.small`,
         HiGHS only when the kernel is unsure) and DAQP for the input rule; binary search
         over M with one HiGHS feasibility LP per probe otherwise (exact containment,
         erratum 3). ``"exact-milp"``:
         the MILP (11) with the exact rows. ``"paper-milp"``: the MILP (11) with the paper's
         conservative rows ``f - S v`` of LP (10) (never a longer hold than the exact ones).
-    input_rule : {"least-cost", "closest-to-feedback", "max-margin", "solver"}
+    input_rule : {"least-cost", "cost-to-go", "closest-to-feedback", "max-margin", "solver"}
         How u is chosen among the inputs achieving ``M_i`` (see
-        :func:`selftrig.control.solvers.choose_input`).
+        :mod:`selftrig.control.input_rules`). ``"cost-to-go"``: the nominal stage cost
+        over the hold plus ``x_{k+M}'P x_{k+M}`` at the next sampling instant.
     reference_gain : array_like, shape (nu, nx), optional
         ``K`` of ``"closest-to-feedback"`` (``u_ref = K x``); default the LQR gain of
         ``(A_0, B_0, Q, R)``.
     Q, R : array_like, optional
-        Weights of ``"least-cost"`` and of the default LQR gain (identities by default).
+        Weights of ``"least-cost"``, ``"cost-to-go"`` and of the default LQR gain and
+        terminal weight (identities by default).
+    P : array_like, shape (nx, nx), optional
+        Terminal weight of ``"cost-to-go"`` and of the hold rule ``"cost-bounded"``
+        (symmetric positive semidefinite); default the LQR's DARE solution of
+        ``(A_0, B_0, Q, R)`` (:func:`selftrig.systems.lqr.lqr`).
+    hold_rule : {"max", "cost-bounded"}
+        ``"max"`` (default): the largest feasible hold (Algorithm 1). ``"cost-bounded"``:
+        the largest feasible ``M`` with ``J_M(x) <= beta J_1(x)``, ``J_M`` the optimal
+        value of the cost-to-go rule at hold M (:func:`~selftrig.control.input_rules.hold_costs`).
+        Any hold it picks is one of the feasible holds, so the guarantees are unchanged;
+        a shorter hold than the maximal one reports it as ``Decision.info["hold_max"]``.
+        Cost: one closed form (scalar u) or one QP per hold ``1..M_max`` per decision
+        (no fused scalar kernel).
+    beta : float, optional
+        The bound of ``"cost-bounded"``, ``>= 1`` (required there; ``inf`` gives the
+        maximal hold).
     scalar_closed_form : bool
         For ``nu = 1``, use the closed form (default). ``False`` forces the LP path (tests).
+    fused_scalar : bool
+        For the closed form, decide with the fused kernel when it applies (default).
+        ``False`` runs the reference closed-form path, which the kernel equals bit for bit
+        (tests, benchmarks).
     small_kernel : bool
         For ``2 <= nu <= 3`` and ``solver="exact"``, use the small dense kernel (default).
         ``False`` forces the HiGHS binary search (tests, benchmarks).
@@ -201,40 +189,92 @@ class SelfTriggeredController:
         Safety factor of the big-M (12) (``Γ = factor * bound + 1``).
     milp_time_limit : float, optional
         Time limit per MILP (a limit raises SolverError instead of a made-up hold).
+    max_hold : int, optional
+        The largest hold M_i allowed (default: none, up to ``N - k``). The tables then keep
+        only the rows of steps ``k+1..min(N, k + max_hold)`` (memory ``O(N max_hold)``);
+        a decision whose hold reaches the cap before N has ``certificate.limiting_step``
+        None and ``info["hold_capped"] = max_hold``.
+    margin : float, optional
+        The tube margin ε (default ``tube.margin``, 0 for a tube without one). The hold
+        rows are tightened by ``ε (1 + |b|)`` offline and a point is accepted when its
+        slack on the tightened rows is ``>= -(ε/2) (1 + |b|)``: its slack on the true rows
+        is then ``>= (ε/2) (1 + |b|) > 0``. Must not exceed the tube's margin (the
+        recursive-feasibility guarantee needs the tube's recursion to have used at least
+        this tightening).
+    tail : Tail, {"terminal-rpi", "max-rpi", "converged"}, optional
+        Run for ever (issue #12): a time-invariant model and an invariant set T for
+        ``k >= N`` (:mod:`selftrig.control.tail`), checked at construction
+        (:class:`~selftrig.control.tail.NotInvariantError` otherwise).
+        ``"terminal-rpi"``: the last step's model, ``T = X_N``, RPI under ``u = K x``
+        (``K`` = ``reference_gain`` or the LQR gain of ``(A_{N-1}, B_{N-1}, Q, R)``).
+        ``"max-rpi"``: the same model, T the maximal RPI set of ``A + B K`` with room for
+        the margin (:meth:`Tail.maximal_rpi`; must contain X*_N).
+        ``"converged"``: T is the tube's converged set ``X*_k = X*_{k+1}``. Then
+        :meth:`decide` accepts every ``k >= 0`` (for ``k >= N`` the state must lie in T),
+        holds may cross N (predicted states after N stay in T, with the same margin and
+        acceptance rules) and are capped by ``max_hold`` (default ``max(N, 20)``); the
+        tail has one table for every ``k >= N``, so memory does not depend on the run's
+        length. ``self.tail`` is the checked tail (T possibly inflated, ``tail.theta``).
 
     Notes
     -----
-    Offline: :class:`TriggerTables` (``O(N^2)`` support evaluations; LP (10) only for
+    Offline: :class:`TriggerTables` (``O(N H)`` support evaluations, ``H = min(N,
+    max_hold)``; instants with identical windows share one table; LP (10) only for
     ``"paper-milp"``). Online per decision: one matrix-vector product plus the solver.
-    Every returned input is checked against the exact rows with no tolerance; if a
-    solver's tolerance admitted a hold that the exact rows do not, the hold is reduced.
+    Every returned input passes the acceptance test on the tightened exact rows (slack
+    ``>= -(ε/2)(1 + |b_raw|)``, ``>= 0`` for the closed forms); if a solver's tolerance
+    admitted a hold that the rows do not, the polished max-slack point of that hold is
+    tried, then the hold is reduced; hold 1 ends in the max-slack input
+    (:meth:`_boundary_decision`).
+
+    Recursive feasibility in floating point (tube margin ε > 0): a state with
+    ``A x <= b`` for X*_k always gets a decision, and every accepted input has slack
+    ``>= (ε/2)(1 + |b_raw|) > 0`` on every true row of its hold, so every state of the
+    hold (for every disturbance of W) is strictly inside X*_j and u strictly inside U.
     """
 
     def __init__(  # noqa: PLR0917 - the positional order is the documented API
         self,
         tube_or_problem: Any,
-        solver: str = "exact",
-        input_rule: str = "least-cost",
+        solver: str | None = None,
+        input_rule: str | None = None,
         reference_gain: ArrayLike | None = None,
         Q: ArrayLike | None = None,
         R: ArrayLike | None = None,
         *,
+        P: ArrayLike | None = None,
+        hold_rule: str | None = None,
+        beta: float | None = None,
         scalar_closed_form: bool = True,
         small_kernel: bool = True,
+        fused_scalar: bool = True,
         gamma_factor: float = 1.5,
         milp_time_limit: float | None = None,
+        max_hold: int | None = None,
+        margin: float | None = None,
+        tail: Tail | str | None = None,
     ) -> None:
-        if solver not in SOLVERS:
-            raise InvalidInputError(f"`solver` must be one of {SOLVERS}; got {solver!r}")
-        if input_rule not in INPUT_RULES:
-            raise InvalidInputError(
-                f"`input_rule` must be one of {INPUT_RULES}; got {input_rule!r}")
+        # a loaded scenario or built problem brings its file's [controller] and [cost]
+        # (duck-typed `controller_options()`); explicit arguments win, then the defaults
+        options_of = getattr(tube_or_problem, "controller_options", None)
+        file_opts: dict[str, Any] = dict(options_of()) if callable(options_of) else {}
+
+        def pick(value: Any, key: str, default: Any = None) -> Any:
+            return value if value is not None else file_opts.get(key, default)
+
+        solver = check_choice("solver", pick(solver, "solver", "exact"), SOLVERS)
+        input_rule = check_choice("input_rule", pick(input_rule, "input_rule", "least-cost"),
+                                  INPUT_RULES)
+        hold_rule = check_choice("hold_rule", pick(hold_rule, "hold_rule", "max"), HOLD_RULES)
+        reference_gain, Q, R, P = (pick(reference_gain, "reference_gain"), pick(Q, "Q"),
+                                   pick(R, "R"), pick(P, "P"))
+        self.beta = self._check_beta(hold_rule, pick(beta, "beta"))
         if not (np.isfinite(gamma_factor) and gamma_factor >= 1.0):
             raise InvalidInputError(f"`gamma_factor` must be >= 1; got {gamma_factor!r}")
         problem, sets, tube = resolve_tube(tube_or_problem)
         self.problem, self.tube = problem, tube
         self.sets: tuple[Polytope, ...] = sets
-        self.solver, self.input_rule = solver, input_rule
+        self.solver, self.input_rule, self.hold_rule = solver, input_rule, hold_rule
         self.name = f"self-triggered[{solver}]"
         nx, nu = problem.nx, problem.nu
         self.Q = np.eye(nx) if Q is None else as_matrix(Q, "Q", rows=nx, cols=nx)
@@ -250,68 +290,117 @@ class SelfTriggeredController:
             from selftrig.systems.lqr import lqr
 
             self.K = lqr(problem.A[0], problem.B[0], self.Q, self.R).K
-        self.tables = TriggerTables(problem, sets)
+        needs_P = input_rule == "cost-to-go" or hold_rule == "cost-bounded"
+        #: terminal weight of the cost-to-go (None when no rule uses it)
+        self.P = _terminal_weight(P, problem, self.Q, self.R) if needs_P else None
+        self.margin = self._resolve_margin(margin, tube_margin(tube))
+        max_hold = pick(max_hold, "max_hold")
+        #: the checked tail (None: decisions only for k < N)
+        self.tail: Tail | None = self._resolve_tail(pick(tail, "tail"), tube)
+        if self.tail is not None and max_hold is None:
+            max_hold = max(problem.N, DEFAULT_TAIL_HOLD)
+        self.tables = TriggerTables(problem, sets, margin=self.margin, max_hold=max_hold,
+                                    tail=self.tail)
+        self.max_hold = self.tables.max_hold
+        self._variant = "paper" if solver == "paper-milp" else "exact"
         if solver == "paper-milp":
             self.tables.ensure_paper()
-        self._variant = "paper" if solver == "paper-milp" else "exact"
-        self._cost = (tuple(CostData.build(t, self.Q, self.R) for t in self.tables.tables)
-                      if input_rule == "least-cost" else None)
-        if solver != "exact":
-            for k in range(problem.N):
+        self.backend: HoldBackend = self._backend()
+        self._lp = LPHold()
+        if solver != "exact":  # the big-M of every instant, offline
+            for k in range(len(self.tables.tables)):
                 self.tables.gamma(k, self._variant, factor=self.gamma_factor)
-        self._Xk = [(P.A, P.b, -_MEMBER_FEAS * (1.0 + float(np.abs(P.b).max(initial=0.0))))
-                    for P in sets]
-        # least-cost closed form for scalar u: target(M) = -(L_M x) / P_M
-        self._lc = (tuple((c.L[:, 0, :].copy(), c.P[:, 0, 0].tolist()) for c in self._cost)
-                    if self._cost is not None and self.scalar else None)
-        self._small: tuple[SmallRows, ...] = (
-            tuple(SmallRows.build(t) for t in self.tables.tables) if self.small else ())
-        # python lists for the certificate lookups of the scalar hot path
-        self._fast = tuple((np.ascontiguousarray(t.A_u[:, 0]), t.kind.tolist(), t.step.tolist(),
-                            t.row.tolist()) for t in self.tables.tables)
+        self._closed_form = solver == "exact" and self.scalar
+        Qm, Rm, Pf = self.Q, self.R, self.P
+
+        def stage(t: StepTable) -> CostData:
+            return CostData.build(t, Qm, Rm)
+
+        def to_go(t: StepTable) -> CostData:
+            assert Pf is not None
+            return CostData.cost_to_go(t, Qm, Rm, Pf)
+
+        #: ``plans[k]``: the offline data of the decision at instant k (shared between
+        #: instants sharing a StepTable)
+        member_sets = sets if self.tail is None else (*sets[:-1], self.tail.T)
+        self.plans: tuple[InstantPlan, ...] = build_plans(self.tables.tables, member_sets,
+                                                          PlanOptions(
+            N=problem.N if self.tail is None else _NO_END, input_rule=input_rule, K=self.K,
+            input_cost={"least-cost": stage, "cost-to-go": to_go}.get(input_rule),
+            hold_cost=to_go if hold_rule == "cost-bounded" else None,
+            small=self.small, scalar=self.scalar,
+            fused=self._closed_form and hold_rule == "max" and bool(fused_scalar)))
         self._N, self._xshape = problem.N, (nx,)
-        self._plans: tuple[tuple[Any, ...] | None, ...] = tuple(
-            self._fused_plan(k) for k in range(problem.N))
+        #: instants k > _k_max are refused (N - 1 without a tail; none with one)
+        self._k_max = problem.N - 1 if self.tail is None else _NO_END
 
-    def _fused_plan(self, k: int) -> tuple[Any, ...] | None:
-        """Offline data of the fused scalar path at ``k`` (None where it does not apply).
-
-        Everything of a decision that does not depend on x: the stacked rows
-        (:class:`FusedScalarRows`), the per-hold views of the u-coefficients and slices of
-        the exact rows, and the certificate fields of every row as Python objects.
-        """
-        tab = self.tables.tables[k]
-        Ak, bk, thr = self._Xk[k]
-        if not (self.solver == "exact" and self.scalar and tab.scalar is not None
-                and Ak.shape[0]):
+    def _resolve_tail(self, tail: Any, tube: Any) -> Tail | None:
+        """The checked tail of ``tail`` (None, a Tail, "terminal-rpi" or "converged")."""
+        if tail is None:
             return None
-        N = self.problem.N
-        # the target's vectors as 1-D rows: `row.dot(x)` is the same BLAS dot as the
-        # reference's `L[M-1] @ x` (a row of a matrix product may round differently)
-        mode: int = _RULE_MID
-        rows: list[NDArray[np.float64]] = []
-        P: list[float] = []
-        if self.input_rule == "least-cost" and self._lc is not None:
-            mode, (L, P) = _RULE_COST, self._lc[k]
-            rows = [np.ascontiguousarray(r) for r in L]
-        elif self.input_rule == "closest-to-feedback" and self.K is not None:
-            mode, rows = _RULE_FEEDBACK, [np.ascontiguousarray(self.K[0])]
-        fr = FusedScalarRows.build(tab, Ak, bk)
-        T = fr.T
-        ends = tab.ends.tolist()
-        # u-coefficients as columns: `col.dot(u)` is a u0 row by row (one product per row,
-        # so the same value; only a zero's sign may differ, which no comparison sees)
-        a = np.ascontiguousarray(tab.A_u[:, :1])
-        kind_in = tab.kind == KIND_INPUT
-        return (
-            fr.mat, fr.off, fr.seg_starts, float(thr),
-            _X_SCALE / (1.0 + float(np.abs(fr.mat).max(initial=0.0))), T,
-            tuple((1 + 2 * T + j, t) for j, t in enumerate(fr.zero_steps)),
-            mode, P, rows, [slice(0, e) for e in ends], [a[:e] for e in ends],
-            (tab.step - kind_in).tolist(), tab.row.tolist(),
-            ["input" if f else "state" for f in kind_in.tolist()],
-            [k + M + 1 if k + M < N else None for M in range(T + 1)],
-        )
+        p = self.problem
+        if isinstance(tail, str):
+            check_choice("tail", tail, TAIL_KINDS)
+            if tail == "converged":
+                tail = Tail.converged(tube if hasattr(tube, "sets") else
+                                      _SetsOnly(p, self.sets))
+            else:
+                from selftrig.systems.lqr import lqr
+
+                K = self.K if self.K is not None else lqr(p.A[p.N - 1], p.B[p.N - 1],
+                                                          self.Q, self.R).K
+                tail = (Tail.terminal_rpi(p, K) if tail == "terminal-rpi"
+                        else Tail.maximal_rpi(p, K))
+        if not isinstance(tail, Tail):
+            raise InvalidInputError("`tail` must be None, 'terminal-rpi', 'converged' or a "
+                                    f"selftrig.control.Tail; got {type(tail).__name__}")
+        return resolve_tail(tail, self.sets[-1], nx=p.nx, nu=p.nu, margin=self.margin)
+
+    @staticmethod
+    def _check_beta(hold_rule: str, beta: Any) -> float:
+        if hold_rule == "max":
+            if beta is not None and beta != math.inf:
+                raise InvalidInputError(
+                    f"`beta` applies to hold_rule='cost-bounded' only; got beta={beta!r} with "
+                    "hold_rule='max'")
+            return math.inf
+        if (beta is None or isinstance(beta, bool) or not isinstance(beta, (int, float))
+                or not beta >= 1.0):
+            raise InvalidInputError(
+                f"`beta` must be a number >= 1 (inf: the maximal hold) for "
+                f"hold_rule='cost-bounded'; got {beta!r}")
+        return float(beta)
+
+    def _resolve_margin(self, margin: float | None, eps: float) -> float:
+        """The tube margin ε the rows are tightened by (``margin`` or the tube's)."""
+        if margin is not None:
+            if not (isinstance(margin, (int, float)) and math.isfinite(margin)
+                    and margin >= 0.0):
+                raise InvalidInputError(f"`margin` must be a finite number >= 0; got {margin!r}")
+            if margin > eps:
+                _LOG.warning("`margin` %.3g exceeds the tube's margin %.3g: holds stay sound "
+                             "but the controller may refuse states of X*_k", margin, eps)
+            eps = float(margin)
+        global _WARNED_NO_MARGIN  # noqa: PLW0603 - once per process, then at debug level
+        if eps == 0.0:
+            (_LOG.debug if _WARNED_NO_MARGIN else _LOG.warning)(
+                "%s: the tube has no margin (tube.margin == 0): inputs at states on the "
+                "boundary of X*_k may be refused or exceed the tube by up to %.0e (1 + |b|); "
+                "no floating-point recursive-feasibility guarantee (use compute_tube's "
+                "default margin)", self.name, BOUNDARY_SLACK)
+            _WARNED_NO_MARGIN = True
+        return eps
+
+    def _backend(self) -> HoldBackend:
+        """The hold backend of the solver and the input dimension."""
+        if self.solver != "exact":
+            return MILPHold(self.tables, self._variant, gamma_factor=self.gamma_factor,
+                            time_limit=self.milp_time_limit)
+        if self.scalar:
+            return ScalarHold()
+        if self.small:
+            return SmallHold(self.K if self.input_rule == "closest-to-feedback" else None)
+        return LPHold()
 
     # ------------------------------------------------------------------ online
     def decide(self, k: int, x: ArrayLike) -> Decision:
@@ -320,300 +409,258 @@ class SelfTriggeredController:
         Raises
         ------
         InvalidInputError
-            If ``k`` is not an integer in ``[0, N-1]`` or ``x`` has NaN/inf.
+            If ``k`` is not an integer in ``[0, N-1]`` (``k >= 0`` with a tail) or ``x`` has
+            NaN/inf.
         InfeasibleProblemError
             If ``x`` is not in ``X*_k`` (``.margin`` = the most violated row's slack) or no
             input satisfies the exact conditions of even one step.
         SolverError
             If an LP/MILP backend fails.
         """
-        if type(k) is int and 0 <= k < self._N:
-            plan = self._plans[k]
-            if (plan is not None and type(x) is _ndarray and x.dtype is _F64
-                    and x.shape == self._xshape):
-                d = self._decide_fused(k, x, plan)
-                if d is not None:
-                    return d
+        if type(k) is int and 0 <= k <= self._k_max and type(x) is np.ndarray:
+            plan = self.plans[k if k < self._N else self._N]
+            if plan.fused is not None and x.dtype == np.float64 and x.shape == self._xshape:
+                t0 = time.perf_counter()
+                found = fused_scalar_decision(plan.fused, x)
+                if found is not None:
+                    M, u, s, i = found
+                    rows = plan.certificates
+                    return Decision(u, u.repeat(M).reshape(M, 1), M, k + M,
+                                    certify(rows, k, M, s, i), time.perf_counter() - t0,
+                                    {"hold_capped": self.max_hold}
+                                    if rows.capped_hold == M else {})
         return self._decide_general(k, x)
 
-    def _decide_fused(self, k: int, x: NDArray[np.float64],
-                      plan: tuple[Any, ...]) -> Decision | None:
-        """The scalar-input decision in one pass (the hot path of ``solver="exact"``).
+    def _state(self, k: Any, x: ArrayLike) -> tuple[int, NDArray[np.float64]]:
+        """Validate ``k`` and ``x`` (typed errors)."""
+        N = self._N
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) \
+                or not 0 <= int(k) <= self._k_max:
+            span = f"[0, {N - 1}]" if self.tail is None else ">= 0 (the controller has a tail)"
+            raise InvalidInputError(f"`k` must be an integer in {span}; got {k!r}")
+        if isinstance(x, np.ndarray) and x.dtype == np.float64 and x.shape == self._xshape:
+            if not np.isfinite(x).all():  # before the product: inf * 0 would warn there
+                raise InvalidInputError(f"`x` must be finite; got {x.tolist()}")
+            return int(k), x
+        return int(k), as_vector(x, "x", size=self.problem.nx)
 
-        Same hold, input and certificate as :meth:`_decide_scalar` (the reference; the
-        tests compare both): one matrix-vector product and one ``minimum.reduceat`` give
-        the membership slack, the per-step interval bounds and the input rule's target
-        (:class:`FusedScalarRows`); the running intersection of the intervals is a Python
-        loop over the steps that stops at the first empty one (``O(M_i)``); then the exact
-        check ``b(x) - a u >= 0`` of the rows of the hold, with no tolerance.
-
-        Returns None, having decided nothing, in the uncommon cases: ``x`` outside
-        ``X*_k`` (by more than the tolerance), not finite or huge, no feasible step, or an input
-        that fails the exact check (then the hold must be shortened). The caller then runs
-        the general path, which raises or shortens exactly as before.
-        """
-        t0 = _perf()
-        (mat, off, starts, thr, xb, T, zsegs, mode, P, rows, bsl, acol, bstep, brow, bkind,
-         lim) = plan
-        for xi in x.tolist():  # NaN, inf and huge entries go to the general path, where
-            if not -xb < xi < xb:  # they raise without a RuntimeWarning from the dot
-                return None
-        v = off - mat.dot(x)
-        sl = _min_reduceat(v, starts).tolist()
-        if not sl[0] >= thr:  # also NaN (a non-finite x): the general path raises
-            return None
-        Mz = T
-        for j, t in zsegs:  # a violated u-independent row of step t ends the hold there
-            if sl[j] < 0.0:
-                Mz = t
-                break
-        # running intersection of the intervals [lo, hi] of steps 1..M (Proposition 3.2)
-        ub = nlb = _INF
-        hi = nl = _INF
-        M = 0
-        for t in range(1, Mz + 1):
-            h = sl[t]
-            if h < ub:  # noqa: PLR1730 - a comparison, not a call of min(), per step
-                ub = h
-            g = sl[t + T]
-            if g < nlb:  # noqa: PLR1730
-                nlb = g
-            if not ub + nlb >= 0.0:
-                break
-            M, hi, nl = t, ub, nlb
-        if M == 0:
-            return None
-        lo = -nl
-        target: float | None = None
-        if mode == _RULE_COST:
-            p = P[M - 1]
-            target = -float(rows[M - 1].dot(x)) / p if p > 0 else None
-        elif mode == _RULE_FEEDBACK:
-            target = float(rows[0].dot(x))
-        # the input rule inside the interval shrunk inward (as solvers._scalar_choice)
-        w = _SHRINK * (1.0 + max(abs(lo), abs(hi)))
-        w = min(w, 0.5 * (hi - lo))
-        a0, z0 = lo + w, hi - w
-        if target is None or not _isfinite(target):
-            u0 = 0.5 * (a0 + z0)
-        else:
-            u0 = min(max(target, a0), z0)
-        u = _array((u0,))
-        s = v[bsl[M - 1]] - acol[M - 1].dot(u)  # exact rows of the hold: the soundness check
-        i = s.argmin()
-        margin = s.item(i)
-        if not margin >= 0.0:
-            return None
-        inputs = np.empty((M, 1))
-        inputs.fill(u0)
-        cert = _new_certificate(bstep[i], brow[i], bkind[i], margin, lim[M])
-        return _new_decision(u, inputs, M, k + M, cert, _perf() - t0, {})
-
-    def _decide_general(self, k: int, x: ArrayLike) -> Decision:
-        """:meth:`decide` with full validation, every solver and the uncommon cases."""
-        N = self.problem.N
-        if not isinstance(k, (int, np.integer)) or not 0 <= int(k) < N:
-            raise InvalidInputError(f"`k` must be an integer in [0, {N - 1}]; got {k!r}")
-        k = int(k)
-        t0 = time.perf_counter()
-        if isinstance(x, np.ndarray) and x.dtype == np.float64 and x.shape == (self.problem.nx,):
-            xv = x
-            if not np.isfinite(xv).all():  # before the product: inf * 0 would warn there
-                raise InvalidInputError(f"`x` must be finite; got {xv.tolist()}")
-        else:
-            xv = as_vector(x, "x", size=self.problem.nx)
-        Ak, bk, thr = self._Xk[k]
-        slack = bk - Ak @ xv
+    @staticmethod
+    def _membership(k: int, plan: InstantPlan, x: NDArray[np.float64],
+                    where: str = "") -> float:
+        """Step 1: the smallest membership slack of x in X*_k; refuse a state outside."""
+        slack = plan.member_b - plan.member_A @ x
         worst = float(slack.min()) if slack.size else 0.0
-        if not worst >= thr:  # also catches NaN (a NaN/inf state gives a NaN or -inf slack)
-            if not np.isfinite(xv).all():
-                raise InvalidInputError(f"`x` must be finite; got {xv.tolist()}")
+        if not worst >= plan.member_threshold:  # also NaN
+            if not np.isfinite(x).all():
+                raise InvalidInputError(f"`x` must be finite; got {x.tolist()}")
             raise InfeasibleProblemError(
-                f"`x` = {xv.tolist()} is not in X*_{k} (largest violation {-worst:.3g})",
+                f"`x` = {x.tolist()} is not in {where or f'X*_{k}'} (largest violation "
+                f"{-worst:.3g})",
                 step=k, margin=worst)
-        tab = self.tables.tables[k]
-        if self.solver == "exact" and self.scalar and tab.scalar is not None:
-            return self._decide_scalar(tab, xv, t0, worst)
+        return worst
+
+    def _decide_general(self, k: Any, x: ArrayLike) -> Decision:
+        """:meth:`decide` with full validation, every backend and the uncommon cases."""
+        t0 = time.perf_counter()
+        k, xv = self._state(k, x)
+        plan = self.plans[min(k, self._N)]
+        worst = self._membership(k, plan, xv,
+                                 "" if k < self._N else f"the tail set T (k = {k} >= N)")
+        tab = plan.table
+        if self._closed_form and tab.scalar is not None:
+            return self._decide_closed_form(k, plan, xv, t0, worst)
         b_exact = tab.rhs(xv)
         b_var = b_exact if self._variant == "exact" else tab.rhs(xv, "paper")
         info: dict[str, Any] = {}
-        u_solver: NDArray[np.float64] | None = None
-        u: NDArray[np.float64] | None = None
-        if self.small:
-            u, M0, M, used = self._decide_small(tab, xv, b_exact, info)
-        elif self.solver == "exact":
-            if self.scalar:
-                M0, _, _ = scalar_hold(tab, b_var)
-            else:
-                M0, u_solver = lp_hold(tab, b_var)
-        else:
-            gamma = self.tables.gamma(k, self._variant, factor=self.gamma_factor)
-            M0, u_solver = milp_hold(tab, b_var, gamma, time_limit=self.milp_time_limit)
-        if not self.small and M0 == 0 and self._variant == "paper":
+        found = self.backend.largest_hold(plan, xv, b_var)
+        if not found.certain:
+            info["small_kernel"] = "unsure"
+            found = self._lp.largest_hold(plan, xv, b_var)
+        M0, u_solver = found.M, found.u
+        if M0 == 0 and self._variant == "paper":
             # The paper's S-rows are conservative: they may refuse a state of X*_k that the
             # exact rows accept. Fall back to the exact one-step condition (logged).
             _LOG.warning("paper-milp: no hold at k=%d under the S-rows; exact one-step fallback",
                          k)
             info["fallback"] = "exact-one-step"
             b_var, M0, u_solver = b_exact, 1, None
-        if not self.small:
-            u, M, used = self._select(tab, xv, b_var, b_exact, M0=M0, u_solver=u_solver)
+        M0 = self._hold_rule(plan, xv, b_var, M0, info)
+        u: NDArray[np.float64] | None = None
+        M, used = M0, self.input_rule
+        if plan.small is not None and M0 and "small_kernel" not in info:
+            u, used = choose_input_small(used, tab, plan.small, b_exact, M0, x=xv,
+                                         cost=plan.cost, K=self.K, u_kernel=u_solver)
+            if not accepts(tab, b_exact, M0, u):
+                info["small_kernel"] = "input-fallback"
+                u = None
         if u is None:
-            return self._boundary_decision(tab, xv, t0, worst)
+            u, M, used = self._select(k, plan, xv, b_var, b_exact, M0=M0, u_solver=u_solver)
+        if u is None:
+            return self._boundary_decision(k, plan, xv, t0, worst)
         s = exact_slack(tab, b_exact, M, u)
-        i = int(np.argmin(s))
-        kind_in = bool(tab.kind[i] == KIND_INPUT)
-        cert = Certificate(
-            binding_step=int(tab.step[i]) - (1 if kind_in else 0),
-            binding_row=int(tab.row[i]),
-            binding_kind="input" if kind_in else "state",
-            margin=float(s[i]),
-            limiting_step=k + M + 1 if k + M < N else None,
-        )
-        inputs = np.tile(u, (M, 1))
-        solve_time = time.perf_counter() - t0
         if used != self.input_rule:
             info["input_rule_used"] = used
         if M != M0:
             info["hold_reduced_from"] = M0
-        return Decision(u=u, inputs=inputs, hold=M, next_sample=k + M, certificate=cert,
-                        solve_time=solve_time, info=info)
+        self._report(plan, M, s, info)
+        return Decision(u=u, inputs=np.tile(u, (M, 1)), hold=M, next_sample=k + M,
+                        certificate=certify(plan.certificates, k, M, s),
+                        solve_time=time.perf_counter() - t0, info=info)
 
-    def _decide_scalar(self, tab: StepTable, x: NDArray[np.float64], t0: float,
-                       worst: float) -> Decision:
+    def _hold_rule(self, plan: InstantPlan, x: NDArray[np.float64], b: NDArray[np.float64],
+                   M_max: int, info: dict[str, Any]) -> int:
+        """The hold rule: ``M_max`` (``"max"``) or the largest ``M <= M_max`` with
+        ``J_M(x) <= beta J_1(x)`` (``"cost-bounded"``, J of the rows ``b``).
+
+        A value that could not be computed (an unsolved QP) counts as ``inf``: then
+        ``J_M <= beta J_1`` holds only if ``J_1`` is unknown too (the maximal hold).
+        """
+        if self.hold_rule == "max" or M_max <= 1 or self.beta == math.inf:
+            return M_max
+        assert plan.hold_cost is not None
+        J = hold_costs(plan.hold_cost, plan.table, b, M_max, x)
+        bound = self.beta * J[0]
+        M = max(m for m in range(1, M_max + 1) if J[m - 1] <= bound or m == 1)
+        if M_max > M:
+            info["hold_max"] = M_max
+        return M
+
+    def _decide_closed_form(self, k: int, plan: InstantPlan, x: NDArray[np.float64],
+                            t0: float, worst: float) -> Decision:
         """Closed-form path for scalar input (no LP): interval, rule, exact check, certificate.
 
-        Same semantics as the generic path, fused so that each array is traversed once.
+        The reference of the fused kernel (same hold, input and certificate, bit for bit).
         """
-        k, N = tab.k, self.problem.N
+        tab, target, a = plan.table, plan.target, plan.scalar_u
+        assert target is not None and a is not None
         M, lo, hi = scalar_hold_x(tab, x)
         e = int(tab.ends[M - 1]) if M else 0
         b = tab.b_exact[:e] - tab.G_x[:e] @ x  # exact rows of the hold, for the check
-        M0 = M
-        rule = self.input_rule
-        a, kinds, steps, rows = self._fast[k]
+        info: dict[str, Any] = {}
+        M = M0 = self._hold_rule(plan, x, b, M, info)
+        if "hold_max" in info:  # the hold rule took a shorter hold
+            lo, hi = interval_at(tab, b, M)
         while M >= 1:
-            target: float | None = None
-            if rule == "least-cost" and self._lc is not None:
-                Lx, P = self._lc[k]
-                p = P[M - 1]
-                target = -float(Lx[M - 1] @ x) / p if p > 0 else None
-            elif rule == "closest-to-feedback" and self.K is not None:
-                target = float(self.K[0] @ x)
-            u0 = _scalar_choice(rule, lo, hi, target=target)
+            u0 = scalar_choice(self.input_rule, lo, hi, target.at(M, x))
             e = int(tab.ends[M - 1])
             s = b[:e] - a[:e] * u0
-            i = int(s.argmin())
-            if s[i] >= 0.0:
+            if s.min() >= 0.0:
                 break
             M -= 1  # rounding admitted a hold the exact rows do not: shorten it (sound)
             if M:
-                _, lo, hi = _scalar_interval_at(tab, b, M)
+                lo, hi = interval_at(tab, b, M)
         if M == 0:
-            return self._boundary_decision(tab, x, t0, worst)
-        kind_in = kinds[i] == KIND_INPUT
-        cert = Certificate(
-            binding_step=steps[i] - (1 if kind_in else 0),
-            binding_row=rows[i],
-            binding_kind="input" if kind_in else "state",
-            margin=float(s[i]),
-            limiting_step=k + M + 1 if k + M < N else None,
-        )
+            return self._boundary_decision(k, plan, x, t0, worst)
         u = np.array([u0])
-        info: dict[str, Any] = {} if M == M0 else {"hold_reduced_from": M0}
-        return Decision(u=u, inputs=np.repeat(u, M)[:, None], hold=M, next_sample=k + M,
-                        certificate=cert, solve_time=time.perf_counter() - t0, info=info)
+        if M != M0:
+            info["hold_reduced_from"] = M0
+        if plan.certificates.capped_hold == M:
+            info["hold_capped"] = self.max_hold
+        return Decision(u=u, inputs=u.repeat(M).reshape(M, 1), hold=M, next_sample=k + M,
+                        certificate=certify(plan.certificates, k, M, s),
+                        solve_time=time.perf_counter() - t0, info=info)
 
-    def _boundary_decision(self, tab: StepTable, x: NDArray[np.float64], t0: float,
+    def _report(self, plan: InstantPlan, M: int, s: NDArray[np.float64],
+                info: dict[str, Any]) -> None:
+        """Add the true slack (margin) and the cap to ``info`` (general path)."""
+        tab = plan.table
+        if tab.weight is not None and self.margin > 0.0:
+            info["true_slack"] = float(np.min(s + self.margin * tab.weight[:s.size]))
+        if plan.certificates.capped_hold == M:
+            info["hold_capped"] = self.max_hold
+
+    @staticmethod
+    def _max_slack(tab: StepTable, b: NDArray[np.float64],
+                   M: int) -> tuple[NDArray[np.float64], float] | None:
+        """The polished max-slack input of a hold of M steps (weights ``1 + |b_raw|``)."""
+        e = int(tab.ends[M - 1])
+        w = tab.weight[:e] if tab.weight is not None else 1.0 + np.abs(tab.b_exact[:e])
+        return max_slack_point(tab.A_u[:e], b[:e], w)
+
+    def _boundary_decision(self, k: int, plan: InstantPlan, x: NDArray[np.float64], t0: float,
                            worst: float) -> Decision:
-        """Decide at a state on the boundary of X*_k, where rounding leaves no slack.
+        """Decide with hold 1 when no longer hold passed, e.g. on the boundary of X*_k.
 
-        On the boundary the admissible inputs of the first step may form a single point, so
-        no floating-point input passes the exact check with slack >= 0. Take the input that
-        maximises the smallest slack of the first step's rows (one LP) and accept it, with
-        hold 1, when that slack is >= ``-BOUNDARY_SLACK (1 + |b|)`` row by row: the
-        predicted tube then exceeds X*_{k+1} by at most 1e-9 (1 + |b|), a thousand times
-        below the membership tolerance. The slack is reported in
-        ``Decision.info["boundary_slack"]``. Otherwise raise InfeasibleProblemError.
+        On the boundary the admissible inputs of the first step may form a single point
+        (or, for the tightened rows of a tube with margin ε, a set of width ~0), so no
+        rule's point passes the test. Take the input that maximises the smallest weighted
+        slack ``min_i s_i / (1 + |b_raw_i|)`` of the first step's rows (one LP, polished on
+        its active rows to ~1e-14, :func:`selftrig.control.certify.max_slack_point`).
+
+        * Tube margin ε > 0: accept it when its slack on the tightened rows is
+          ``>= -(ε/2) (1 + |b_raw|)`` row by row (the acceptance test of every decision):
+          its true slack is then ``>= (ε/2) (1 + |b_raw|) > 0``. A state of X*_k always
+          passes (the tube's recursion guarantees a point with slack >= 0 on the tightened
+          rows, which the polished LP reaches up to round-off).
+        * ε = 0 (no guarantee): accept when the slack on the exact rows is
+          ``>= -BOUNDARY_SLACK (1 + |b(x)|)``: the predicted tube may then exceed X*_{k+1}
+          by up to 1e-9 (1 + |b|).
+
+        The slack on the tightened rows is ``Decision.info["boundary_slack"]`` (and the
+        true one ``info["true_slack"]`` when ε > 0). Otherwise raise
+        InfeasibleProblemError.
         """
-        k, N = tab.k, self.problem.N
+        tab = plan.table
         e = int(tab.ends[0])
         A = tab.A_u[:e]
         b = tab.b_exact[:e] - tab.G_x[:e] @ x
-        allow = BOUNDARY_SLACK * (1.0 + np.abs(b))
-        u = _max_slack_input(A, b, tab.u_box)
+        if self.margin > 0.0:
+            allow: NDArray[np.float64] | float = tab.allowance(e)
+        else:
+            allow = BOUNDARY_SLACK * (1.0 + np.abs(b))
+        found = self._max_slack(tab, b, 1)
+        u = None if found is None else found[0]
         s = None if u is None else b - A @ u
         if u is None or s is None or not bool(np.all(s >= -allow)):
+            best = "n/a" if found is None else f"{found[1]:.3g}"
             raise InfeasibleProblemError(
                 f"no input keeps the tube of step {k + 1} inside X*_{k + 1} from x = "
-                f"{x.tolist()} (membership margin {worst:.3g})", step=k, margin=worst)
-        i = int(np.argmin(s))
-        kind_in = bool(tab.kind[i] == KIND_INPUT)
-        cert = Certificate(binding_step=int(tab.step[i]) - (1 if kind_in else 0),
-                           binding_row=int(tab.row[i]),
-                           binding_kind="input" if kind_in else "state",
-                           margin=float(s[i]), limiting_step=k + 2 if k + 1 < N else None)
-        _LOG.info("k=%d: state on the boundary of X*_%d; max-slack input with slack %.3g",
-                  k, k, float(s[i]))
+                f"{x.tolist()} (membership margin {worst:.3g}; best weighted slack {best}, "
+                f"tube margin {self.margin:.3g})", step=k, margin=worst)
+        cert = certify(plan.certificates, k, 1, s)
+        _LOG.info("k=%d: hold-1 max-slack input (state near the boundary of X*_%d), slack "
+                  "%.3g on the tightened rows", k, k, cert.margin)
+        info: dict[str, Any] = {"boundary_slack": cert.margin}
+        self._report(plan, 1, s, info)
         return Decision(u=u, inputs=u[None, :].copy(), hold=1, next_sample=k + 1,
-                        certificate=cert, solve_time=time.perf_counter() - t0,
-                        info={"boundary_slack": float(s[i])})
-
-    def _decide_small(
-        self, tab: StepTable, x: NDArray[np.float64], b_exact: NDArray[np.float64],
-        info: dict[str, Any],
-    ) -> tuple[NDArray[np.float64] | None, int, int, str]:
-        """Hold and input for ``2 <= nu <= 3`` without HiGHS in the common case.
-
-        Returns ``(u, M0, M, rule_used)``. The kernel's hold ``M0`` is final unless the
-        input rule finds no input passing the exact check at ``M0``; then the generic
-        HiGHS selection (:meth:`_select`) runs from ``M0`` down, exactly as the LP path.
-        HiGHS is also used, for the whole decision, when the kernel is unsure
-        (``info["small_kernel"] = "unsure"``).
-        """
-        sr = self._small[tab.k]
-        rule = self.input_rule
-        u_ref = self.K @ x if (rule == "closest-to-feedback" and self.K is not None) else None
-        M0, u_k, status = small_hold(tab, sr, b_exact, u_ref=u_ref)
-        if status == HOLD_UNSURE:
-            info["small_kernel"] = "unsure"
-            M0, u_solver = lp_hold(tab, b_exact)
-            u, M, used = self._select(tab, x, b_exact, b_exact, M0=M0, u_solver=u_solver)
-            return u, M0, M, used
-        if M0 == 0:
-            return None, 0, 0, rule
-        cost = self._cost[tab.k] if self._cost is not None else None
-        u, used = choose_input_small(rule, tab, sr, b_exact, M0, x=x, cost=cost, K=self.K,
-                                     u_kernel=u_k)
-        if u is not None and bool(np.all(exact_slack(tab, b_exact, M0, u) >= 0.0)):
-            return u, M0, M0, used
-        info["small_kernel"] = "input-fallback"
-        u, M, used = self._select(tab, x, b_exact, b_exact, M0=M0, u_solver=u_k)
-        return u, M0, M, used
+                        certificate=cert, solve_time=time.perf_counter() - t0, info=info)
 
     def _select(
-        self, tab: StepTable, x: NDArray[np.float64], b_var: NDArray[np.float64],
+        self, k: int, plan: InstantPlan, x: NDArray[np.float64], b_var: NDArray[np.float64],
         b_exact: NDArray[np.float64], *, M0: int, u_solver: NDArray[np.float64] | None,
     ) -> tuple[NDArray[np.float64] | None, int, str]:
-        """Choose u for the largest verified hold <= M0 (exact rows checked, no tolerance)."""
-        cost = self._cost[tab.k] if self._cost is not None else None
+        """Choose u for the largest accepted hold <= M0 (steps 3-4 of Algorithm 1).
+
+        Per hold M, from M0 down: the input rule's point; if it fails the acceptance test
+        (:func:`~selftrig.control.certify.accepts`), the polished max-slack point of the
+        rows of ``b_var`` (reported as rule ``"max-margin"``); then the next shorter hold.
+        """
+        tab = plan.table
         for M in range(M0, 0, -1):
             u, used = choose_input(self.input_rule, tab, b_var, M, scalar=self.scalar, x=x,
-                                   cost=cost, K=self.K, u_solver=u_solver if M == M0 else None)
-            if u is not None and bool(np.all(exact_slack(tab, b_exact, M, u) >= 0.0)):
+                                   cost=plan.cost, K=self.K,
+                                   u_solver=u_solver if M == M0 else None)
+            if not accepts(tab, b_exact, M, u):
+                found = self._max_slack(tab, b_var, M)
+                u, used = (None, used) if found is None else (found[0], "max-margin")
+            if accepts(tab, b_exact, M, u):
                 if M != M0:
                     _LOG.warning("k=%d: hold reduced from %d to %d by the exact check",
-                                 tab.k, M0, M)
+                                 k, M0, M)
+                assert u is not None
                 return u, M, used
         return None, 0, self.input_rule
 
     def hold_conditions(self, k: int, x: ArrayLike, M: int,
                         variant: str = "exact") -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Return ``(A, b)`` with ``U_M(x) = {u : A u <= b}`` (rows of steps k+1..k+M)."""
-        tab = self.tables.tables[int(k)]
+        """Return ``(A, b)`` with ``U_M(x) = {u : A u <= b}`` (rows of steps k+1..k+M).
+
+        The rows are the controller's: tightened by the tube margin ε (``self.margin``).
+        """
+        k, _ = self._state(k, np.zeros(self.problem.nx))
+        tab = self.tables.tables[min(k, self._N)]
         if not 1 <= M <= tab.horizon:
             raise InvalidInputError(f"`M` must be in [1, {tab.horizon}]; got {M!r}")
         xv = as_vector(x, "x", size=self.problem.nx)
         e = int(tab.ends[M - 1])
         return tab.A_u[:e].copy(), tab.rhs(xv, variant)[:e].copy()
-

@@ -17,6 +17,17 @@ Sections (each writes its part of ``bench.json``; ``bench.md`` renders all of th
   process with a time budget and is reported as ``timeout`` instead of hanging.
 * **campaign** -- Monte-Carlo throughput of Example 1 (all methods of its comparison) with
   1 and 2 local workers.
+* **inner** (#11) -- certified inner tubes (``compute_tube(problem, method="inner")``)
+  against the exact tube where it finishes (Examples 1-2, seeded random systems with
+  n_x = 2, 3, 4): volume ratio, radial coverage, and Algorithm 1 on both tubes on the same
+  disturbance sequences (mean inter-sampling time, samplings, cost J), minimal horizons.
+* **inner_scaling** (#11) -- inner tubes where the exact tube does not finish (n_x = 6, 10;
+  n_x = 20 opt-in): offline time, rows, memory, online time, and a sandwich between Y_0
+  and a lifted outer bound of X*_0 (:func:`lifted_outer`).
+* **export** (#13) -- the exported C decision against the Python ``exact`` path
+  (``benchmarks/bench_export.py`` of the source tree).
+* **long_horizon** (#11) -- Example 1 at N = 100,000 with ``max_hold = 20``.
+* **peers** (#16) -- ``benchmarks/bench_peers.py`` of the source tree when importable.
 
 Nothing here asserts a target: every target row reports the measured value, the target
 and whether it was met. Memory figures count Python and NumPy allocations (tracemalloc);
@@ -51,8 +62,9 @@ from numpy.typing import NDArray
 from selftrig.errors import EmptySetError, InfeasibleProblemError, SelfTrigError
 from selftrig.experiments.common import write_json
 
-__all__ = ["SCALING_GRID", "TARGETS", "OnlineCase", "machine_info", "random_problem",
-           "render_markdown", "run_suite"]
+__all__ = ["SCALING_GRID", "SECTIONS", "TARGETS", "OnlineCase", "invariant_box_problem",
+           "lifted_outer", "machine_info", "outer_ray_lengths", "radial_coverage",
+           "random_problem", "render_markdown", "run_suite", "summary_table"]
 
 log = logging.getLogger(__name__)
 
@@ -75,6 +87,17 @@ TARGETS: dict[str, tuple[str, float, str]] = {
     "campaign_500": ("Example 1: 500 Monte-Carlo runs x all methods, 2 workers", 60.0, "s"),
     "scaling_offline": ("scaling n_x=6, n_u=2, N=50: offline", 60.0, "s"),
     "scaling_online": ("scaling n_x=6, n_u=2, N=50: online median per sample", 1000.0, "us"),
+    # issue #11 (inner tubes). "x (within)": |measured - 1| <= 1 - threshold.
+    "inner_volume_median": ("inner: vol(Y_0)/vol(X*_0), median over random systems", 0.8,
+                            "x (>=)"),
+    "inner_hold_ex1": ("inner: mean inter-sampling time / exact, Example 1", 0.9,
+                       "x (within)"),
+    "inner_hold_ex2": ("inner: mean inter-sampling time / exact, Example 2", 0.9,
+                       "x (within)"),
+    "inner_offline_6": ("inner: n_x=6, n_u=2, N=50 offline (tube + controller)", 60.0, "s"),
+    "inner_offline_10": ("inner: n_x=10, n_u=3, N=50 offline (tube + controller)", 300.0, "s"),
+    "inner_online_10": ("inner: n_x=10, n_u=3, N=50 online exact median per decision", 1000.0,
+                        "us"),
 }
 
 
@@ -99,7 +122,8 @@ def machine_info() -> dict[str, Any]:
     try:
         import highspy
 
-        h = highspy.Highs()
+        # the core class prints no "Running HiGHS" banner on construction (highspy.Highs does)
+        h = getattr(highspy, "_Highs", highspy.Highs)()
         highs = f"{h.versionMajor()}.{h.versionMinor()}.{h.versionPatch()}"
     except Exception:  # version query only; an old highspy lacks it
         highs = None
@@ -156,9 +180,11 @@ def _nbytes(obj: Any) -> int:
 
 def precomputed_bytes(ctrl: Any) -> dict[str, int]:
     """Sizes of the data an Algorithm 1 controller keeps for the online phase."""
-    tube = sum(int(P.A.nbytes + P.b.nbytes) for P in ctrl.sets)
-    tables = sum(_nbytes(t) for t in ctrl.tables.tables)
-    rows = sum(int(t.A_u.shape[0]) for t in ctrl.tables.tables)
+    # a converged tube and the controller share objects between instants: count each once
+    tube = sum(int(P.A.nbytes + P.b.nbytes) for P in {id(P): P for P in ctrl.sets}.values())
+    tabs = {id(t): t for t in ctrl.tables.tables}.values()
+    tables = sum(_nbytes(t) for t in tabs)
+    rows = sum(int(t.A_u.shape[0]) for t in tabs)
     return {"tube_bytes": tube, "tables_bytes": tables, "table_rows": rows}
 
 
@@ -752,6 +778,580 @@ def bench_campaign(*, quick: bool, workdir: Path) -> dict[str, Any]:
     return out
 
 
+# ---------------------------------------------------------------------------- inner tubes (#11)
+#: Seeds of the inner-tube sections (random systems and closed-loop disturbances).
+_INNER_SEED = 20261215
+#: Rays of the radial coverage (seeded, uniform on the sphere).
+_RAYS = 1000
+
+
+def invariant_box_problem(nx: int, nu: int, N: int, seed: int) -> Any:
+    """A random system with a known robust control invariant box inside X_N (non-empty tube).
+
+    ``A = A_cl - B K`` with ``||A_cl||_inf = 0.9`` and ``||K||_inf r = 0.5``; the box
+    ``[-0.4, 0.4]^nx`` and ``W = [-0.02, 0.02]^nx`` satisfy ``A_cl Ω ⊕ W ⊆ Ω`` and
+    ``K Ω ⊆ U = [-1, 1]^nu``, so Ω ⊆ X*_k for every k (X = [-5, 5]^nx, X_N = [-1, 1]^nx):
+    an inner chain that collapses has lost the set, the problem did not. The same
+    construction as ``benchmarks/bench_inner.py``.
+    """
+    from selftrig.sets import Polytope
+    from selftrig.systems import Problem
+
+    rng = np.random.default_rng([seed, nx, nu, 7])
+    B = rng.normal(size=(nx, nu))
+    K = rng.normal(size=(nu, nx))
+    K *= 0.5 / (0.4 * np.abs(K).sum(axis=1).max())
+    Acl = rng.normal(size=(nx, nx))
+    Acl *= 0.9 / np.abs(Acl).sum(axis=1).max()
+    return Problem.time_invariant(
+        Acl - B @ K, B, U=Polytope.box(-np.ones(nu), np.ones(nu)),
+        W=Polytope.box(-0.02 * np.ones(nx), 0.02 * np.ones(nx)),
+        X=Polytope.box(-5 * np.ones(nx), 5 * np.ones(nx)),
+        terminal=Polytope.box(-np.ones(nx), np.ones(nx)), horizon=N, name=f"invbox{nx}x{nu}")
+
+
+def _with_horizon(pb: Any, N: int, name: str | None = None) -> Any:
+    """The time-invariant problem ``pb`` with horizon ``N`` (same sets, same x0)."""
+    from selftrig.systems import Problem
+
+    return Problem.time_invariant(pb.A[0], pb.B[0], U=pb.U[0], W=pb.W[0], X=pb.X[1],
+                                  terminal=pb.X[pb.N], horizon=N, x0=pb.x0,
+                                  initial_set=pb.X[0], name=name or pb.name)
+
+
+def _ray_lengths(P: Any, c: NDArray[np.float64], D: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Distance from ``c`` (inside P) to the boundary of the H-polytope P along each row of D."""
+    ad = D @ P.A.T
+    slack = np.maximum(P.b - P.A @ c, 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where(ad > 1e-14, slack[None, :] / np.where(ad > 1e-14, ad, 1.0), np.inf)
+    return np.asarray(t.min(axis=1))
+
+
+def _directions(n: int, rays: int, seed: int = _INNER_SEED) -> NDArray[np.float64]:
+    D = np.random.default_rng([seed, n]).normal(size=(rays, n))
+    return np.asarray(D / np.linalg.norm(D, axis=1, keepdims=True))
+
+
+def radial_coverage(inner: Any, outer: Any, rays: int = _RAYS) -> NDArray[np.float64]:
+    """Ray-length ratios inner/outer from the Chebyshev centre of ``inner`` (inner ⊆ outer).
+
+    The centre of the inner set lies in both sets, so every ratio is in [0, 1] (1: no loss
+    along that ray). ``rays`` seeded directions, uniform on the sphere.
+    """
+    c, _ = inner.chebyshev_ball()
+    D = _directions(inner.dim, rays)
+    return np.asarray(_ray_lengths(inner, c, D) / _ray_lengths(outer, c, D))
+
+
+def lifted_outer(pb: Any, k: int) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                          NDArray[np.float64]]:
+    """An outer bound of X*_k: ``{x : exists U, Mx x + Mu U <= m}`` (rows Mx, Mu, m).
+
+    For x in X*_k the robust policy, run with the disturbance fixed at the Chebyshev
+    centre w̄_j of W_j, gives an open-loop sequence u_k..u_{N-1} with u_j in U_j and
+    ``A_j x_j + B_j u_j in X_{j+1} ⊖ W_j`` along the trajectory ``x_{j+1} = A_j x_j + B_j
+    u_j + w̄_j`` (eq. (2): the successor set lies in X*_{j+1} ⊆ X_{j+1}); the lifted set of
+    those constraints projects onto a superset of X*_k (direction: outer). Its support
+    and ray lengths are LPs in the lifted space; the projection itself is never formed.
+    """
+    nx, nu, N = pb.nx, pb.nu, pb.N
+    steps = N - k
+    Phi = np.eye(nx)
+    Gam = np.zeros((nx, steps * nu))
+    off = np.zeros(nx)
+    Mx, Mu, m = [pb.X[k].A], [np.zeros((pb.X[k].A.shape[0], steps * nu))], [pb.X[k].b]
+    for j in range(k, N):
+        i = j - k
+        E = pb.U[j].A
+        row = np.zeros((E.shape[0], steps * nu))
+        row[:, i * nu:(i + 1) * nu] = E
+        Mx.append(np.zeros((E.shape[0], nx)))
+        Mu.append(row)
+        m.append(pb.U[j].b)
+        # x_{j+1} - w̄_j = A_j x_j + B_j u_j must lie in X_{j+1} ⊖ W_j
+        wbar, _ = pb.W[j].chebyshev_ball()
+        Gnext = pb.A[j] @ Gam
+        Gnext[:, i * nu:(i + 1) * nu] += pb.B[j]
+        Phi_n, off_n = pb.A[j] @ Phi, pb.A[j] @ off
+        F, f = pb.X[j + 1].A, pb.X[j + 1].b
+        f_t = f - np.asarray(pb.W[j].support(F), dtype=float)
+        Mx.append(F @ Phi_n)
+        Mu.append(F @ Gnext)
+        m.append(f_t - F @ off_n)
+        Phi, Gam, off = Phi_n, Gnext, off_n + wbar
+    return np.vstack(Mx), np.vstack(Mu), np.concatenate(m)
+
+
+def outer_ray_lengths(lifted: tuple[NDArray[np.float64], ...], c: NDArray[np.float64],
+                      D: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Largest t with ``c + t d`` in the outer bound of :func:`lifted_outer` (one LP per d)."""
+    from scipy.optimize import linprog
+
+    Mx, Mu, m = lifted
+    rhs = m - Mx @ c
+    nU = Mu.shape[1]
+    cost = np.zeros(1 + nU)
+    cost[0] = -1.0
+    out = np.full(D.shape[0], np.nan)
+    bounds = [(0.0, None)] + [(None, None)] * nU
+    for i, d in enumerate(D):
+        res = linprog(cost, A_ub=np.hstack([(Mx @ d)[:, None], Mu]), b_ub=rhs, bounds=bounds,
+                      method="highs")
+        if res.status == 0:
+            out[i] = res.x[0]
+        elif res.status == 3:  # unbounded ray: the outer bound is not compact along d
+            out[i] = np.inf
+    return out
+
+
+def _tables_bytes(ctrl: Any) -> dict[str, int]:
+    """Bytes and rows of the controller's step tables, each shared table counted once."""
+    seen: dict[int, Any] = {}
+    for t in ctrl.tables.tables:
+        seen.setdefault(id(t), t)
+    return {"tables_bytes": sum(_nbytes(t) for t in seen.values()),
+            "table_rows": sum(int(t.A_u.shape[0]) for t in seen.values()),
+            "distinct_tables": len(seen), "instants": len(ctrl.tables.tables)}
+
+
+def _closed_loop(tube: Any, pb: Any, *, x0: NDArray[np.float64], seeds: Sequence[int],
+                 model: Any, stop: str = "horizon", terminal: Any = None,
+                 Q: Any = None, R: Any = None) -> dict[str, Any]:
+    """Closed-loop runs of Algorithm 1 (exact solver) on ``tube`` with seeded disturbances.
+
+    The same ``seeds`` give the same disturbance sequences for every tube (the generator
+    draws one w per step whatever the controller does), so exact and inner are compared
+    on common random numbers.
+    """
+    from selftrig.control import SelfTriggeredController
+    from selftrig.simulation import simulate
+
+    ctrl = SelfTriggeredController(tube, solver="exact")
+    steps = samplings = 0
+    costs: list[float] = []
+    failed = 0
+    for s in seeds:
+        rec = simulate(ctrl, pb, model, np.random.default_rng([_INNER_SEED, s]), x0=x0,
+                       stop=stop, terminal=terminal, Q=Q, R=R)  # type: ignore[arg-type]
+        failed += int(rec.failed)
+        steps += int(rec.inputs.shape[0])
+        samplings += len(rec.sampling_instants)
+        costs.append(float(rec.cost))
+    return {"runs": len(seeds), "failed": failed, "steps": steps, "samplings": samplings,
+            "mean_inter_sampling": steps / max(1, samplings),
+            "samplings_per_run": samplings / max(1, len(seeds)),
+            "cost_mean": float(np.mean(costs)) if costs else None}
+
+
+def _minimal_horizon(pb: Any, method: str, n_max: int,
+                     complexity: int | None = None) -> int | None:
+    """Smallest N <= n_max with x0 in the first set of the tube of horizon N (time-invariant)."""
+    from selftrig.reachability import compute_tube
+
+    for N in range(1, n_max + 1):
+        try:
+            tube = compute_tube(_with_horizon(pb, N), method=method,  # type: ignore[arg-type]
+                                complexity=complexity)
+        except (EmptySetError, InfeasibleProblemError):
+            continue
+        if bool(tube.sets[0].contains(pb.x0)):
+            return N
+    return None
+
+
+def _conservatism_case(name: str, pb: Any, *, x0: NDArray[np.float64] | None, seeds: int,
+                       model: Any, stop: str = "horizon", terminal: Any = None, Q: Any = None,
+                       R: Any = None, horizon_search: bool = False, outer_rays: int = 0,
+                       complexity: int | None = None) -> dict[str, Any]:
+    """Exact against inner on one problem: sets (volume, coverage) and closed loop."""
+    from selftrig.reachability import compute_tube
+
+    row: dict[str, Any] = {"name": name, "nx": pb.nx, "nu": pb.nu, "N": pb.N,
+                           "complexity": complexity}
+    t0 = time.perf_counter()
+    exact = compute_tube(pb)
+    row["exact_s"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    try:
+        inner = compute_tube(pb, method="inner", complexity=complexity)
+    except (EmptySetError, InfeasibleProblemError) as exc:
+        row["inner_s"] = time.perf_counter() - t0
+        row["status"] = f"inner failed: {type(exc).__name__}: {' '.join(str(exc).split())[:160]}"
+        return row
+    row["inner_s"] = time.perf_counter() - t0
+    try:
+        ratios = [inner.sets[k].volume() / exact.sets[k].volume() for k in range(pb.N + 1)]
+    except SelfTrigError as exc:  # volume() enumerates vertices; report, keep the rest
+        row["volume_error"] = f"{type(exc).__name__}: {' '.join(str(exc).split())[:160]}"
+        ratios = [math.nan]
+    cov = radial_coverage(inner.sets[0], exact.sets[0])
+    row.update({"status": "ok" if "volume_error" not in row else
+                f"ok, volume failed ({row['volume_error']})",
+                "volume_ratio_0": ratios[0], "volume_ratio_min": min(ratios),
+                "coverage_median": float(np.median(cov)), "coverage_min": float(cov.min()),
+                "rows_exact_0": int(exact.sets[0].n_constraints),
+                "rows_inner_0": int(inner.sets[0].n_constraints)})
+    if outer_rays:  # how loose the lifted outer bound of the scaling sandwich is, here
+        c, _ = inner.sets[0].chebyshev_ball()
+        D = _directions(pb.nx, outer_rays)
+        o = outer_ray_lengths(lifted_outer(pb, 0), c, D)
+        row["outer_rays"] = outer_rays
+        row["sandwich_inner_median"] = float(np.nanmedian(_ray_lengths(inner.sets[0], c, D) / o))
+        row["exact_over_outer_median"] = float(np.nanmedian(
+            _ray_lengths(exact.sets[0], c, D) / o))
+    if x0 is None:  # random systems: start inside Y_0 ⊆ X*_0, so both loops are feasible
+        x0 = _interior_start(inner.sets[0], np.random.default_rng([_INNER_SEED, pb.nx, 3]))
+    row["x0_in_inner"] = bool(inner.sets[0].contains(x0))
+    if not row["x0_in_inner"]:
+        # the problem's x0 is lost by Y_0: compare both tubes from the point of the segment
+        # [c, x0] (c the Chebyshev centre of Y_0) 95 % of the way to the boundary of Y_0
+        c, _ = inner.sets[0].chebyshev_ball()
+        d = np.asarray(x0, dtype=float) - c
+        t = float(_ray_lengths(inner.sets[0], c, (d / np.linalg.norm(d))[None, :])[0])
+        x0 = c + 0.95 * t * d / np.linalg.norm(d)
+        row["x0_used"] = x0.tolist()
+    if seeds:
+        kw = {"x0": x0, "seeds": range(seeds), "model": model, "stop": stop,
+              "terminal": terminal, "Q": Q, "R": R}
+        row["closed_loop"] = {"exact": _closed_loop(exact, pb, **kw),
+                              "inner": _closed_loop(inner, pb, **kw)}
+        e, i = (row["closed_loop"][m]["mean_inter_sampling"] for m in ("exact", "inner"))
+        row["inter_sampling_ratio"] = i / e if e else None
+    if horizon_search and pb.is_time_invariant and pb.x0 is not None:
+        row["minimal_horizon"] = {m: _minimal_horizon(pb, m, 3 * pb.N, complexity) for m in
+                                  ("exact", "inner")}
+    return row
+
+
+def bench_inner(*, quick: bool) -> dict[str, Any]:
+    """The inner-tube conservatism table of issue #11 (where the exact tube finishes).
+
+    Examples 1 (scenario, and the box-terminal variant of ``benchmarks/bench_inner.py``) and
+    2, and seeded random systems with n_x = 2, 3, 4 (``random_problem`` and
+    ``invariant_box_problem``): vol(Y_0)/vol(X*_0), radial coverage of X*_0 by Y_0 from the
+    Chebyshev centre of Y_0 in 1,000 seeded directions, and Algorithm 1 (exact solver) on
+    both tubes on the same disturbance sequences: mean inter-sampling time, samplings per
+    run, cost J. Each random system runs in a child process with a time budget.
+    """
+    from selftrig.experiments.common import disturbance_model
+    from selftrig.scenarios import build_problem, load
+    from selftrig.sets import Polytope
+
+    t_start = time.perf_counter()
+    seeds = 5 if quick else 50
+    outer_rays = 50 if quick else 200
+    rows: list[dict[str, Any]] = []
+    for name in ("example1", "example2"):
+        built = build_problem(load(name))
+        stop = built.scenario.simulation.get("stop", "horizon")
+        pb = built.problem
+        variants: list[tuple[str, Any, int | None]] = [(name, pb, None)]
+        if name == "example1":
+            # the scenario's terminal set is an epsilon-mRPI with 28 facets; the variant of
+            # benchmarks/bench_inner.py (terminal box ±2) and twice the default complexity
+            # show what the default inner method does with a simpler X_N / more rows
+            box = _with_horizon(pb, pb.N, name="example1-box2")
+            box = dataclasses.replace(box, X=(*box.X[:-1], Polytope.box([-2.0, -2.0],
+                                                                        [2.0, 2.0])))
+            variants += [("example1 (complexity 16)", pb, 16),
+                         ("example1 (terminal box ±2)", box, None)]
+        for label, problem, m in variants:
+            rows.append(_conservatism_case(
+                label, problem, x0=pb.x0, seeds=seeds, model=disturbance_model(built),
+                stop=stop, terminal=problem.X[-1] if stop == "terminal" else None,
+                Q=built.scenario.Q, R=built.scenario.R, horizon_search=not quick,
+                outer_rays=outer_rays, complexity=m))
+    configs: list[tuple[str, int, int, int, int]] = []
+    n_seeds = 2 if quick else 4
+    for nx in ((2,) if quick else (2, 3, 4)):
+        nu = 2 if nx == 4 else 1
+        for s in range(n_seeds):
+            configs.append(("random", nx, nu, 10, s))
+            configs.append(("invbox", nx, nu, 10, s))
+    budget = 20.0 if quick else 120.0
+    for kind, nx, nu, N, s in configs:
+        row = _in_child(_conservatism_child, ((kind, nx, nu, N, s), 3 if quick else 20,
+                                              outer_rays), budget)
+        row.setdefault("name", f"{kind} n_x={nx} n_u={nu} N={N} seed {s}")
+        row.update({"nx": nx, "nu": nu, "N": N, "kind": kind, "seed": s})
+        rows.append(row)
+    ok = [r for r in rows if r.get("status") == "ok"]
+    rand = [r for r in ok if r.get("kind") is not None
+            and not math.isnan(r.get("volume_ratio_0", math.nan))]
+    by_kind = {k: float(np.median([r["volume_ratio_0"] for r in rand if r["kind"] == k]))
+               for k in sorted({r["kind"] for r in rand})}
+    return {"rows": rows, "seeds": seeds, "rays": _RAYS, "outer_rays": outer_rays,
+            "median_volume_ratio_by_kind": by_kind,
+            "median_volume_ratio_random": float(np.median([r["volume_ratio_0"] for r in rand]))
+            if rand else None,
+            "random_systems": len([r for r in rows if r.get("kind") is not None]),
+            "random_ok": len(rand), "seconds": time.perf_counter() - t_start}
+
+
+def _conservatism_child(config: tuple[str, int, int, int, int], seeds: int,
+                        outer_rays: int) -> dict[str, Any]:
+    """One random system of :func:`bench_inner` (run in a child process)."""
+    kind, nx, nu, N, s = config
+    from selftrig.simulation.disturbances import disturbance_from_name
+
+    make = random_problem if kind == "random" else invariant_box_problem
+    pb = make(nx, nu, N, _INNER_SEED + s)
+    try:
+        return _conservatism_case(f"{kind} n_x={nx} n_u={nu} N={N} seed {s}", pb, x0=None,
+                                  seeds=seeds, model=disturbance_from_name("uniform"),
+                                  outer_rays=outer_rays)
+    except EmptySetError as exc:
+        return {"status": f"exact tube empty (k={exc.step})"}
+
+
+def _child_entry(conn: Any, fn: Callable[..., dict[str, Any]], args: tuple[Any, ...]) -> None:
+    try:
+        import resource
+
+        resource.setrlimit(resource.RLIMIT_AS, (_CHILD_MEMORY_LIMIT, _CHILD_MEMORY_LIMIT))
+    except (ImportError, ValueError, OSError):  # not POSIX or not permitted: no limit
+        pass
+    try:
+        conn.send(fn(*args))
+    except MemoryError as exc:
+        conn.send({"status": f"out of memory: {str(exc)[:120]}"})
+    except Exception as exc:  # reported in the table, the suite goes on
+        conn.send({"status": f"error: {type(exc).__name__}: {' '.join(str(exc).split())[:200]}"})
+    finally:
+        conn.close()
+
+
+def _in_child(fn: Callable[..., dict[str, Any]], args: tuple[Any, ...],
+              budget: float) -> dict[str, Any]:
+    """``fn(*args)`` in a child process; ``{"status": "timeout"}`` after ``budget`` seconds."""
+    method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
+    ctx: Any = mp.get_context(method)
+    recv, send = ctx.Pipe(duplex=False)
+    proc = ctx.Process(target=_child_entry, args=(send, fn, args), daemon=True)
+    t0 = time.perf_counter()
+    proc.start()
+    send.close()
+    out: dict[str, Any]
+    try:
+        out = recv.recv() if recv.poll(budget) else {"status": f"timeout ({budget:.0f} s)"}
+    except EOFError:
+        out = {"status": f"crashed (exit code {proc.exitcode})"}
+    if proc.is_alive():
+        proc.terminate()
+    proc.join(5)
+    if proc.is_alive():  # pragma: no cover - terminate ignored
+        proc.kill()
+        proc.join()
+    recv.close()
+    out["wall_s"] = time.perf_counter() - t0
+    return out
+
+
+#: Inner scaling configurations: (kind, n_x, n_u, N, budget seconds, mode).
+_INNER_SCALING = (("random", 6, 2, 50, 240.0, "quick"), ("invbox", 6, 2, 50, 240.0, "full"),
+                  ("random", 10, 3, 50, 600.0, "full"), ("invbox", 10, 3, 50, 600.0, "full"),
+                  ("invbox", 20, 3, 20, 1500.0, "n20"))
+
+
+def _inner_scaling_child(kind: str, nx: int, nu: int, N: int, rays: int) -> dict[str, Any]:
+    """Inner tube + controller of one system: times, rows, memory, online, sandwich."""
+    from selftrig.control import SelfTriggeredController
+    from selftrig.reachability import compute_tube
+    from selftrig.simulation import simulate
+    from selftrig.simulation.disturbances import disturbance_from_name
+
+    make = random_problem if kind == "random" else invariant_box_problem
+    pb = make(nx, nu, N, _SEED if kind == "random" else _INNER_SEED)
+    row: dict[str, Any] = {}
+    t0 = time.perf_counter()
+    try:
+        tube = compute_tube(pb, method="inner")
+    except (EmptySetError, InfeasibleProblemError) as exc:
+        return {"status": f"inner chain empty: {' '.join(str(exc).split())[:160]}",
+                "tube_s": time.perf_counter() - t0}
+    t_tube = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    ctrl = SelfTriggeredController(tube, solver="exact")
+    t_ctrl = time.perf_counter() - t0
+    rows = [int(P.n_constraints) for P in tube.sets]
+    step_s = [float(s.seconds) for s in tube.stats]
+    row.update({"status": "ok", "tube_s": t_tube, "controller_s": t_ctrl,
+                "offline_s": t_tube + t_ctrl, "rows_mean": float(np.mean(rows)),
+                "rows_max": max(rows), "step_s_median": float(np.median(step_s))
+                if step_s else t_tube / N, "step_s_max": max(step_s) if step_s else None,
+                "tube_bytes": precomputed_bytes(ctrl)["tube_bytes"], **_tables_bytes(ctrl)})
+    rng = np.random.default_rng([_INNER_SEED, nx, nu, N])
+    states: list[tuple[int, NDArray[np.float64]]] = []
+    steps = 0
+    for run in range(2):
+        x0 = _interior_start(tube.sets[0], rng)
+        rec = simulate(ctrl, pb, disturbance_from_name("uniform"),
+                       np.random.default_rng([_INNER_SEED, run]), x0=x0, stop="horizon")
+        steps += int(rec.inputs.shape[0])
+        states += [(int(k), rec.states[k]) for k in rec.sampling_instants if k < N]
+    row["mean_inter_sampling"] = steps / max(1, len(states))
+    if len(states) > _MAX_SCALING_STATES:
+        pick = np.linspace(0, len(states) - 1, _MAX_SCALING_STATES).round().astype(int)
+        states = [states[i] for i in pick]
+    row["online"] = _time_decisions(ctrl, states, 3)["solve"]
+    if rays:
+        c, _ = tube.sets[0].chebyshev_ball()
+        D = _directions(nx, rays)
+        t0 = time.perf_counter()
+        outer = outer_ray_lengths(lifted_outer(pb, 0), c, D)
+        cov = _ray_lengths(tube.sets[0], c, D) / outer
+        row["sandwich"] = {"rays": rays, "coverage_median": float(np.nanmedian(cov)),
+                           "coverage_min": float(np.nanmin(cov)),
+                           "coverage_p10": float(np.nanpercentile(cov, 10)),
+                           "failed_lps": int(np.isnan(cov).sum()),
+                           "seconds": time.perf_counter() - t0}
+    return row
+
+
+def bench_inner_scaling(*, quick: bool, n20: bool = False) -> dict[str, Any]:
+    """The inner-tube scaling table of issue #11 (systems where the exact tube does not finish).
+
+    Per configuration, in a child process with a budget: inner tube seconds (target: n_x = 6,
+    n_u = 2, N = 50 within 60 s; n_x = 10, n_u = 3, N = 50 within 5 min), controller set-up,
+    rows per set, time per step, precomputed bytes (shared tables counted once), online
+    ``exact`` decision time (median over the sampling states of 2 closed-loop runs, target
+    1 ms at n_x = 10), and the sandwich Y_0 ⊆ X*_0 ⊆ O_0 with O_0 the lifted outer bound of
+    :func:`lifted_outer`: the radial coverage ray(Y_0) / ray(O_0) is a lower bound on the
+    coverage of X*_0 by Y_0.
+    """
+    t_start = time.perf_counter()
+    rows = []
+    for kind, nx, nu, N, budget, mode in _INNER_SCALING:
+        row: dict[str, Any] = {"kind": kind, "nx": nx, "nu": nu, "N": N, "budget_s": budget}
+        if (mode == "full" and quick) or (mode == "n20" and not n20):
+            row["status"] = "skipped (" + ("full mode only" if mode == "full" else
+                                           "opt-in: run_suite(n20=True) or "
+                                           "SELFTRIG_BENCH_N20=1") + ")"
+            rows.append(row)
+            continue
+        rays = 0 if mode == "n20" else (50 if quick else _RAYS)
+        row.update(_in_child(_inner_scaling_child, (kind, nx, nu, N, rays), budget))
+        log.info("inner scaling %s nx=%d nu=%d N=%d: %s (%.1f s)", kind, nx, nu, N,
+                 row["status"], row["wall_s"])
+        rows.append(row)
+    return {"rows": rows, "seconds": time.perf_counter() - t_start}
+
+
+# ---------------------------------------------------------------------------- long horizon (#11)
+def bench_long_horizon(*, quick: bool) -> dict[str, Any]:
+    """Example 1 (time-invariant) at N = 100,000: tube seconds, distinct sets, max_hold set-up.
+
+    A time-invariant tube converges (X*_k = X*_{k+1} from some k on) and the tube keeps
+    one object per distinct set; the controller with ``max_hold = 20`` keeps one table
+    per distinct window. Quick mode: N = 10,000.
+    """
+    from selftrig.control import SelfTriggeredController
+    from selftrig.reachability import compute_tube
+    from selftrig.scenarios import build_problem, load
+
+    N = 10_000 if quick else 100_000
+    pb = _with_horizon(build_problem(load("example1")).problem, N, name=f"example1-N{N}")
+    t0 = time.perf_counter()
+    tube = compute_tube(pb)
+    t_tube = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    ctrl = SelfTriggeredController(tube, solver="exact", max_hold=20)
+    t_ctrl = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    for k in (0, N // 2, N - 25):
+        ctrl.decide(k, np.asarray(pb.x0, dtype=float))
+    t_dec = (time.perf_counter() - t0) / 3
+    return {"N": N, "tube_s": t_tube, "distinct_sets": len({id(P) for P in tube.sets}),
+            "sets": len(tube.sets), "controller_s": t_ctrl, "max_hold": 20,
+            "decide_s": t_dec, **_tables_bytes(ctrl)}
+
+
+# ---------------------------------------------------------------------------- repo benchmarks
+def _repo_benchmark(name: str) -> Any:
+    """Import ``benchmarks/<name>.py`` of the source tree (None when not present)."""
+    import importlib.util
+    import sys
+
+    root = Path(__file__).resolve().parents[3]
+    path = root / "benchmarks" / f"{name}.py"
+    if not path.is_file():
+        return None
+    if str(root) not in sys.path:  # bench_export imports tests.export.conftest
+        sys.path.insert(0, str(root))
+    mod_name = f"_selftrig_bench_{name}"
+    if mod_name in sys.modules:
+        return sys.modules[mod_name]
+    spec = importlib.util.spec_from_file_location(mod_name, path)
+    if spec is None or spec.loader is None:
+        return None
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[mod_name] = mod  # dataclasses look their module up while the body runs
+    try:
+        spec.loader.exec_module(mod)
+    except BaseException:
+        del sys.modules[mod_name]
+        raise
+    return mod
+
+
+def bench_export(*, quick: bool, workdir: Path | None = None) -> dict[str, Any]:
+    """C export of issue #13 through ``benchmarks/bench_export.py`` (same run, same states).
+
+    C decision time per call against the Python ``exact`` path, batch M(x) throughput, code
+    and data size, Examples 1-3 (quick: Example 1, small sizes). Skipped with the reason
+    when the source tree, the exporter or a C compiler is missing.
+    """
+    try:
+        mod = _repo_benchmark("bench_export")
+    except Exception as exc:  # an import error of a file being written: skip visibly
+        return {"skipped": f"benchmarks/bench_export.py failed to import: {type(exc).__name__}:"
+                           f" {' '.join(str(exc).split())[:200]}"}
+    if mod is None:
+        return {"skipped": "benchmarks/bench_export.py not found (not a source checkout)"}
+    if mod.find_c_compiler() is None:
+        return {"skipped": "no C compiler found"}
+    kw = (dict(n_states=100, reps=100, grid=20_000, py_states=20) if quick else
+          dict(n_states=2000, reps=1000, grid=4_000_000, py_states=300))
+    rows = []
+    t0 = time.perf_counter()
+    try:
+        ctrls = mod._controllers()
+    except Exception as exc:
+        return {"skipped": f"controllers of bench_export failed: {type(exc).__name__}: "
+                           f"{' '.join(str(exc).split())[:200]}"}
+    for name, ctrl in ctrls.items():
+        if quick and name != "example1":
+            continue
+        try:
+            rows.append(mod.bench(name, ctrl, workdir=workdir, **kw))
+        except Exception as exc:  # reported per example
+            rows.append({"example": name, "error": f"{type(exc).__name__}: "
+                                                   f"{' '.join(str(exc).split())[:200]}"})
+    return {"rows": rows, "settings": kw, "cflags": "-O2", "seconds": time.perf_counter() - t0}
+
+
+def bench_peers(*, quick: bool) -> dict[str, Any]:
+    """Peer geometry table through ``benchmarks/bench_peers.py`` when present and importable."""
+    try:
+        mod = _repo_benchmark("bench_peers")
+    except Exception as exc:
+        return {"skipped": f"benchmarks/bench_peers.py failed to import: {type(exc).__name__}: "
+                           f"{' '.join(str(exc).split())[:200]}"}
+    if mod is None or not hasattr(mod, "run_peer_benchmark"):
+        return {"skipped": "benchmarks/bench_peers.py not found or without run_peer_benchmark"}
+    dims, repeats = ((2,), 3) if quick else ((2, 3, 4, 5), 7)
+    t0 = time.perf_counter()
+    try:
+        res = mod.run_peer_benchmark(dims, repeats, 0)
+        table = res.table()
+    except Exception as exc:
+        return {"skipped": f"run_peer_benchmark failed: {type(exc).__name__}: "
+                           f"{' '.join(str(exc).split())[:200]}"}
+    return {"dims": list(dims), "repeats": repeats, "peers": dict(res.peers),
+            "table": table, "seconds": time.perf_counter() - t0}
+
+
 # ---------------------------------------------------------------------------- targets
 def _target_rows(res: dict[str, Any], quick: bool) -> list[dict[str, Any]]:
     rows: list[dict[str, Any]] = []
@@ -761,6 +1361,8 @@ def _target_rows(res: dict[str, Any], quick: bool) -> list[dict[str, Any]]:
         desc, thr, unit = TARGETS[key]
         if value is None:
             status = "not measured"
+        elif "(within)" in unit:
+            status = "met" if abs(value - 1.0) <= 1.0 - thr + 1e-12 else "missed"
         elif higher_is_better:
             status = "met" if value >= thr else "missed"
         else:
@@ -792,6 +1394,38 @@ def _target_rows(res: dict[str, Any], quick: bool) -> list[dict[str, Any]]:
     add("scaling_offline", None if srow is None else srow.get("offline_s"), note)
     online = None if srow is None else (srow.get("online") or {}).get("median_us")
     add("scaling_online", online, note)
+    inner = res.get("inner") or {}
+    if "skipped" in inner:
+        inner = {}
+    add("inner_volume_median", inner.get("median_volume_ratio_random"),
+        f"{inner.get('random_ok', 0)} of {inner.get('random_systems', 0)} random systems "
+        "finished" if inner else "not run", higher_is_better=True)
+    for key, ex in (("inner_hold_ex1", "example1"), ("inner_hold_ex2", "example2")):
+        r: dict[str, Any] = next((r for r in inner.get("rows", []) if r.get("name") == ex), {})
+        note = r.get("status", "not run")
+        if r.get("closed_loop"):
+            cl = r["closed_loop"]
+            note = (f"{cl['inner']['mean_inter_sampling']:.2f} vs "
+                    f"{cl['exact']['mean_inter_sampling']:.2f} steps, {cl['exact']['runs']} runs")
+        others = [f"{v['name']}: {v['inter_sampling_ratio']:.3f}" for v in inner.get("rows", [])
+                  if v.get("name", "").startswith(ex + " (") and v.get("inter_sampling_ratio")]
+        if others:
+            note += "; " + ", ".join(others)
+        if r.get("x0_used"):
+            note += "; from a point of Y_0 (x0 is not in Y_0)"
+        add(key, r.get("inter_sampling_ratio"), note)
+    sc_rows: list[dict[str, Any]] = (res.get("inner_scaling") or {}).get("rows", [])
+
+    def scaling_row(cfg: tuple[str, int, int, int]) -> dict[str, Any]:
+        return next((r for r in sc_rows if (r["kind"], r["nx"], r["nu"], r["N"]) == cfg), {})
+
+    for key, cfg in (("inner_offline_6", ("random", 6, 2, 50)),
+                     ("inner_offline_10", ("random", 10, 3, 50))):
+        r6 = scaling_row(cfg)
+        add(key, r6.get("offline_s"), f"{cfg[0]} system: {r6.get('status', 'not run')}")
+    r10 = scaling_row(("random", 10, 3, 50))
+    add("inner_online_10", (r10.get("online") or {}).get("median_us"),
+        f"random system: {r10.get('status', 'not run')}")
     return rows
 
 
@@ -817,11 +1451,18 @@ def render_markdown(res: dict[str, Any]) -> str:
              f"Machine: {mi['cpu']}, {mi['cores']} cores ({mi['affinity']} usable), "
              f"{mi['platform']}; Python {mi['python']}, numpy {v['numpy']}, scipy {v['scipy']}, "
              f"highspy {v['highspy']} (HiGHS {mi['highs']}), daqp {v['daqp']}, "
-             f"selftrig {v['selftrig']}.", "", "## Targets", "",
+             f"selftrig {v['selftrig']}.", "",
+             "Load average (1/5/15 min, `os.getloadavg`) at the start and after each section: "
+             + "; ".join(f"{k} {_load_str(x)}" for k, x in res.get("load", {}).items()) + ".",
+             "", "## Targets", "",
              "| target | measured | target value | status | note |", "|---|---|---|---|---|"]
     for t in res["targets"]:
-        unit = t["unit"].replace(" (>=)", "")
+        unit = t["unit"].replace(" (>=)", "").replace(" (within)", "")
         cmp = ">=" if "(>=)" in t["unit"] else "<="
+        if "(within)" in t["unit"]:
+            lines.append(f"| {t['target']} | {_f(t['measured'])} {unit} | 1 ± "
+                         f"{1 - t['threshold']:g} {unit} | **{t['status']}** | {t['note']} |")
+            continue
         lines.append(f"| {t['target']} | {_f(t['measured'])} {unit} | {cmp} {t['threshold']:g}"
                      f" {unit} | **{t['status']}** | {t['note']} |")
     lines += ["", "## Online: time per sampling instant (same states for every solver)", "",
@@ -962,26 +1603,202 @@ def render_markdown(res: dict[str, Any]) -> str:
             lines.append(f"| {r['workers']} | {r['runs_per_method']} | {r['jobs']} | "
                          f"{r['seconds']:.1f} | {r['runs_per_s']:.2f} | {r['jobs_per_s']:.1f} "
                          f"| {r['violations']} | {r['failures']} |")
+    lines += _render_issue11(res)
     if res.get("notes"):
         lines += ["", "## Notes", ""] + [f"- {n}" for n in res["notes"]]
     return "\n".join(lines) + "\n"
 
 
+def _load_str(load: Any) -> str:
+    return "-" if not load else " / ".join(f"{x:.2f}" for x in load)
+
+
+def summary_table(res: dict[str, Any]) -> str:
+    """The target rows as a fixed-width text table (what ``bench`` shows at the end)."""
+    lines = [f"{'target':72} {'measured':>12} {'target':>12}  status"]
+    for t in res["targets"]:
+        unit = t["unit"].split(" (")[0]
+        kind = t["unit"].split(" ")[-1]
+        goal = (f"1 ± {1 - t['threshold']:g}" if kind == "(within)" else
+                f"{'>=' if kind == '(>=)' else '<='} {t['threshold']:g}")
+        lines.append(f"{t['target'][:72]:72} {_f(t['measured']):>9} {unit:2} "
+                     f"{goal:>9} {unit:2}  {t['status']}")
+    loads = [v for v in res.get("load", {}).values() if v]
+    lines.append(f"load average (1/5/15 min) at the end: "
+                 f"{_load_str(loads[-1] if loads else _load_average())}; suite "
+                 f"{res['seconds']:.0f} s")
+    return "\n".join(lines)
+
+
+def _render_issue11(res: dict[str, Any]) -> list[str]:
+    """Markdown of the inner-tube, long-horizon, export and peer sections."""
+    lines: list[str] = []
+    load = res.get("load", {})
+    for key in ("inner", "inner_scaling", "long_horizon"):
+        if "skipped" in (res.get(key) or {}):
+            lines += ["", f"## {key}: skipped", "", res[key]["skipped"]]
+    inner = res.get("inner")
+    if inner and "skipped" not in inner:
+        lines += ["", "## Inner tubes (#11): conservatism where the exact tube finishes", "",
+                  f"Load average (1/5/15 min) after this section: "
+                  f"{_load_str(load.get('inner'))}. `compute_tube(problem, method=\"inner\")` "
+                  f"(default complexity 4 n_x rows) against `compute_tube(problem)`. Coverage: "
+                  f"ray length to the boundary of Y_0 over that of X*_0, from the Chebyshev "
+                  f"centre of Y_0, {inner['rays']} seeded directions. Closed loop: Algorithm 1 "
+                  f"(solver `exact`) on each tube, the same seeded disturbance sequences "
+                  f"({inner['seeds']} runs per example, fewer per random system), random "
+                  f"systems started 90 % of the way from the centre of Y_0 to its boundary. "
+                  f"Hold = mean inter-sampling time (steps / samplings).", "",
+                  "| problem | n_x | n_u | N | status | vol Y_0/X*_0 | min_k vol ratio | "
+                  "coverage median / min | rows X*_0 / Y_0 | exact [s] | inner [s] | "
+                  "hold exact / inner | samplings per run exact / inner | J exact / inner | "
+                  "minimal N exact / inner | outer check: Y_0 / O_0, X*_0 / O_0 |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+        for r in inner["rows"]:
+            cl = r.get("closed_loop") or {}
+            e, i = cl.get("exact", {}), cl.get("inner", {})
+            mh = r.get("minimal_horizon") or {}
+            fails = sum(int(x.get("failed", 0)) for x in (e, i))
+            st = r.get("status", "-")
+            if fails:
+                st += f" ({fails} failed runs)"
+            if r.get("x0_in_inner") is False:
+                st += " (x0 not in Y_0: closed loop from the point of [c, x0] 95 % of the way " \
+                      "to the boundary of Y_0)"
+            lines.append(
+                f"| {r['name']} | {r['nx']} | {r['nu']} | {r['N']} | {st[:120]} | "
+                f"{_f(r.get('volume_ratio_0'))} | {_f(r.get('volume_ratio_min'))} | "
+                f"{_f(r.get('coverage_median'))} / {_f(r.get('coverage_min'))} | "
+                f"{_f(r.get('rows_exact_0'))} / {_f(r.get('rows_inner_0'))} | "
+                f"{_f(r.get('exact_s'))} | {_f(r.get('inner_s'))} | "
+                f"{_f(e.get('mean_inter_sampling'))} / {_f(i.get('mean_inter_sampling'))} | "
+                f"{_f(e.get('samplings_per_run'))} / {_f(i.get('samplings_per_run'))} | "
+                f"{_f(e.get('cost_mean'), '.4g')} / {_f(i.get('cost_mean'), '.4g')} | "
+                f"{_f(mh.get('exact'))} / {_f(mh.get('inner'))} | "
+                f"{_f(r.get('sandwich_inner_median'))}, {_f(r.get('exact_over_outer_median'))} |")
+        lines += ["", f"Median vol(Y_0)/vol(X*_0) over the random systems that finished "
+                  f"({inner['random_ok']} of {inner['random_systems']}): "
+                  f"{_f(inner.get('median_volume_ratio_random'))} (by kind: "
+                  + ", ".join(f"{k} {_f(v)}" for k, v in
+                              inner.get("median_volume_ratio_by_kind", {}).items())
+                  + f"). Outer check: median over {inner.get('outer_rays')} rays of the ray "
+                  "length ratio to the lifted outer bound O_0 of the scaling sandwich, for Y_0 "
+                  "and for X*_0: how loose O_0 is where the exact set is known."]
+    sc = res.get("inner_scaling")
+    if sc and "skipped" not in sc:
+        lines += ["", "## Inner tubes (#11): scaling where the exact tube does not finish", "",
+                  f"Load average after this section: {_load_str(load.get('inner_scaling'))}. "
+                  "`random`: `random_problem` (the exact scaling systems, seed 20240611); "
+                  "`invbox`: a random system with a known robust control invariant box (its "
+                  "exact tube is non-empty at every k). Offline = inner tube + "
+                  "`SelfTriggeredController(tube)`. Memory: tube arrays + step tables, each "
+                  "shared object counted once. Online: `exact` solver, per-state median of 3 "
+                  f"repeats over (at most {_MAX_SCALING_STATES}) sampling states of 2 "
+                  "closed-loop runs. Sandwich: Y_0 ⊆ X*_0 ⊆ O_0 with O_0 the lifted outer bound "
+                  "(nominal trajectory at the centre of W, X_{j+1} ⊖ W_j; one LP per ray); "
+                  "ray(Y_0)/ray(O_0) is a lower bound on the radial coverage of X*_0 by Y_0.",
+                  "", "| system | n_x | n_u | N | status | offline [s] | inner tube [s] | "
+                  "controller [s] | s per step median / max | rows per set mean / max | "
+                  "precomputed [MiB] (distinct tables / instants) | online median / p95 [us] "
+                  "| hold | sandwich coverage median / p10 / min (rays) |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+        for r in sc["rows"]:
+            on = r.get("online") or {}
+            sw = r.get("sandwich") or {}
+            mem = None if r.get("tables_bytes") is None else r["tables_bytes"] + r["tube_bytes"]
+            lines.append(
+                f"| {r['kind']} | {r['nx']} | {r['nu']} | {r['N']} | {r['status'][:100]} | "
+                f"{_f(r.get('offline_s'))} | {_f(r.get('tube_s'))} | "
+                f"{_f(r.get('controller_s'))} | {_f(r.get('step_s_median'))} / "
+                f"{_f(r.get('step_s_max'))} | {_f(r.get('rows_mean'), '.1f')} / "
+                f"{_f(r.get('rows_max'))} | {_mib(mem)} ({_f(r.get('distinct_tables'))} / "
+                f"{_f(r.get('instants'))}) | {_f(on.get('median_us'), '.0f')} / "
+                f"{_f(on.get('p95_us'), '.0f')} | {_f(r.get('mean_inter_sampling'))} | "
+                f"{_f(sw.get('coverage_median'))} / {_f(sw.get('coverage_p10'))} / "
+                f"{_f(sw.get('coverage_min'))} ({_f(sw.get('rays'))}) |")
+    lh = res.get("long_horizon")
+    if lh and "skipped" not in lh:
+        lines += ["", "## Long horizon (#11)", "",
+                  f"Example 1 (time-invariant) at N = {lh['N']:,}; load average after this "
+                  f"section: {_load_str(load.get('long_horizon'))}.", "",
+                  "| N | compute_tube [s] | distinct set objects / sets | controller set-up "
+                  "max_hold = 20 [s] | distinct tables / instants | table rows | tables "
+                  "[MiB] | decide [us] |", "|---|---|---|---|---|---|---|---|",
+                  f"| {lh['N']:,} | {lh['tube_s']:.3g} | {lh['distinct_sets']} / {lh['sets']:,} "
+                  f"| {lh['controller_s']:.3g} | {lh['distinct_tables']} / {lh['instants']:,} | "
+                  f"{lh['table_rows']} | {_mib(lh['tables_bytes'])} | "
+                  f"{1e6 * lh['decide_s']:.0f} |"]
+    ex = res.get("export")
+    if ex:
+        lines += ["", "## C export (#13)", ""]
+        if "skipped" in ex:
+            lines.append(f"Skipped: {ex['skipped']}")
+        else:
+            st = ex["settings"]
+            lines += [f"`benchmarks/bench_export.py` (C built with {ex['cflags']}); load average "
+                      f"after this section: {_load_str(load.get('export'))}. C: median over "
+                      f"{st['n_states']} states in X*_0 of a timing loop of {st['reps']} calls "
+                      f"inside C; Python: `controller.decide` (solver `exact`), best of 3 x 20 "
+                      f"calls on {st['py_states']} of the same states, same run. Batch: "
+                      "`hold_batch` over the grid points inside X*_0. Sizes: `size` of the "
+                      "object files (tables are .rodata).", "",
+                      "| example | n_x | n_u | N | rows (k=0) | C decide median / p90 [us] | "
+                      "Python exact [us] | speed-up | batch M(x) [M states/s] | code [B] | "
+                      "data [B] |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+            for r in ex["rows"]:
+                if "error" in r:
+                    lines.append(f"| {r['example']} | error: {r['error'][:120]} ||||||||||")
+                    continue
+                lines.append(
+                    f"| {r['example']} | {r['nx']} | {r['nu']} | {r['N']} | {r['rows_k0']} | "
+                    f"{1e6 * r['c_decide_median_s']:.3f} / {1e6 * r['c_decide_p90_s']:.3f} | "
+                    f"{1e6 * r['python_decide_median_s']:.1f} | {r['speedup']:.0f} x | "
+                    f"{r['hold_batch_states_per_s'] / 1e6:.2f} ({r['grid_states']:,} states) "
+                    f"| {r['code_bytes']:,} | {r['data_bytes']:,} |")
+    pe = res.get("peers")
+    if pe:
+        lines += ["", "## Peer geometry libraries (#16)", ""]
+        if "skipped" in pe:
+            lines.append(f"Skipped: {pe['skipped']}")
+        else:
+            lines += [f"`benchmarks/bench_peers.py`, dims {pe['dims']}, {pe['repeats']} "
+                      f"repeats; peers: " + ", ".join(f"{k} {v}" for k, v in pe["peers"].items())
+                      + f"; load average after this section: {_load_str(load.get('peers'))}.",
+                      "", "```", pe["table"].rstrip(), "```"]
+    return lines
+
+
 # ---------------------------------------------------------------------------- suite
+#: Every section of the suite, in the order they run.
+SECTIONS = ("offline", "online", "scaling", "campaign", "inner", "inner_scaling", "export",
+            "long_horizon", "peers")
+
+
+def _load_average() -> list[float] | None:
+    try:
+        return [float(x) for x in os.getloadavg()]
+    except (AttributeError, OSError):  # not available on this platform
+        return None
+
+
 def run_suite(*, quick: bool = False, out: Path = Path("bench-out"),
-              sections: Sequence[str] | None = None) -> Path:
+              sections: Sequence[str] | None = None, n20: bool | None = None) -> Path:
     """Run the benchmark suite and write ``out/bench.json`` and ``out/bench.md``.
 
     Parameters
     ----------
     quick : bool
-        Small sizes for CI smoke tests (about a minute on 2 cores); the full suite takes
-        about ten minutes.
+        Small sizes for CI smoke tests (under a minute on 2 cores); the full suite takes
+        20-30 minutes.
     out : Path
-        Output directory (created).
+        Output directory (created). Nothing is written elsewhere: scratch files (campaign
+        runs, exported C sources) go to ``out/tmp`` and are removed at the end.
     sections : sequence of str, optional
-        Subset of ``("online", "offline", "scaling", "campaign")``; default all. ``online``
-        needs ``offline`` (it reuses its tubes) and adds it when missing.
+        Subset of :data:`SECTIONS`; default all. ``online`` needs ``offline`` (it reuses
+        its tubes) and adds it when missing.
+    n20 : bool, optional
+        Also run the inner tube of n_x = 20, N = 20 (about 10 minutes). Default: the
+        environment variable ``SELFTRIG_BENCH_N20`` (``1`` to opt in), else False.
 
     Returns
     -------
@@ -990,14 +1807,26 @@ def run_suite(*, quick: bool = False, out: Path = Path("bench-out"),
 
     Notes
     -----
-    Figures only: no target is asserted; each target row says met or missed.
+    Figures only: no target is asserted; each target row says met or missed. The load
+    average (``os.getloadavg``) is recorded at the start and at the end of each section,
+    since the machine may be shared.
     """
     t0 = time.perf_counter()
-    wanted = set(sections or ("online", "offline", "scaling", "campaign"))
+    wanted = set(sections or SECTIONS)
+    unknown = wanted - set(SECTIONS)
+    if unknown:
+        from selftrig.errors import InvalidInputError
+
+        raise InvalidInputError(f"`sections` must be a subset of {SECTIONS}; got "
+                                f"{sorted(unknown)}")
     if "online" in wanted:
         wanted.add("offline")
+    if n20 is None:
+        n20 = os.environ.get("SELFTRIG_BENCH_N20", "") == "1"
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    scratch = out / "tmp"
+    scratch.mkdir(exist_ok=True)
     res: dict[str, Any] = {"quick": quick, "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
                            "machine": machine_info(), "online": {}, "offline": {},
                            "scaling": {"rows": [], "seed": _SEED, "per_config_budget_s": 0.0,
@@ -1005,23 +1834,63 @@ def run_suite(*, quick: bool = False, out: Path = Path("bench-out"),
                                        **{k: {"power_law_in_N": [], "exponential_in_nx": []}
                                           for k in ("fit_offline_s", "fit_facets_mean",
                                                     "fit_tables_bytes")}},
-                           "notes": []}
+                           "notes": [], "load": {"start": _load_average()}, "n20": n20}
     cases: dict[str, OnlineCase] = {}
-    if "offline" in wanted:
-        res["offline"], cases = bench_offline(quick=quick)
-        if "skipped" in res["offline"]["example3"]:
-            res["notes"].append("Example 3 skipped: " + res["offline"]["example3"]["skipped"])
-    if "online" in wanted:
-        res["online"] = bench_online(cases, quick=quick)
-        res["notes"].append("RSTMPC is a reconstruction of Brunner et al. (see docs); it "
-                            "applies to time-invariant systems only (skipped on Example 2).")
-    if "scaling" in wanted:
-        res["scaling"] = bench_scaling(quick=quick, total_budget=15.0 if quick else 330.0)
-    if "campaign" in wanted:
-        with tempfile.TemporaryDirectory(prefix="selftrig-bench-") as tmp:
-            res["campaign"] = bench_campaign(quick=quick, workdir=Path(tmp))
+
+    def done(section: str) -> None:
+        res["load"][section] = _load_average()
+        log.info("bench: %s done at %.0f s (load %s)", section, time.perf_counter() - t0,
+                 res["load"][section])
+
+    def guarded(name: str, run: Callable[[], Any]) -> Any:
+        """Run one section; a failure is logged and recorded, the other sections still run."""
+        try:
+            return run()
+        except Exception as exc:
+            log.exception("bench: section %s failed", name)
+            res["notes"].append(f"section {name} failed: {type(exc).__name__}: "
+                                f"{' '.join(str(exc).split())[:300]}")
+            return None
+        finally:
+            done(name)
+
+    def campaign() -> dict[str, Any]:
+        with tempfile.TemporaryDirectory(prefix="campaign-", dir=scratch) as tmp:
+            return bench_campaign(quick=quick, workdir=Path(tmp))
+
+    try:
+        if "offline" in wanted:
+            got = guarded("offline", lambda: bench_offline(quick=quick))
+            if got is not None:
+                res["offline"], cases = got
+                if "skipped" in res["offline"]["example3"]:
+                    res["notes"].append("Example 3 skipped: "
+                                        + res["offline"]["example3"]["skipped"])
+        if "online" in wanted and cases:
+            res["online"] = guarded("online", lambda: bench_online(cases, quick=quick)) or {}
+            res["notes"].append("RSTMPC is a reconstruction of Brunner et al. (see docs); it "
+                                "applies to time-invariant systems only (skipped on Example 2).")
+        if "scaling" in wanted:
+            res["scaling"] = guarded("scaling", lambda: bench_scaling(
+                quick=quick, total_budget=15.0 if quick else 330.0)) or res["scaling"]
+        if "campaign" in wanted:
+            got = guarded("campaign", campaign)
+            if got is not None:
+                res["campaign"] = got
+        issue11: list[tuple[str, Callable[[], dict[str, Any]]]] = [
+            ("inner", lambda: bench_inner(quick=quick)),
+            ("inner_scaling", lambda: bench_inner_scaling(quick=quick, n20=n20)),
+            ("export", lambda: bench_export(quick=quick, workdir=scratch)),
+            ("long_horizon", lambda: bench_long_horizon(quick=quick)),
+            ("peers", lambda: bench_peers(quick=quick))]
+        for name, run in issue11:
+            if name in wanted:
+                res[name] = guarded(name, run) or {"skipped": "section failed (see Notes)"}
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
     res["seconds"] = time.perf_counter() - t0
     res["targets"] = _target_rows(res, quick)
     path = write_json(out / "bench.json", res)
     (out / "bench.md").write_text(render_markdown(res))
+    log.info("bench summary\n%s", summary_table(res))
     return path

@@ -8,6 +8,7 @@ of the problem from the problem file: only the file path travels with the job.
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -29,7 +30,21 @@ from selftrig.scenarios.methods import parse_method
 from selftrig.simulation import common_disturbances, run_metrics, simulate
 from selftrig.simulation.disturbances import disturbance_from_name
 
-__all__ = ["problem_worker", "run_problem_campaign"]
+__all__ = ["CLI_FLAGS", "campaign_manifest", "problem_worker", "run_problem_campaign"]
+
+#: How the campaign options and manifest entries are named in messages (the CLI's flags).
+CLI_FLAGS = {
+    "resume": "`--resume`",
+    "out_path": "another `--out` directory",
+    "problem": "problem file",
+    "problem_sha256": "problem file content (sha256)",
+    "variant": "`--variant`",
+    "methods": "`--method`",
+    "disturbances": "`--disturbance`",
+    "seeds": "`--seed`/`--runs`",
+    "initial_states": "initial states of the problem file",
+    "selftrig_version": "selftrig version",
+}
 
 _OFFLINE: dict[tuple[str, str | None, int], Offline] = {}
 _CONTROLLERS: dict[tuple[str, str | None, int, str], Any] = {}
@@ -79,12 +94,39 @@ def problem_worker(job: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+def campaign_manifest(path: str, *, variant: str | None, methods: Sequence[str],
+                      disturbances: Sequence[str], seed: int, runs: int,
+                      initial_states: Sequence[Any]) -> dict[str, Any]:
+    """What defines a problem campaign; a resume with a different manifest is refused.
+
+    The problem file is identified by the SHA-256 of its bytes (an edited file is another
+    problem even at the same path) and by its resolved path.
+    """
+    from selftrig import __version__
+
+    digest = hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    return {"problem": path, "problem_sha256": digest, "variant": variant,
+            "methods": list(methods), "disturbances": list(disturbances),
+            "seeds": {"first": int(seed), "count": int(runs)},
+            "initial_states": [[float(v) for v in x] for x in initial_states],
+            "selftrig_version": __version__}
+
+
 def run_problem_campaign(problem: str, *, variant: str | None, out: Path, runs: int, seed: int,
                          methods: Sequence[str] | None, disturbances: Sequence[str] | None,
                          workers: int = 1, scheduler: str | None = None, resume: bool = False,
                          progress: bool = True) -> dict[str, Any]:
-    """Run the campaign grid and aggregate it; return the table and the records path."""
-    from selftrig.campaign import expand_grid, read_records, run_campaign
+    """Run the campaign grid and aggregate it; return the table and the records path.
+
+    Raises
+    ------
+    CampaignMismatchError
+        With ``resume``, if ``out`` holds a campaign of another problem file (content),
+        variant, method list, disturbance list, seed range or selftrig version.
+    CampaignInterrupted
+        On SIGINT/SIGTERM, after the finished records are written (exit code 130/143).
+    """
+    from selftrig.campaign import CampaignSpec, expand_grid, read_records, run_campaign
 
     path = str(scenario_path(problem).resolve())
     scenario = load(path, variant=variant)
@@ -100,8 +142,11 @@ def run_problem_campaign(problem: str, *, variant: str | None, out: Path, runs: 
                        constants={"problem": path, "variant": variant})
     out.mkdir(parents=True, exist_ok=True)
     records_path = out / "runs.jsonl"
-    summary = run_campaign(jobs, problem_worker, records_path, workers=workers,
-                           scheduler=scheduler, resume=resume, progress=progress)
+    manifest = campaign_manifest(path, variant=variant, methods=methods, disturbances=dists,
+                                 seed=seed, runs=runs, initial_states=scenario.x0)
+    summary = run_campaign(CampaignSpec(jobs=tuple(jobs), name=scenario.name), problem_worker,
+                           records_path, workers=workers, scheduler=scheduler, resume=resume,
+                           progress=progress, manifest=manifest, flags=CLI_FLAGS)
     records = read_records(records_path)
     table = aggregate_campaign(records)
     from selftrig.experiments.common import write_json

@@ -4,18 +4,26 @@ from __future__ import annotations
 
 import json
 import logging
+import re
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from selftrig.errors import EmptySetError, InfeasibleProblemError, ProblemFileError
-from selftrig.experiments.common import compute_offline, write_json
+from selftrig.errors import (
+    EmptySetError,
+    InfeasibleProblemError,
+    InvalidInputError,
+    ProblemFileError,
+)
+from selftrig.experiments.common import compute_offline, method_problem, write_json
 from selftrig.experiments.comparison import ComparisonResult, run_comparison
-from selftrig.scenarios import build_problem, load, scenario_path
+from selftrig.experiments.progress import plural
+from selftrig.scenarios import BuiltProblem, build_problem, load, scenario_path
+from selftrig.scenarios.methods import parse_method
 
 __all__ = ["bench", "campaign", "check_problem", "reproduce", "run_problem", "state_space_map"]
 
@@ -29,7 +37,13 @@ def _emit(text: str) -> None:
 
 def _report_comparison(res: ComparisonResult, title: str) -> None:
     _emit(f"\n== {title}")
-    for note in res.scenario.notes:
+    notes = list(res.scenario.notes)
+    if any(not name.startswith("algorithm1") for name in res.records):
+        from selftrig.baselines import RECONSTRUCTION_NOTE
+
+        # once, next to every comparison with the MPC baselines (replaces a file's own note)
+        notes = [n for n in notes if "reconstruction" not in n.lower()] + [RECONSTRUCTION_NOTE]
+    for note in notes:
         _emit(f"note: {note}")
     _emit(f"horizon N = {res.results['horizon']}, runs = {res.results['runs']}, "
           f"seed = {res.results['seed']}, disturbance = {res.results['disturbance'].get('name')}")
@@ -53,9 +67,6 @@ def reproduce(target: str, *, out: Path, runs: int | None, seed: int | None,
     if target in ("example1", "all"):
         r1 = paper.example1(out, runs=runs, seed=seed, progress=progress)
         _report_comparison(r1, "Example 1: Algorithm 1 vs RSTMPC (reconstructed baseline)")
-        from selftrig.baselines import RECONSTRUCTION_NOTE
-
-        _emit(f"note: {RECONSTRUCTION_NOTE}")
         results["example1"] = r1
         ok &= r1.ok
     if target in ("example2", "all"):
@@ -85,29 +96,77 @@ def reproduce(target: str, *, out: Path, runs: int | None, seed: int | None,
     return 0 if ok else 1
 
 
-def _load(problem: str, variant: str | None) -> Any:
+def _load(problem: str, variant: str | None, tube: Mapping[str, Any] | None = None) -> Any:
     path = scenario_path(problem)
     if not path.exists():
         raise ProblemFileError(f"problem file not found: {problem}")
-    return load(problem, variant=variant)
+    return load(problem, variant=variant).with_tube(**(tube or {}))
+
+
+def _needs_x0(built: BuiltProblem, what: str) -> None:
+    if built.problem.x0 is None:
+        raise ProblemFileError(f"{built.scenario.source}: missing `initial.x0` (or "
+                               f"`initial.states`): {what} starts the closed loop from it")
+
+
+def validate_for_commands(built: BuiltProblem) -> None:
+    """Raise ProblemFileError for anything ``run`` or ``campaign`` would trip over later.
+
+    Every method of ``comparison.methods`` must apply to the system and the file must give
+    an initial state; ``check`` calls this before the (possibly long) tube computation.
+    """
+    for name in built.scenario.methods:
+        why = method_problem(parse_method(name), built)
+        if why is not None:
+            raise ProblemFileError(f"{built.scenario.source}: {why}")
+    _needs_x0(built, "`run` and `campaign`")
 
 
 def run_problem(problem: str, *, variant: str | None, out: Path, runs: int | None,
-                seed: int | None, progress: bool = False) -> int:
-    """Run the comparison of a problem file and print its table."""
-    scenario = _load(problem, variant)
-    res = run_comparison(scenario, out=out, runs=runs, seed=seed, progress=progress)
+                seed: int | None, progress: bool = False,
+                tube: Mapping[str, Any] | None = None, plane: tuple[int, int] | None = None,
+                report: bool = True) -> int:
+    """Run the comparison of a problem file, print its table and write ``out/report.html``."""
+    scenario = _load(problem, variant, tube)
+    built = build_problem(scenario)
+    validate_for_commands(built)
+    if plane is not None:
+        check_plane(plane, built.problem.nx)
+    res = run_comparison(scenario, out=out, runs=runs, seed=seed, progress=progress,
+                         built=built)
     _report_comparison(res, f"{scenario.name}: {scenario.description}")
+    if report:
+        from selftrig.experiments.problem_report import write_problem_report
+
+        path = write_problem_report(res, out, plane=plane or (0, 1))
+        _emit(f"report: {path}")
     return 0 if res.ok else 1
 
 
-def check_problem(problem: str, *, variant: str | None, as_json: bool = False) -> int:
-    """Validate a problem file, compute the target tube and check x0 (exit 1 if infeasible)."""
-    scenario = _load(problem, variant)
+def check_plane(plane: tuple[int, int], nx: int) -> None:
+    """Raise InvalidInputError unless ``plane`` is two distinct state indices (0-based)."""
+    i, j = plane
+    if i == j or not (0 <= i < nx and 0 <= j < nx):
+        raise InvalidInputError(f"--plane {i + 1},{j + 1}: needs two different state indices "
+                                f"between 1 and n_x = {nx}")
+
+
+def check_problem(problem: str, *, variant: str | None, as_json: bool = False,
+                  tube: Mapping[str, Any] | None = None, progress: bool = False) -> int:
+    """Validate a problem file for every command, compute the tube and check x0.
+
+    Exit code 2 (a ProblemFileError) for anything ``run``, ``campaign`` or ``map`` would
+    reject later: a method that does not apply to the system, a missing initial state.
+    Exit code 1 when the tube is empty or an initial state is outside X*_0.
+    """
+    scenario = _load(problem, variant, tube)
     report: dict[str, Any] = {"scenario": scenario.name, "valid": True}
     try:
         built = build_problem(scenario)
-        off = compute_offline(built)
+        validate_for_commands(built)
+        off = compute_offline(built, progress=progress, check_initial=False)
+        for i, x in enumerate(scenario.x0):
+            _check_state(off, x, i, len(scenario.x0))
     except (EmptySetError, InfeasibleProblemError) as exc:
         report.update({"feasible": False, "reason": " ".join(str(exc).split())})
         if as_json:
@@ -117,27 +176,82 @@ def check_problem(problem: str, *, variant: str | None, as_json: bool = False) -
         return 1
     report.update({"feasible": True, **off.summary()})
     x0 = built.problem.x0
+    S0 = off.tube.sets[0]
     if x0 is not None:
-        report["x0_margin"] = 0.0 - float(off.tube.sets[0].violation(x0))  # no "-0"
+        # 0.0 - v: no "-0" in the output
+        report["x0_margin"] = 0.0 - float(S0.violation(x0))
+        report["x0_margin_meaning"] = MARGIN_MEANING
+    report["commands"] = {"run": "ok", "campaign": "ok",
+                          "map": "ok" if built.problem.nx == 2 else
+                          f"n_x = {built.problem.nx}: pass --plane i,j (a 2-D slice)"}
     if as_json:
         _emit(json.dumps(report, indent=2, default=float))
-    else:
-        _emit(f"{scenario.name}: valid problem file; horizon N = {built.problem.N}; "
-              f"target tube computed in {off.seconds:.3f} s")
-        _emit("facets per step: " + ", ".join(f"X*_{s['k']}={s['facets']}"
+        return 0
+    pb = built.problem
+    _emit(f"{scenario.name}: valid problem file; horizon N = {pb.N}, n_x = {pb.nx}, "
+          f"n_u = {pb.nu}; target tube computed in {off.seconds:.3f} s")
+    _emit("facets per step: " + ", ".join(f"X*_{s['k']}={s['facets']}"
+                                           for s in report["tube_steps"]))
+    methods = sorted({s["method"] for s in report["tube_steps"] if "method" in s})
+    if methods and methods != ["exact"]:
+        _emit("method per step: " + ", ".join(f"X*_{s['k']}={s.get('method', '?')}"
                                                for s in report["tube_steps"]))
-        if x0 is not None:
-            _emit(f"x0 = {np.array2string(x0, precision=4)} is in X*_0 "
-                  f"(margin {report['x0_margin']:.4g})")
+    if x0 is not None:
+        _emit(f"x0 = {np.array2string(x0, precision=4)} is in X*_0 "
+              f"(distance to the nearest facet of X*_0: {report['x0_margin']:.4g} in "
+              "state units)")
+    if len(scenario.x0) > 1:
+        _emit(f"all {plural(len(scenario.x0), 'initial state')} of `initial.states` are in "
+              "X*_0")
+    _emit(f"methods: {', '.join(scenario.methods)} (all apply to this system)")
+    if pb.nx != 2:
+        _emit(f"map: n_x = {pb.nx}; `selftrig map` needs a 2-D slice: --plane i,j")
     return 0
+
+
+#: what the x0 margin of ``check`` measures
+MARGIN_MEANING = ("min_i (b_i - a_i' x0) over the unit-norm rows of X*_0: the distance from "
+                  "x0 to the nearest facet hyperplane of X*_0, in the units of the state "
+                  "(> 0 inside)")
+
+
+def _check_state(off: Any, x: Any, i: int, n: int) -> None:
+    viol = float(off.tube.sets[0].violation(x))
+    if viol > 0.0:  # exact, toward safety (as check_x0)
+        which = "x0" if n == 1 else f"initial.states[{i}]"
+        raise InfeasibleProblemError(
+            f"{which} = {np.array2string(np.asarray(x), precision=4)} is outside X*_0: the "
+            f"target tube is not reachable from it (largest constraint violation {viol:.4g}: "
+            "how far x0 lies beyond a facet of X*_0, unit-norm rows, in state units)",
+            margin=-viol)
 
 
 def campaign(problem: str, *, variant: str | None, out: Path, runs: int, seed: int,
              methods: Sequence[str] | None, disturbances: Sequence[str] | None, workers: int,
-             scheduler: str | None, resume: bool, progress: bool) -> int:
+             scheduler: str | None, resume: bool, progress: bool,
+             tube: Mapping[str, Any] | None = None) -> int:
     """Run a Monte-Carlo campaign (one JSON-lines record per run; resumable)."""
     from selftrig.experiments.campaigns import run_problem_campaign
 
+    records = out / "runs.jsonl"
+    if not resume and records.exists() and records.stat().st_size > 0:
+        raise InvalidInputError(f"{out} already holds campaign records ({records}); pass "
+                                "--resume to continue that campaign, or choose another --out")
+    scenario = _load(problem, variant, tube)
+    built = build_problem(scenario)
+    for name in methods or scenario.methods:
+        why = method_problem(parse_method(name, "--method"), built)
+        if why is not None:
+            raise ProblemFileError(f"{scenario.source}: {why}")
+    _needs_x0(built, "`campaign`")
+    if tube and any(v is not None for v in tube.values()):
+        # the workers read the problem from a file: give them one with the flags' [tube]
+        out.mkdir(parents=True, exist_ok=True)
+        derived = out / "problem.toml"
+        derived.write_text(toml_text(dict(scenario.raw)))
+        log.info("campaign: the problem with the --tube-method/--complexity/--budget-* flags "
+                 "applied is %s", derived)
+        problem, variant = str(derived), None  # the variant is applied in it
     summary = run_problem_campaign(problem, variant=variant, out=out, runs=runs, seed=seed,
                                    methods=methods, disturbances=disturbances, workers=workers,
                                    scheduler=scheduler, resume=resume, progress=progress)
@@ -148,27 +262,93 @@ def campaign(problem: str, *, variant: str | None, out: Path, runs: int, seed: i
     return 0 if summary["ok"] else 1
 
 
-def state_space_map(problem: str, *, variant: str | None, grid: int, out: Path) -> int:
-    """Heat map of the hold M(x) Algorithm 1 would pick at k = 0 over a grid of X*_0."""
+def state_space_map(problem: str, *, variant: str | None, grid: int, out: Path,
+                    plane: tuple[int, int] | None = None, at: Sequence[float] | None = None,
+                    tube: Mapping[str, Any] | None = None, progress: bool = False) -> int:
+    """Heat map of the hold M(x) Algorithm 1 would pick at k = 0 over a grid of X*_0.
+
+    For n_x > 2, over the 2-D slice of X*_0 through ``at`` (default x0) spanned by the
+    state coordinates ``plane`` (0-based).
+    """
     from selftrig.experiments.statemap import compute_map, figure_map
 
-    scenario = _load(problem, variant)
+    scenario = _load(problem, variant, tube)
     built = build_problem(scenario)
-    if built.problem.nx != 2:
-        raise ProblemFileError(f"{scenario.source}: the state-space map needs n_x = 2; "
-                               f"got {built.problem.nx}")
-    from selftrig.reachability import compute_tube
-
-    tube = compute_tube(built.problem)  # the map does not need x0 to be feasible
-    smap = compute_map(tube, grid)
+    nx = built.problem.nx
+    if plane is None:
+        if nx != 2:
+            raise InvalidInputError(
+                f"{scenario.source}: the state-space map is 2-D and this system has n_x = "
+                f"{nx} states: choose a slice with --plane i,j (1-based state indices; the "
+                "other states are fixed at x0, or at --at)")
+        plane = (0, 1)
+    check_plane(plane, nx)
+    point = _slice_point(built, at, plane)
+    off = compute_offline(built, progress=progress, check_initial=False)  # x0 may be outside
+    hold_options = {key: value for key, value in built.controller_options().items()
+                    if key in ("hold_rule", "beta", "max_hold", "tail")}
+    smap = compute_map(off.tube, grid, plane=plane, point=point, options=hold_options)
     out_dir = out / scenario.name
-    paths = figure_map(smap, tube, out_dir, title=scenario.name)
+    title = scenario.name if nx == 2 else f"{scenario.name}, slice {smap.slice_text()}"
+    paths = figure_map(smap, off.tube, out_dir, title=title)
     write_json(out_dir / "state_space_map.json", smap.to_dict())
     if smap.n_points == 0:
         _emit(f"{scenario.name}: no grid point strictly inside X*_0; use a finer --grid")
         return 1
     _emit(f"{scenario.name}: {smap.describe()}; figure {paths[0]}")
     return 0
+
+
+def _slice_point(built: BuiltProblem, at: Sequence[float] | None,
+                 plane: tuple[int, int]) -> Any:
+    nx = built.problem.nx
+    if at is not None:
+        if len(at) != nx:
+            raise InvalidInputError(f"--at needs {nx} comma-separated numbers (a full state; "
+                                    f"the plane coordinates are ignored); got {len(at)}")
+        return np.asarray(at, dtype=float)
+    if nx == 2:
+        return np.zeros(2)
+    if built.problem.x0 is None:
+        raise ProblemFileError(f"{built.scenario.source}: missing `initial.x0`: the slice "
+                               f"--plane {plane[0] + 1},{plane[1] + 1} fixes the other states at "
+                               "x0 (or pass --at)")
+    return np.asarray(built.problem.x0, dtype=float)
+
+
+_BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
+
+
+def toml_text(data: Mapping[str, Any]) -> str:
+    """TOML text of parsed problem-file data (one ``key = value`` line per top-level key).
+
+    Tables are written inline (TOML 1.0), which covers everything ``tomllib`` produces
+    from a problem file (tables, arrays, strings, numbers, booleans). The text is read
+    back and compared, so a value that does not survive the round trip is an error, not
+    a silently different problem.
+    """
+    import tomllib
+
+    def key(k: str) -> str:
+        return k if _BARE_KEY.match(k) else json.dumps(k)
+
+    def value(v: Any) -> str:
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, int | float):
+            return repr(float(v)) if isinstance(v, float) else str(v)
+        if isinstance(v, str):
+            return json.dumps(v, ensure_ascii=False)
+        if isinstance(v, Mapping):
+            return "{ " + ", ".join(f"{key(k)} = {value(x)}" for k, x in v.items()) + " }"
+        if isinstance(v, list | tuple):
+            return "[" + ", ".join(value(x) for x in v) + "]"
+        raise InvalidInputError(f"cannot write {type(v).__name__} to TOML")
+
+    text = "".join(f"{key(k)} = {value(v)}\n" for k, v in data.items())
+    if tomllib.loads(text) != dict(data):
+        raise InvalidInputError("the derived problem file does not read back the same")
+    return text
 
 
 def bench(*, quick: bool, out: Path) -> int:

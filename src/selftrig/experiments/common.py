@@ -14,13 +14,15 @@ from typing import Any
 import numpy as np
 
 from selftrig.control.base import Controller
+from selftrig.errors import ProblemFileError
+from selftrig.experiments.progress import heartbeat, iterate, plural
 from selftrig.scenarios.build import BuiltProblem, check_x0
 from selftrig.scenarios.methods import MethodSpec, parse_method
 from selftrig.simulation import RunRecord, aggregate, common_disturbances, simulate
 from selftrig.simulation.disturbances import DisturbanceModel, disturbance_from_name
 
-__all__ = ["Offline", "compute_offline", "make_controller", "monte_carlo", "save_figure",
-           "write_json"]
+__all__ = ["Offline", "compute_offline", "make_controller", "method_problem", "monte_carlo",
+           "save_figure", "write_json"]
 
 log = logging.getLogger("selftrig")
 
@@ -35,33 +37,74 @@ class Offline:
 
     def summary(self) -> dict[str, Any]:
         """Return a JSON-safe summary (horizon, facets and time per step, terminal set)."""
-        stats = [{"k": int(s.k), "facets": int(s.facets), "seconds": float(s.seconds)}
-                 for s in self.tube.stats]
+        stats = []
+        for s in self.tube.stats:
+            row: dict[str, Any] = {"k": int(s.k), "facets": int(s.facets),
+                                   "seconds": float(s.seconds)}
+            if getattr(s, "method", None) is not None:  # which construction built X*_k
+                row["method"] = str(s.method)
+            stats.append(row)
         info = dict(self.built.info)
         search = info.pop("horizon", {})
-        return {**info, "horizon": self.built.problem.N, "horizon_search": search,
-                "tube_seconds": self.seconds, "tube_steps": stats}
+        out = {**info, "horizon": self.built.problem.N, "horizon_search": search,
+               "tube_seconds": self.seconds, "tube_steps": stats}
+        if getattr(self.tube, "method", None) is not None:
+            out["tube_method"] = str(self.tube.method)
+        if self.built.scenario.tube:
+            out["tube_options"] = dict(self.built.scenario.tube)
+        return out
 
 
-def compute_offline(built: BuiltProblem, *, progress: bool = False) -> Offline:
-    """Compute the target tube (Lemma 4.1), check x0 and log what was computed."""
-    from selftrig.reachability import compute_tube
+def compute_offline(built: BuiltProblem, *, progress: bool = False,
+                    check_initial: bool = True) -> Offline:
+    """Compute the target tube (Lemma 4.1) with the file's ``[tube]`` options, check x0.
 
-    t0 = time.perf_counter()
-    tube = compute_tube(built.problem, progress=progress)
-    seconds = time.perf_counter() - t0
-    check_x0(built, tube.sets)
-    off = Offline(built, tube, seconds)
+    Progress: the tube logs one line per step (facets, seconds, construction; the CLI
+    shows them, throttled); with ``progress`` a heartbeat line also marks a long step.
+    No bar is drawn: it would interleave with those lines on a terminal.
+    """
     info = built.info
     if "terminal" in info:
         t = info["terminal"]
-        log.info("offline: terminal set %s with %d facets (%.3f s)", t.get("kind", ""),
-                 t.get("facets", 0), t.get("seconds", 0.0))
+        log.info("offline: terminal set %s with %s (%.3f s)", t.get("kind", ""),
+                 plural(int(t.get("facets", 0)), "facet"), t.get("seconds", 0.0))
     h = info.get("horizon", {})
-    log.info("offline: horizon N = %d (%s)", built.problem.N, h.get("search", "given"))
+    log.info("offline: horizon N = %d (%s); computing the target tube X*_%d..X*_0",
+             built.problem.N, h.get("search", "given"), built.problem.N)
+    t0 = time.perf_counter()
+    with heartbeat("target tube", enabled=progress):
+        tube = built.target_tube()
+    seconds = time.perf_counter() - t0
+    if check_initial:
+        check_x0(built, tube.sets)
+    off = Offline(built, tube, seconds)
     facets = ", ".join(f"X*_{s.k}:{s.facets}" for s in tube.stats)
     log.info("offline: target tube in %.3f s; facets %s", seconds, facets)
     return off
+
+
+def method_problem(spec: MethodSpec, built: BuiltProblem) -> str | None:
+    """Why ``spec`` cannot run on ``built`` (one line naming the key), or None if it can."""
+    if spec.family == "algorithm1":
+        return None
+    pb, sc = built.problem, built.scenario
+    if not pb.is_time_invariant:
+        return (f"method {spec.name!r} in `comparison.methods` needs a time-invariant system "
+                "(the MPC baselines use one A, B, U, W); this file's system is time-varying: "
+                "use algorithm1-<solver> methods only")
+    if sc.Q is None or sc.R is None:
+        return (f"method {spec.name!r} in `comparison.methods` needs `cost.Q` and `cost.R` "
+                "(the MPC cost and the LQR gain of its error feedback)")
+    if built.K is None:
+        return f"method {spec.name!r} needs the LQR gain of `cost.Q`, `cost.R`"
+    return None
+
+
+def _input_rule(spec: MethodSpec, built: BuiltProblem) -> str:
+    """The rule of the method name, else the file's ``controller.input_rule``."""
+    if "/" in spec.name:
+        return spec.input_rule
+    return str(built.scenario.controller.get("input_rule", spec.input_rule))
 
 
 def _rstmpc_options(built: BuiltProblem, spec: MethodSpec) -> dict[str, Any]:
@@ -79,19 +122,30 @@ def make_controller(method: str | MethodSpec, offline: Offline, **overrides: Any
     spec = parse_method(method) if isinstance(method, str) else method
     built = offline.built
     pb = built.problem
+    why = method_problem(spec, built)
+    if why is not None:
+        raise ProblemFileError(f"{built.scenario.source}: {why}")
     if spec.family == "algorithm1":
         from selftrig.control import SelfTriggeredController
 
-        ctrl: Any = SelfTriggeredController(
-            offline.tube, solver=spec.solver, input_rule=overrides.pop("input_rule",
-                                                                        spec.input_rule),
-            reference_gain=built.K, Q=built.scenario.Q, R=built.scenario.R, **overrides)
+        rule = overrides.pop("input_rule", _input_rule(spec, built))
+        if spec.solver == "paper-milp":  # LP (10) for every pair of steps: can take a while
+            log.info("%s: setting up (LP (10) for the %s of the paper's rows)", spec.name,
+                     plural(pb.N * (pb.N + 1) // 2, "step pair"))
+        # the file's hold rule, beta and max_hold apply to every algorithm1 method
+        extra = {key: value for key, value in built.controller_options().items()
+                 if key in ("hold_rule", "beta", "max_hold", "tail")}
+        extra.update(overrides)
+        t0 = time.perf_counter()
+        with heartbeat(f"{spec.name} set-up"):
+            ctrl: Any = SelfTriggeredController(
+                offline.tube, solver=spec.solver, input_rule=rule,
+                reference_gain=built.K, Q=built.scenario.Q, R=built.scenario.R, **extra)
+        if time.perf_counter() - t0 > 1.0:
+            log.info("%s: set up in %.1f s", spec.name, time.perf_counter() - t0)
     else:
         from selftrig.baselines import PeriodicRobustMPC, RobustSelfTriggeredMPC
 
-        if not pb.is_time_invariant or built.scenario.Q is None or built.scenario.R is None:
-            raise ValueError(f"method {spec.name!r} needs a time-invariant system with cost.Q, "
-                             "cost.R")
         common: dict[str, Any] = {"X": pb.X[1], "U": pb.U[0], "W": pb.W[0],
                                   "terminal": built.terminal,
                   "Q": built.scenario.Q, "R": built.scenario.R, "K": built.K, "P": built.P}
@@ -119,7 +173,14 @@ def disturbance_model(built: BuiltProblem, name: str | None = None) -> Disturban
 
 
 def max_steps_for(spec: MethodSpec, built: BuiltProblem) -> int:
-    """Algorithm 1 runs on its horizon; MPC baselines get 4 N steps to enter the terminal set."""
+    """Algorithm 1 runs on its horizon; MPC baselines get 4 N steps to enter the terminal set.
+
+    With ``simulation.stop = "never"`` (a problem with a tail after N) every method runs
+    ``simulation.steps`` steps.
+    """
+    sim = built.scenario.simulation
+    if sim.get("stop") == "never":
+        return int(sim["steps"])
     N = built.problem.N
     return N if spec.family == "algorithm1" else 4 * N
 
@@ -137,12 +198,9 @@ def monte_carlo(controller: Controller, spec: MethodSpec, built: BuiltProblem,
     pb = built.problem
     max_steps = max_steps_for(spec, built)
     records = []
-    iterator: Any = enumerate(sequences)
-    if progress:
-        from tqdm import tqdm
-
-        iterator = tqdm(iterator, total=len(sequences), desc=f"{built.scenario.name}:{spec.name}",
-                        unit="run", leave=False)
+    iterator: Any = iterate(enumerate(sequences), total=len(sequences),
+                            desc=f"{built.scenario.name}: {spec.name}", unit="run",
+                            enabled=progress)
     for i, model in iterator:
         rec = simulate(controller, pb, model, np.random.default_rng([seed, i]),
                        stop=stop, terminal=built.terminal if stop == "terminal" else None,

@@ -26,7 +26,8 @@ from selftrig.experiments.common import (
     write_json,
     write_records,
 )
-from selftrig.scenarios import Scenario, build_problem
+from selftrig.experiments.progress import plural
+from selftrig.scenarios import BuiltProblem, Scenario, build_problem
 from selftrig.scenarios.methods import parse_method
 from selftrig.simulation import RunRecord
 
@@ -56,18 +57,20 @@ class ComparisonResult:
 
 def run_comparison(scenario: Scenario, *, out: Path, runs: int | None = None,
                    seed: int | None = None, methods: Sequence[str] | None = None,
-                   progress: bool = False, figures: bool = True) -> ComparisonResult:
+                   progress: bool = False, figures: bool = True,
+                   built: BuiltProblem | None = None) -> ComparisonResult:
     """Run every method of the scenario on common disturbance sequences and write outputs.
 
     Writes ``out/<name>/results.json`` (metrics per method), ``runs.jsonl`` (one record per
-    run and method) and the figures. Prints nothing; the caller logs the table.
+    run and method) and the figures. Prints nothing; the caller logs the table. ``built``
+    reuses a problem already built from ``scenario`` (and its cached tube).
     """
     sim = scenario.simulation
     runs = int(runs if runs is not None else sim.get("runs", 100))
     seed = int(seed if seed is not None else sim.get("seed", 0))
     out_dir = out / scenario.name
     out_dir.mkdir(parents=True, exist_ok=True)
-    built = build_problem(scenario)
+    built = built if built is not None else build_problem(scenario)
     offline = compute_offline(built, progress=progress)
     specs = [parse_method(m) for m in (methods or scenario.methods)]
     model = disturbance_model(built)
@@ -93,7 +96,7 @@ def run_comparison(scenario: Scenario, *, out: Path, runs: int | None = None,
         results["methods"][spec.name] = metrics
         all_records[spec.name] = recs
         write_records(records_path, recs, spec.name)
-        log.info("%s: %d runs in %.1f s", spec.name, runs, metrics["wall_time_s"])
+        log.info("%s: %s in %.1f s", spec.name, plural(runs, "run"), metrics["wall_time_s"])
         for r in recs:
             if r.failed:
                 log.warning("%s run seed=%s failed: %s", spec.name, r.seed, r.cause)
@@ -115,16 +118,26 @@ def figure_trajectories(res: ComparisonResult, n_traj: int) -> list[Path]:
     from selftrig.plotting.trajectories import plot_state_trajectories
 
     names = list(res.records)
-    fig, axes = plt.subplots(1, len(names), figsize=(4.2 * len(names), 3.8), squeeze=False)
+    # at most two panels per row, so that each stays readable when the report scales the
+    # figure to the page width (four panels in one row made every font tiny)
+    ncols = min(2, len(names))
+    nrows = -(-len(names) // ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(5.6 * ncols, 4.6 * nrows), squeeze=False)
     pb = res.offline.built.problem
-    for ax, name in zip(axes[0], names, strict=True):
+    flat = list(axes.flat)
+    for ax, name in zip(flat, names, strict=False):
         plot_polytope(pb.X[1], ax, facecolor="none", edgecolor="k", label="X")
         plot_polytope(res.offline.built.terminal, ax, facecolor="tab:red", alpha=0.6,
                       label="terminal set")
         recs = res.records[name][:n_traj]
         plot_state_trajectories([r.states for r in recs], ax, alpha=0.3)
-        ax.set_title(f"{name} ({len(recs)} runs)", fontsize=9)
-    axes[0][0].legend(fontsize=7, loc="lower left")
+        ax.set_title(f"{name} ({plural(len(recs), 'run')})", fontsize=12)
+        ax.tick_params(labelsize=10)
+        ax.xaxis.label.set_size(11)
+        ax.yaxis.label.set_size(11)
+    for ax in flat[len(names):]:
+        ax.set_visible(False)
+    flat[0].legend(fontsize=10, loc="lower left")
     fig.tight_layout()
     return save_figure(fig, res.out_dir, "trajectories")
 
@@ -149,7 +162,7 @@ def figure_realisation(res: ComparisonResult) -> list[Path]:
         lo = -float(U.support(-np.ones(1))) if U.dim == 1 else None
         plot_input_with_samples(r.inputs, r.sampling_instants, ax, lower=lo, upper=hi,
                                 color=colors[i % len(colors)], label=name)
-        ax.set_title(f"{name}: {r.n_samplings} samplings in {r.steps} steps, "
-                     f"J = {r.cost:.1f}", fontsize=8)
+        ax.set_title(f"{name}: {plural(r.n_samplings, 'sampling')} in "
+                     f"{plural(r.steps, 'step')}, J = {r.cost:.1f}", fontsize=9)
     fig.tight_layout()
     return save_figure(fig, res.out_dir, "realisation")

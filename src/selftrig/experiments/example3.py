@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from selftrig.experiments.common import save_figure, write_json
+from selftrig.experiments.progress import plural
 from selftrig.planning import CaseResult, PlanningProblem, load_example, run_case
 from selftrig.report import Figure, Section, Table
 from selftrig.scenarios import Scenario, load
@@ -98,8 +99,9 @@ def run(out: Path, *, seed: int | None = None, progress: bool = False) -> Exampl
         chosen = (replace(case, seed=int(seed))
                   if seed is not None and case.method == "algorithm1" else case)
         res = run_case(planning, chosen)
-        log.info("example3 %s: %d control updates, arrivals %s, %d violations, offline %.2f s",
-                 res.name, res.n_updates, res.compiled.arrival_times, res.violations,
+        log.info("example3 %s: %s, arrivals %s, %s, offline %.2f s",
+                 res.name, plural(res.n_updates, "control update"), res.compiled.arrival_times,
+                 plural(int(res.violations), "violation"),
                  res.timings.get("offline", 0.0))
         results.append(res)
     ex = Example3Result(scenario, planning, results, out_dir)

@@ -150,13 +150,53 @@ def figure_tradeoff(res: ComparisonResult, points: list[dict[str, Any]]) -> list
 
     from selftrig.plotting.trajectories import plot_tradeoff
 
-    fig, ax = plt.subplots(figsize=(6.4, 4.4))
-    plot_tradeoff([p for p in points if p["cost"] is not None], ax)
-    ax.set_title("Example 1: communication vs performance (RSTMPC beta sweep and modes; "
-                 "Algorithm 1 input rules and horizons)", fontsize=8)
-    ax.legend(fontsize=7)
+    fig, ax = plt.subplots(figsize=(8.0, 5.6))
+    artists = plot_tradeoff([p for p in points if p["cost"] is not None], ax)
+    ax.set_title("Example 1: communication vs performance\n(RSTMPC beta sweep and modes; "
+                 "Algorithm 1 input rules and horizons)", fontsize=10)
+    ax.legend(fontsize=8, loc="best")
     fig.tight_layout()
+    declutter_labels(ax, [a for a in artists if hasattr(a, "xyann")])
     return save_figure(fig, res.out_dir, "tradeoff")
+
+
+#: label offsets (points) tried in turn: beside, below, left, above the marker, then further
+_OFFSETS = ((5, 4), (5, -11), (-5, 4), (-5, -11), (0, 11), (0, -17), (10, 16), (10, -22),
+            (-10, 16), (-10, -22), (18, 0), (-18, 0), (0, 24), (0, -30))
+
+
+def declutter_labels(ax: Any, labels: list[Any]) -> None:
+    """Move point labels so that no two overlap (greedy, first free offset of _OFFSETS).
+
+    A label that finds no free place keeps the offset with the least overlap; the points
+    themselves never move.
+    """
+    fig = ax.figure
+    renderer = fig.canvas.get_renderer()
+    placed: list[Any] = []
+    for ann in labels:
+        best, best_area = None, float("inf")
+        for dx, dy in _OFFSETS:
+            ann.xyann = (dx, dy)
+            ann.set_horizontalalignment("right" if dx < 0 else "center" if dx == 0 else "left")
+            box = ann.get_window_extent(renderer).padded(1.5)
+            area = sum(_overlap(box, other) for other in placed)
+            if area < best_area:
+                best, best_area = (dx, dy), area
+            if area == 0.0:
+                break
+        assert best is not None
+        ann.xyann = best
+        ann.set_horizontalalignment("right" if best[0] < 0 else
+                                    "center" if best[0] == 0 else "left")
+        ann.set_fontsize(8)
+        placed.append(ann.get_window_extent(renderer).padded(1.5))
+
+
+def _overlap(a: Any, b: Any) -> float:
+    w = min(a.x1, b.x1) - max(a.x0, b.x0)
+    h = min(a.y1, b.y1) - max(a.y0, b.y0)
+    return float(w * h) if w > 0 and h > 0 else 0.0
 
 
 def example2_as_printed() -> None:

@@ -52,17 +52,9 @@ def _metric_rows(res: ComparisonResult) -> list[dict[str, Any]]:
 
 
 def _offline_log(res: ComparisonResult) -> str:
-    off = res.results["offline"]
-    lines = [f"horizon N = {off['horizon']} ({off['horizon_search'].get('search', 'given')})"]
-    if "terminal" in off:
-        lines.append(f"terminal set: {off['terminal']}")
-    lines.append(f"target tube computed in {off['tube_seconds']:.3f} s")
-    lines.append("facets of X*_k: " + ", ".join(f"k={s['k']}: {s['facets']}"
-                                               for s in off["tube_steps"]))
-    for name, m in res.results["methods"].items():
-        lines.append(f"{name}: controller set-up {m.get('controller_offline_s', 0):.3f} s, "
-                     f"{res.results['runs']} runs in {m.get('wall_time_s', 0):.1f} s")
-    return "\n".join(lines)
+    from selftrig.experiments.problem_report import offline_log
+
+    return offline_log(res)
 
 
 def _comparison_section(title: str, res: ComparisonResult, extra: list[str]) -> Section:
@@ -92,19 +84,19 @@ def _comparison_section(title: str, res: ComparisonResult, extra: list[str]) -> 
                             caption="Beyond the paper: Algorithm 1 (exact, least-cost) with "
                                     "horizons longer than the minimal one of Remark 3.2 "
                                     "(same disturbance sequences)"))
+    # the reconstruction of the baseline is stated once, in the notice box at the top
+    notes = [n for n in res.scenario.notes if "reconstruction" not in n.lower()]
     return Section(title, paragraphs=paras, tables=tables, figures=_png_figures(res.figures),
-                   notes=list(res.scenario.notes), logs=[_offline_log(res)])
+                   notes=notes, logs=[_offline_log(res)])
 
 
 def write_report(results: dict[str, Any], out: Path, *, seconds: float) -> Path:
     """Write ``out/report.html`` from the results of ``reproduce all``."""
-    from selftrig.baselines import RECONSTRUCTION_NOTE
-
     sections = []
     if "example1" in results:
         sections.append(_comparison_section(
             "Example 1: Algorithm 1 vs robust self-triggered MPC", results["example1"],
-            [RECONSTRUCTION_NOTE]))
+            []))
     if "example2" in results:
         r2 = results["example2"]
         dist = r2.results["control_updates_distribution"]

@@ -10,7 +10,8 @@ adapter therefore
   stdout),
 * passes the model through the array overload of ``passModel`` (one call, row-wise nonzeros
   taken straight from the dense C-ordered matrix),
-* sets an option only when its value changes (:class:`Session`), and
+* records the options of a session and re-applies all of them before every run
+  (:class:`Session`; HiGHS's MIP solver does not restore the tolerances it changes), and
 * runs LPs single-threaded without presolve: for the small dense LPs of this library
   presolve and the worker-thread hand-off cost more than the simplex iterations.
 
@@ -75,13 +76,27 @@ STATUS: dict[Any, Status] = {
 #: gap is tightened for both backends (see ``_scipy.MIP_REL_GAP``).
 MIP_REL_GAP = 1e-6
 
+#: HiGHS's primal/dual feasibility tolerance of LPs and QPs: the value the callers' margins are
+#: designed around (``control.solvers._TIGHTEN``, guide "Tolerances").
+PRIMAL_FEASIBILITY_TOLERANCE = 1e-7
+
 # Options every session starts from; per-call options are changed through Session.set.
+# Every option any solve relies on is listed here, because ``Session.run`` re-applies all of
+# them before every run: HiGHS 1.16 does not restore the options its MIP solver changes (it
+# leaves ``primal_feasibility_tolerance`` at the MIP's 1e-6 after a branch and bound), so a
+# cache of "the values set" would let one MILP loosen every later LP of the thread 10x.
 _BASE_OPTIONS: dict[str, Any] = {
     "output_flag": False,  # first: nothing may log (and print the banner) before it
     "threads": 1,
     "presolve": "off",
     "time_limit": float("inf"),
     "mip_rel_gap": MIP_REL_GAP,
+    "primal_feasibility_tolerance": PRIMAL_FEASIBILITY_TOLERANCE,
+    "dual_feasibility_tolerance": PRIMAL_FEASIBILITY_TOLERANCE,
+    "primal_residual_tolerance": PRIMAL_FEASIBILITY_TOLERANCE,
+    "dual_residual_tolerance": PRIMAL_FEASIBILITY_TOLERANCE,
+    "optimality_tolerance": PRIMAL_FEASIBILITY_TOLERANCE,
+    "mip_feasibility_tolerance": 1e-6,
 }
 
 
@@ -136,14 +151,27 @@ class Session:
             self.set(name, value)
 
     def set(self, name: str, value: Any) -> None:
-        """Set a HiGHS option unless it already has this value."""
+        """Record (and set) the value of a HiGHS option for the following runs."""
         if self.options.get(name) != value:
             self.highs.setOptionValue(name, value)
             self.options[name] = value
 
+    def apply(self) -> None:
+        """Set every recorded option on the HiGHS instance, whatever HiGHS holds now.
+
+        Called by :meth:`run` before every solve (about 0.5 us per option): a solve never
+        inherits a value that an earlier solve of the same instance left behind.
+        """
+        setopt = self.highs.setOptionValue
+        for name, value in self.options.items():
+            if name != "output_flag":  # set once, first; re-setting it would log nothing new
+                setopt(name, value)
+
     def run(self) -> None:
-        """Run HiGHS; fall back to the thread's scheduler if ``threads=1`` is refused."""
+        """Run HiGHS with every recorded option re-applied; fall back to the thread's
+        scheduler if ``threads=1`` is refused."""
         h = self.highs
+        self.apply()
         status = h.run()
         if status == _HS.kError and h.getModelStatus() == _MS.kNotset and (
             self.options.get("threads") != 0

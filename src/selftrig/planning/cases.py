@@ -34,6 +34,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from selftrig.control.base import Decision
+from selftrig.control.vocabulary import SOLVERS
 from selftrig.errors import InvalidInputError, ProblemFileError
 from selftrig.planning.tasks import CompiledTasks, Reach, Stage, Stay, compile_tasks
 from selftrig.planning.workspace import Workspace
@@ -48,7 +49,7 @@ __all__ = ["CaseResult", "PlanningCase", "PlanningProblem", "StageCheck", "check
 logger = logging.getLogger(__name__)
 
 METHODS = ("algorithm1", "min-sampling")
-_SOLVERS = ("exact", "exact-milp", "paper-milp")
+_SOLVERS = SOLVERS
 _PLANNING = {"workspace": Field("table", required=True), "margin": Field("float"),
              "obstacles": Field("list-of-tables"), "regions": Field("table", required=True),
              "stages": Field("list-of-tables", required=True),
@@ -399,7 +400,7 @@ def run_case(problem: PlanningProblem, case: PlanningCase | str, *,
     safe = np.asarray(problem.workspace.is_safe(X), dtype=bool)
     pen = np.asarray(problem.workspace.penetration(X))
     # 1e-9: the inward offset `delta` of the compiled sets dominates float rounding of x_k
-    in_tube = np.array([float(tube.margin(k, X[k])) >= -1e-9 for k in range(X.shape[0])])
+    in_tube = np.array([float(tube.state_margin(k, X[k])) >= -1e-9 for k in range(X.shape[0])])
     checks = check_stages(X, compiled.stages)
     res = CaseResult(
         name=c.name, method=c.method, compiled=compiled, record=rec,

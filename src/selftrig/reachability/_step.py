@@ -1,21 +1,28 @@
 """One backward step of Lemma 4.1 (with erratum 2), shared by the tube, the horizon search
 and the inner approximation.
 
-Everything here works on H-representations only: a support evaluation of W_k per row for
-the Pontryagin difference (6a), a constraint substitution for the pre-image (6b) and a
-Fourier-Motzkin elimination of the input coordinates for the ``⊕ (-B_k U_k)`` part. No
-matrix is inverted (A_k may be singular, Example 2), no vertex is enumerated and no
-Minkowski sum is formed.
+A support evaluation of W_k per row for the Pontryagin difference (6a), a constraint
+substitution for the pre-image (6b) and an exact elimination of the input coordinates for
+the ``⊕ (-B_k U_k)`` part (Fourier-Motzkin, or the image of the lifted vertices when FM
+would explode; :func:`selftrig.sets._projection.eliminate_auto`). No matrix is inverted
+(A_k may be singular, Example 2) and no Minkowski sum is formed.
 """
 
 from __future__ import annotations
 
+import logging
+from dataclasses import dataclass
+
 import numpy as np
 from numpy.typing import NDArray
+from scipy.spatial import ConvexHull, QhullError
 
 from selftrig.errors import EmptySetError
 from selftrig.sets import Polytope
+from selftrig.sets._projection import DEFAULT_ROW_LIMIT, eliminate_auto
 from selftrig.tolerance import Tolerance
+
+logger = logging.getLogger(__name__)
 
 
 def _fmt(v: NDArray[np.float64]) -> str:
@@ -44,9 +51,23 @@ def _width_witness(target: Polytope, W: Polytope) -> str:
             f"target is only {wt[i]:.4g})")
 
 
+def tighten(P: Polytope, margin: float) -> Polytope:
+    """Return ``{x : a_i'x <= b_i - margin (1 + |b_i|)}`` for the (unit) rows of P.
+
+    The robust-float margin of the tube (HELPERS.md "Tube margin"): a point of the
+    tightened set has slack at least ``margin (1 + |b_i|)`` on every row of P, so a solver
+    point that violates the tightened rows by less than half of that is still strictly
+    inside P. ``margin = 0`` returns P itself. Direction: the result is a subset of P.
+    """
+    if margin == 0.0 or P.n_constraints == 0:
+        return P
+    b = np.asarray(P.b)
+    return Polytope(np.array(P.A), b - margin * (1.0 + np.abs(b)))
+
+
 def robust_target(target: Polytope, W: Polytope, *, k: int, tol: Tolerance,
-                  target_name: str | None = None) -> Polytope:
-    """Return Q_{k+1} = X*_{k+1} ⊖ W_k (eq. (6a), erratum 2), minimal.
+                  target_name: str | None = None, margin: float = 0.0) -> Polytope:
+    """Return Q_{k+1} = X*_{k+1} ⊖ W_k (eq. (6a), erratum 2), minimal, tightened by margin.
 
     Raises
     ------
@@ -56,7 +77,9 @@ def robust_target(target: Polytope, W: Polytope, *, k: int, tol: Tolerance,
     Notes
     -----
     Exact: ``F x <= f - h_W(F')`` for the rows of X*_{k+1}; cost one support evaluation
-    of W per row (closed form for boxes) plus the redundancy LPs of ``minimal``.
+    of W per row (closed form for boxes) plus the redundancy LPs of ``minimal``. With
+    ``margin`` = ε > 0 the rows of the minimal H-form are then tightened by
+    ``ε (1 + |f - h_W(F')|)`` (:func:`tighten`): a subset, toward safety.
     """
     name = target_name or f"X*_{k + 1}"
     Q = target.pontryagin_difference(W)
@@ -64,7 +87,16 @@ def robust_target(target: Polytope, W: Polytope, *, k: int, tol: Tolerance,
         raise EmptySetError(
             f"{name} ⊖ W_{k} is empty: the disturbance W_{k} is larger than the target set "
             f"{name}{_width_witness(target, W)}", step=k)
-    return Q.minimal(tol)
+    Q = Q.minimal(tol)
+    if margin > 0.0:
+        Q = tighten(Q, margin)
+        if Q.is_empty():
+            raise EmptySetError(
+                f"{name} ⊖ W_{k} tightened by the tube margin {margin:.3g} (1 + |b|) is "
+                f"empty: the target set is thinner than the margin; lower `margin` or "
+                f"enlarge {name}", step=k)
+        Q = Q.minimal(tol)
+    return Q
 
 
 def lifted(Q: Polytope, A: NDArray[np.float64], B: NDArray[np.float64], U: Polytope,
@@ -79,28 +111,290 @@ def lifted(Q: Polytope, A: NDArray[np.float64], B: NDArray[np.float64], U: Polyt
     return Polytope(np.vstack(rows), np.concatenate(rhs))
 
 
+@dataclass(frozen=True)
+class Predecessor:
+    """The result of one predecessor computation (eq. (6b)).
+
+    Attributes
+    ----------
+    set : Polytope
+        P_k ∩ within (minimal; empty polytope if empty).
+    method : str
+        The elimination used ("fourier-motzkin", "vertices", "adjacency", "none").
+    lifted_vertices : ndarray or None
+        For the vertex route, the vertices (z, u) of the lifted set: every vertex of
+        ``set`` is the z part of one of them, and its u part is an input that works.
+    lifted_rows : int
+        Rows of the lifted system (the size estimate of the step).
+    witness : SumWitness or None
+        For the Minkowski route, a function giving candidate inputs for points of P_k.
+    """
+
+    set: Polytope
+    method: str
+    lifted_vertices: NDArray[np.float64] | None
+    lifted_rows: int
+    witness: SumWitness | None = None
+
+
+#: largest state dimension for the Minkowski route (a convex hull in n_x dimensions)
+MINKOWSKI_MAX_DIM = 7
+#: largest number of summed points |V(Q)| |V(U)| for the Minkowski route
+MINKOWSKI_MAX_POINTS = 2_000_000
+#: the exact methods of one step, in the order tried after the preferred one fails
+METHODS = ("minkowski", "vertices", "fourier-motzkin")
+
+
+def minkowski_predecessor(  # noqa: PLR0917 - the step's data in the order of Lemma 4.1
+        Q: Polytope, A: NDArray[np.float64], B: NDArray[np.float64], U: Polytope,
+        within: Polytope, tol: Tolerance) -> tuple[Polytope, SumWitness | None] | None:
+    """P_k ∩ within through the Minkowski sum M = Q ⊕ (-B U), all in n_x dimensions.
+
+    Returns ``(P, witness)`` (see :class:`SumWitness`), or ``None`` when the route
+    declines (a vertex enumeration fails, too many points).
+
+    Notes
+    -----
+    P_k = {z : A z ∈ Q ⊕ (-B U)} (eq. (6b) without the inverse of A). M is the convex
+    hull of the sums ``q - B u`` of the vertices of Q and of U (exact: the vertices of a
+    Minkowski sum are sums of vertices), one qhull hull in n_x dimensions; the pre-image
+    is the row substitution ``G A z <= g`` (A may be singular) and ``within`` is
+    intersected before the redundancy removal. Compared with eliminating u from the
+    lifted set in n_x + n_u dimensions (Fourier-Motzkin or its vertices), no
+    intermediate system is larger than the answer, and qhull works in the smaller and
+    better-conditioned dimension (the lifted route fails with qhull "wide merge" errors
+    on the issue #14 reproducer). Floating point: vertices of Q and U come from qhull
+    (verified against their H-forms), the hull offsets are qhull's (~1e-13); a missed
+    vertex can only shrink the result (toward safety), and the tube's vertex certificate
+    checks the result independently. Cost: two vertex enumerations (n_x, n_u dims), one
+    hull of ``|V(Q)| |V(U)|`` points, one redundancy removal in n_x dimensions.
+    """
+    from selftrig.errors import SolverError, UnboundedSetError
+    from selftrig.sets._hv import hrep_of_points
+
+    nx = A.shape[0]
+    if nx > MINKOWSKI_MAX_DIM:
+        return None
+    try:
+        VQ = np.asarray(Q.vertices())
+        VU = np.asarray(U.vertices())
+    except (SolverError, UnboundedSetError):
+        return None
+    if VQ.shape[0] == 0 or VU.shape[0] == 0:
+        return Polytope.empty(nx), None
+    if VQ.shape[0] * VU.shape[0] > MINKOWSKI_MAX_POINTS:
+        return None
+    pts = (VQ[:, None, :] - (VU @ B.T)[None, :, :]).reshape(-1, nx)
+    uidx = np.tile(np.arange(VU.shape[0]), VQ.shape[0])
+    witness: SumWitness | None = None
+    try:
+        hull = _hull(pts) if nx >= 2 else None
+        if hull is not None:
+            G, g, simplices = hull
+            witness = SumWitness(pts, VU[uidx], G, g, simplices)
+        else:
+            G, g, _ = hrep_of_points(pts, tol)
+    except (QhullError, ValueError):
+        try:
+            G, g, _ = hrep_of_points(pts, tol)  # lower-dimensional sum: slabs
+        except SolverError:
+            return None
+    rows = np.vstack([G @ A, np.asarray(within.A)])
+    rhs = np.concatenate([g, np.asarray(within.b)])
+    return Polytope._raw(rows, rhs).minimal(tol), witness
+
+
+@dataclass(frozen=True)
+class SumWitness:
+    """Inputs for the points of P_k from the Minkowski sum M = conv{q_i - B u_j}.
+
+    For z with ``y = A z`` in M, write ``y = (1 - θ) c + θ y_f`` with ``c`` the mean of
+    the summed points (whose decomposition is the mean of their inputs) and ``y_f`` on a
+    (triangulated) facet of M, a convex combination of that facet's points: the same
+    weights on the inputs give ``u`` with ``A z + B u`` a convex combination of the
+    ``q_i``, hence in Q. The certificate re-evaluates ``A z + B u`` against Q's rows, so
+    this is only a fast way to *find* a witness (no LP), never part of the proof.
+    """
+
+    points: NDArray[np.float64]
+    inputs: NDArray[np.float64]
+    G: NDArray[np.float64]
+    g: NDArray[np.float64]
+    simplices: NDArray[np.intp]
+
+    def __call__(self, V: NDArray[np.float64], A: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Return one candidate input per row of V (nan where none was found)."""
+        c = self.points.mean(axis=0)
+        uc = self.inputs.mean(axis=0)
+        Y = V @ A.T
+        out = np.full((V.shape[0], self.inputs.shape[1]), np.nan)
+        denom = self.g - self.G @ c
+        if np.any(denom <= 0):
+            return out
+        step = max(1, 4_000_000 // max(1, self.G.shape[0]))
+        for s0 in range(0, V.shape[0], step):
+            Yb = Y[s0:s0 + step]
+            D = ((Yb - c) @ self.G.T) / denom
+            f = np.argmax(D, axis=1)
+            th = D[np.arange(D.shape[0]), f]
+            good = np.isfinite(th) & (th <= 1.0 + 1e-9)
+            inner = good & (th <= 1e-15)
+            out[s0:s0 + step][inner] = uc
+            sel = np.flatnonzero(good & ~inner)
+            if sel.size == 0:
+                continue
+            idx = self.simplices[f[sel]]                      # (r, nx)
+            Pf = self.points[idx]                             # (r, nx, nx): rows = points
+            yf = c + (Yb[sel] - c) / th[sel, None]
+            # barycentric weights: least-squares solution of [Pf'; 1] lam = [yf; 1]
+            M = np.concatenate([np.swapaxes(Pf, 1, 2), np.ones((sel.size, 1, idx.shape[1]))],
+                               axis=1)                        # (r, nx + 1, nx)
+            rhs = np.concatenate([yf, np.ones((sel.size, 1))], axis=1)[:, :, None]
+            lam = (np.linalg.pinv(M) @ rhs)[:, :, 0]  # stacked least squares
+            # coplanar triangles of a merged facet tie in D: the first may not contain
+            # y_f (a negative weight); try the tied triangles for those vertices
+            for r in np.flatnonzero(lam.min(axis=1) < -1e-9):
+                i = sel[r]
+                cand = np.flatnonzero(D[i] >= th[i] - 1e-12 * (1.0 + abs(th[i])))[:256]
+                ic = self.simplices[cand]                                  # (c, nx)
+                Mc = np.concatenate([np.swapaxes(self.points[ic], 1, 2),
+                                     np.ones((cand.size, 1, ic.shape[1]))], axis=1)
+                lc = (np.linalg.pinv(Mc) @ np.append(yf[r], 1.0))          # (c, nx)
+                best = int(np.argmax(lc.min(axis=1)))
+                if lc[best].min() > lam[r].min():
+                    lam[r], idx[r] = lc[best], ic[best]
+            lam = np.clip(lam, 0.0, None)
+            tot = lam.sum(axis=1)
+            okl = tot > 0
+            lam[okl] /= tot[okl, None]
+            t = np.minimum(th[sel], 1.0)[:, None]
+            u = (1.0 - t) * uc + t * np.einsum("rk,rkj->rj", lam, self.inputs[idx])
+            u[~okl] = np.nan
+            out[s0 + sel] = u
+        return out
+
+
+def _hull(pts: NDArray[np.float64]
+          ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.intp]]:
+    """Facets ``G y <= g`` (unit rows) and simplices of conv(pts), robust to qhull merges.
+
+    qhull runs on centred points; when it stops on a "wide merge" (nearly degenerate
+    sums of many vertices), it is re-run allowing them (``Q12``) and every offset is
+    then recomputed as the exact support ``max_p G_f p`` of the points, so each row is
+    a valid supporting halfspace of conv(pts) (the set can only be larger than conv(pts)
+    near a ridge whose normal qhull rounded; the tube's vertex certificate checks that).
+    """
+    c = pts.mean(axis=0)
+    Z = pts - c
+    redo = False
+    try:
+        h = ConvexHull(Z)
+    except QhullError:
+        h = ConvexHull(Z, qhull_options="Qt Qx Q12")
+        redo = True
+    G = h.equations[:, :-1]
+    nrm = np.linalg.norm(G, axis=1)
+    G = G / nrm[:, None]
+    g = -h.equations[:, -1] / nrm
+    if redo:
+        step = max(1, 4_000_000 // max(1, Z.shape[0]))
+        for s0 in range(0, G.shape[0], step):
+            g[s0:s0 + step] = (Z @ G[s0:s0 + step].T).max(axis=0)
+    return G, g + G @ c, np.asarray(h.simplices, dtype=np.intp)
+
+
+def _choose(Q: Polytope, B: NDArray[np.float64], L: Polytope, bounded: bool,
+            tol: Tolerance) -> str:
+    """The first method to try: FM for one input with few pairs, else the Minkowski route.
+
+    One FM step creates p q rows (p, q: lifted rows with a positive / negative input
+    coefficient) and each further input multiplies them again, so FM is used only for
+    n_u = 1 and p q <= :data:`selftrig.sets._projection.FM_PAIR_BUDGET`; otherwise the
+    Minkowski route (n_x <= 7), else the lifted vertex route.
+    """
+    from selftrig.sets._projection import FM_PAIR_BUDGET
+
+    nx, nu = B.shape
+    if not bounded:
+        return "fourier-motzkin"
+    col = np.asarray(L.A)[:, nx]
+    pairs = int(np.count_nonzero(col > tol.zero)) * int(np.count_nonzero(col < -tol.zero))
+    if nu == 1 and pairs <= FM_PAIR_BUDGET:
+        return "fourier-motzkin"
+    return "minkowski" if nx <= MINKOWSKI_MAX_DIM else "vertices"
+
+
+def predecessor_info(Q: Polytope, A: NDArray[np.float64], B: NDArray[np.float64],
+                     U: Polytope, *, within: Polytope | None, tol: Tolerance,
+                     margin: float = 0.0, deadline: float | None = None,
+                     prefer: str | None = None, exclude: tuple[str, ...] = (),
+                     row_limit: int = DEFAULT_ROW_LIMIT) -> Predecessor:
+    """Return P_k ∩ within (see :func:`predecessor`) with the method used and its witnesses.
+
+    ``deadline`` (a ``time.perf_counter()`` value) stops a Fourier-Motzkin elimination
+    with :class:`selftrig.sets._projection.ProjectionBudgetError`; ``prefer`` forces
+    ``"minkowski"``, ``"vertices"`` or ``"fourier-motzkin"`` first (default: chosen
+    from the lifted size, :func:`_choose`); ``exclude`` skips methods (used to recompute
+    a step whose result failed its certificate with a different method). The methods
+    are tried in the order preferred, then :data:`METHODS`; a method that declines
+    passes to the next; Fourier-Motzkin (last) raises
+    :class:`selftrig.sets.ProjectionTooLargeError` past ``row_limit``.
+    """
+    nx, nu = B.shape
+    Ut = tighten(U, margin)
+    L = lifted(Q, A, B, Ut, within)
+    # compact U and compact `within` make L compact without an LP
+    bounded = (within is not None and within.is_bounded() and U.is_bounded()) or L.is_bounded()
+    first = prefer or _choose(Q, B, L, bounded, tol)
+    order = [first] + [m for m in METHODS if m != first]
+    order = [m for m in order if m not in exclude]
+    if not order:
+        raise ValueError(f"every projection method is excluded: {exclude}")
+    for method in order:
+        if method == "minkowski":
+            if not (bounded and within is not None and Q.is_bounded()):
+                continue
+            res = minkowski_predecessor(Q, A, B, Ut, within, tol)
+            if res is None:
+                logger.debug("Minkowski route declined; trying the next method")
+                continue
+            return Predecessor(res[0], "minkowski", None, L.n_constraints, res[1])
+        if method == "fourier-motzkin" or (method == "vertices" and bounded):
+            red, used, V = eliminate_auto(np.array(L.A), np.array(L.b), range(nx, nx + nu),
+                                          tol, bounded=bounded, deadline=deadline,
+                                          prefer=method, row_limit=row_limit)
+            if method == "vertices" and used != "vertices" and "fourier-motzkin" in exclude:
+                continue
+            if red is None:
+                return Predecessor(Polytope.empty(nx), used, None, L.n_constraints)
+            P = Polytope._raw(*red).minimal(tol)
+            return Predecessor(P, used, V, L.n_constraints)
+    raise ValueError(f"no projection method applies (tried {order})")
+
+
 def predecessor(Q: Polytope, A: NDArray[np.float64], B: NDArray[np.float64], U: Polytope,
-                *, within: Polytope | None, tol: Tolerance) -> Polytope:
+                *, within: Polytope | None, tol: Tolerance, margin: float = 0.0) -> Polytope:
     """Return P_k ∩ within with P_k = {z : exists u in U, A z + B u in Q} (eq. (6b)), minimal.
+
+    With ``margin`` = ε > 0 the rows of U are tightened by ``ε (1 + |e_i|)`` first
+    (:func:`tighten`; the tube margin of HELPERS.md), which can only shrink P_k.
 
     Notes
     -----
     P_k = A^{-1}(Q ⊕ (-B U)) is the projection onto z of the lifted polyhedron
-    {(z, u) : Q_A (A z + B u) <= Q_b, E u <= e}; the ``nu`` input coordinates are removed by
-    Fourier-Motzkin with redundancy removal after each variable (``Polytope.eliminate``).
-    Intersecting with ``within`` (X_k) *before* the elimination gives the same set,
-    because X_k does not involve u, but keeps the lifted set bounded and prunes the rows of
-    P_k that X_k makes redundant during the elimination instead of in a second pass.
-    Exact up to floating point and the redundancy tolerance (a removed row can enlarge
-    the set by at most ``tol.abs (1 + |b_i|)``, 1e-9 by default). Returns an empty
-    polytope when the set is empty. Cost: per eliminated input, p q combined rows (p, q:
-    rows with positive/negative coefficient) and one LP per surviving row.
+    {(z, u) : Q_A (A z + B u) <= Q_b, E u <= e}. The ``nu`` input coordinates are removed
+    by the cheapest exact elimination for the lifted size
+    (:func:`selftrig.sets._projection.eliminate_auto`): Fourier-Motzkin with redundancy
+    removal after each variable for one input with few pairs, otherwise the image of
+    the lifted vertices and one convex hull, with adjacency-pruned FM and plain FM as
+    fallbacks. Intersecting with ``within`` (X_k) *before* the elimination gives the
+    same set, because X_k does not involve u, but keeps the lifted set bounded and
+    prunes the rows of P_k that X_k makes redundant during the elimination instead of
+    in a second pass. Exact up to floating point and the redundancy tolerance (a removed
+    row can enlarge the set by at most ``tol.abs (1 + |b_i|)``, 1e-9 by default).
+    Returns an empty polytope when the set is empty.
     """
-    nx, nu = B.shape
-    L = lifted(Q, A, B, U, within)
-    if L.is_empty():
-        return Polytope.empty(nx)
-    return L.eliminate(range(nx, nx + nu), tol).minimal(tol)
+    return predecessor_info(Q, A, B, U, within=within, tol=tol, margin=margin).set
 
 
 def empty_cause(Q: Polytope, A: NDArray[np.float64], B: NDArray[np.float64], U: Polytope,

@@ -11,7 +11,7 @@ from numpy.typing import ArrayLike
 from selftrig._validate import as_vector
 from selftrig.errors import EmptySetError, InfeasibleProblemError, InvalidInputError
 from selftrig.reachability import _step
-from selftrig.reachability.tube import StepStats, TargetTube
+from selftrig.reachability.tube import StepStats, TargetTube, resolve_margin
 from selftrig.sets import Polytope
 from selftrig.systems import Problem
 from selftrig.tolerance import Tolerance, resolve
@@ -26,8 +26,8 @@ class BackwardSetsConvergedError(InfeasibleProblemError):
 
 
 def _search(A: ArrayLike, B: ArrayLike, *, U: Polytope, W: Polytope, X: Polytope,
-            terminal: Polytope, x0: ArrayLike, max_horizon: int, tol: Tolerance | None
-            ) -> tuple[Problem, list[Polytope], list[Polytope], list[float]]:
+            terminal: Polytope, x0: ArrayLike, max_horizon: int, tol: Tolerance | None,
+            eps: float) -> tuple[Problem, list[Polytope], list[Polytope], list[float]]:
     if int(max_horizon) != max_horizon or max_horizon < 1:
         raise InvalidInputError(f"`max_horizon` must be an integer >= 1; got {max_horizon!r}")
     t = resolve(tol)
@@ -45,10 +45,12 @@ def _search(A: ArrayLike, B: ArrayLike, *, U: Polytope, W: Polytope, X: Polytope
         t0 = time.perf_counter()
         try:
             Q = _step.robust_target(S[-1], W, k=0, tol=t,
-                                    target_name=f"S_{j - 1} (the {j - 1}-step set)")
-            Sj = _step.predecessor(Q, Am, Bm, U, within=X, tol=t)
+                                    target_name=f"S_{j - 1} (the {j - 1}-step set)",
+                                    margin=eps)
+            Sj = _step.predecessor(Q, Am, Bm, U, within=X, tol=t, margin=eps)
             if Sj.is_empty():
-                raise EmptySetError(_step.empty_cause(Q, Am, Bm, U, X, k=0, x_name="X"), step=0)
+                raise EmptySetError(_step.empty_cause(Q, Am, Bm, _step.tighten(U, eps), X,
+                                                      k=0, x_name="X"), step=0)
         except EmptySetError as exc:
             raise InfeasibleProblemError(
                 f"no horizon works: the set of states that reach the terminal set robustly "
@@ -77,7 +79,7 @@ def _search(A: ArrayLike, B: ArrayLike, *, U: Polytope, W: Polytope, X: Polytope
 
 def minimal_horizon(A: ArrayLike, B: ArrayLike, *, U: Polytope, W: Polytope, X: Polytope,
                     terminal: Polytope, x0: ArrayLike, max_horizon: int = 200,
-                    tol: Tolerance | None = None) -> int:
+                    tol: Tolerance | None = None, margin: float | None = None) -> int:
     """Return the smallest N >= 1 with x0 in X*_0 of the time-invariant problem (Remark 3.2).
 
     Parameters
@@ -90,6 +92,10 @@ def minimal_horizon(A: ArrayLike, B: ArrayLike, *, U: Polytope, W: Polytope, X: 
         The initial state.
     max_horizon : int
         Largest horizon tried.
+    margin : float, optional
+        The tube margin ε (default :data:`selftrig.reachability.DEFAULT_MARGIN`), as in
+        :func:`selftrig.reachability.compute_tube`: the search runs on the tightened
+        problem, so the horizon found is one whose tube the controller can act on.
 
     Raises
     ------
@@ -109,22 +115,25 @@ def minimal_horizon(A: ArrayLike, B: ArrayLike, *, U: Polytope, W: Polytope, X: 
     less than ``tol.feas`` per step is treated as converged.
     """
     _, S, _, _ = _search(A, B, U=U, W=W, X=X, terminal=terminal, x0=x0,
-                         max_horizon=max_horizon, tol=tol)
+                         max_horizon=max_horizon, tol=tol, eps=resolve_margin(margin))
     return len(S) - 1
 
 
 def minimal_horizon_tube(A: ArrayLike, B: ArrayLike, *, U: Polytope, W: Polytope,
                          X: Polytope, terminal: Polytope, x0: ArrayLike,
-                         max_horizon: int = 200, tol: Tolerance | None = None) -> TargetTube:
+                         max_horizon: int = 200, tol: Tolerance | None = None,
+                         margin: float | None = None) -> TargetTube:
     """Return the TargetTube of the minimal horizon (same search as :func:`minimal_horizon`).
 
-    The sets are reused from the search: X*_k of horizon N is S_{N-k}.
+    The sets are reused from the search: X*_k of horizon N is S_{N-k}; ``margin`` as in
+    :func:`minimal_horizon` (recorded in ``TargetTube.margin``).
     """
+    eps = resolve_margin(margin)
     _, S, Qs, secs = _search(A, B, U=U, W=W, X=X, terminal=terminal, x0=x0,
-                         max_horizon=max_horizon, tol=tol)
+                             max_horizon=max_horizon, tol=tol, eps=eps)
     N = len(S) - 1
     problem = Problem.time_invariant(A, B, U=U, W=W, X=X, terminal=terminal, horizon=N, x0=x0)
     sets = tuple(S[N - k] for k in range(N + 1))
     Q = tuple(Qs[N - 1 - k] for k in range(N))
     stats = tuple(StepStats(k, sets[k].n_constraints, secs[N - k]) for k in range(N + 1))
-    return TargetTube(problem=problem, sets=sets, stats=stats, Q=Q)
+    return TargetTube(problem=problem, sets=sets, stats=stats, Q=Q, margin=eps)

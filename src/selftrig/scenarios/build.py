@@ -21,7 +21,7 @@ from selftrig.scenarios.schema import Field, check_table
 from selftrig.sets import Polytope
 from selftrig.systems import Problem
 
-__all__ = ["BuiltProblem", "build_problem"]
+__all__ = ["BuiltProblem", "build_problem", "tube_kwargs"]
 
 log = logging.getLogger(__name__)
 
@@ -36,11 +36,71 @@ class BuiltProblem:
     P: NDArray[np.float64] | None
     terminal: Polytope
     info: dict[str, Any] = field(default_factory=dict)
+    _cache: dict[str, Any] = field(default_factory=dict, init=False, repr=False,
+                                   compare=False)
+
+    def __repr__(self) -> str:
+        return (f"BuiltProblem({self.scenario.name!r}, {self.problem!r}, "
+                f"terminal facets={self.terminal.n_constraints}, "
+                f"LQR gain={'yes' if self.K is not None else 'no'})")
 
     @property
     def x0(self) -> NDArray[np.float64] | None:
         """The first initial state of the scenario (or None)."""
         return self.problem.x0
+
+    def tube_kwargs(self) -> dict[str, Any]:
+        """Keyword arguments of ``compute_tube`` (the file's ``[tube]`` and CLI flags)."""
+        return tube_kwargs(self.scenario)
+
+    def target_tube(self, *, progress: bool = False) -> Any:
+        """The target tube of the problem with the file's ``[tube]`` options (cached).
+
+        This (with :meth:`controller_options`) is what lets
+        ``SelfTriggeredController(built)`` use the same data as ``selftrig run``.
+        """
+        if "tube" not in self._cache:
+            from selftrig.reachability import compute_tube
+
+            kwargs = self.tube_kwargs()
+            if progress:
+                kwargs["progress"] = True
+            self._cache["tube"] = compute_tube(self.problem, **kwargs)
+        return self._cache["tube"]
+
+    def controller_options(self) -> dict[str, Any]:
+        """``[controller]`` and ``[cost]`` as SelfTriggeredController arguments.
+
+        ``solver`` and ``input_rule`` (defaults ``"exact"``, ``"least-cost"``), the cost
+        weights ``Q``, ``R`` and the LQR gain as ``reference_gain`` (None when the file has
+        no ``[cost]`` or the system is time-varying).
+        """
+        ctl = self.scenario.controller
+        extra = {key: ctl[key] for key in ("hold_rule", "beta", "max_hold", "tail") if key in ctl}
+        return {"solver": ctl.get("solver", "exact"),
+                "input_rule": ctl.get("input_rule", "least-cost"),
+                "Q": self.scenario.Q, "R": self.scenario.R, "reference_gain": self.K, **extra}
+
+
+def tube_kwargs(scenario: Scenario) -> dict[str, Any]:
+    """Keyword arguments of ``compute_tube`` from the scenario's ``[tube]`` (and flags).
+
+    Only the keys that were given are passed, so a file without ``[tube]`` calls
+    ``compute_tube(problem)`` exactly as before. A key that this version's
+    ``compute_tube`` does not accept is a ProblemFileError naming it (not a TypeError).
+    """
+    import inspect
+
+    from selftrig.reachability import compute_tube
+
+    out = dict(scenario.tube)
+    params = inspect.signature(compute_tube).parameters
+    for key in out:
+        if key not in params:
+            raise ProblemFileError(
+                f"{scenario.source}: `tube.{key}` (--{key.replace('_', '-')}) is not supported "
+                f"by this version of selftrig (compute_tube has no `{key}` option)")
+    return out
 
 
 def _sets_at(scenario: Scenario, key: str, k: int, dim: int,
@@ -187,4 +247,5 @@ def check_x0(built: BuiltProblem, tube_sets: tuple[Polytope, ...]) -> None:
     if viol > 0.0:  # exact, toward safety: the controller certifies only exact members
         raise InfeasibleProblemError(
             f"x0 = {np.array2string(x0, precision=4)} is outside X*_0: the target tube is not "
-            f"reachable from it (largest constraint violation {viol:.4g})", margin=-viol)
+            f"reachable from it (largest constraint violation {viol:.4g}: how far x0 lies "
+            "beyond a facet of X*_0, unit-norm rows, in state units)", margin=-viol)

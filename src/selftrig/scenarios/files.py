@@ -30,6 +30,8 @@ Layout (every table but ``[system]`` and ``[sets]`` is optional)::
 
     [cost]                    Q = ..., R = ...
     [controller]              solver = "exact", input_rule = "least-cost"
+    [tube]                    method = "exact" | "inner" | "auto", complexity, budget_seconds,
+                              budget_facets, margin (options of compute_tube)
     [simulation]              runs, seed, disturbance, stop, figure_trajectories
     [comparison]              methods = ["algorithm1-exact", "rstmpc", ...]
     [rstmpc]                  options of the reconstructed baseline
@@ -38,6 +40,7 @@ Layout (every table but ``[system]`` and ``[sets]`` is optional)::
 
 from __future__ import annotations
 
+import dataclasses
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -47,14 +50,18 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from selftrig.control.vocabulary import HOLD_RULES as _HOLD_RULES
+from selftrig.control.vocabulary import INPUT_RULES as _INPUT_RULES
+from selftrig.control.vocabulary import SOLVERS as _SOLVERS
 from selftrig.errors import ProblemFileError
 from selftrig.scenarios.schema import Field, check_table, matrix, number, vector
 from selftrig.sets import Polytope
 
-__all__ = ["Scenario", "SetSpec", "load_file", "parse_scenario"]
+__all__ = ["TUBE_METHODS", "Scenario", "SetSpec", "check_tube_options", "load_file",
+           "parse_scenario"]
 
-SOLVERS = ("exact", "exact-milp", "paper-milp")
-INPUT_RULES = ("least-cost", "closest-to-feedback", "max-margin", "solver")
+# the controller's vocabulary, declared once in selftrig.control.vocabulary
+SOLVERS, INPUT_RULES, HOLD_RULES = _SOLVERS, _INPUT_RULES, _HOLD_RULES
 DISTURBANCES = ("uniform", "vertices", "worst-case", "gaussian")
 STOPS = ("terminal", "horizon")
 
@@ -64,6 +71,7 @@ _ROOT: dict[str, Field] = {
     "sets": Field("table", required=True), "initial": Field("table"), "cost": Field("table"),
     "controller": Field("table"), "simulation": Field("table"), "comparison": Field("table"),
     "rstmpc": Field("table"), "planning": Field("table"), "variants": Field("table"),
+    "tube": Field("table"),
 }
 _PROBLEM = {"horizon": Field("any", required=True), "max_horizon": Field("int")}
 _SYSTEM = {"A": Field("matrix"), "B": Field("matrix"), "segments": Field("list-of-tables")}
@@ -78,18 +86,26 @@ _SET = {"box": Field("table"), "hrep": Field("table"), "vertices": Field("any"),
 _INITIAL = {"x0": Field("any"), "states": Field("any")}
 _COST = {"Q": Field("matrix"), "R": Field("matrix")}
 _CONTROLLER = {"solver": Field("str", choices=SOLVERS),
-               "input_rule": Field("str", choices=INPUT_RULES)}
+               "input_rule": Field("str", choices=INPUT_RULES),
+               "hold_rule": Field("str", choices=HOLD_RULES), "beta": Field("float"),
+               "max_hold": Field("int"),
+               "tail": Field("str", choices=("terminal-rpi", "max-rpi", "converged"))}
 _SIMULATION = {"runs": Field("int"), "seed": Field("int"),
                "disturbance": Field("str", choices=DISTURBANCES),
-               "stop": Field("str", choices=STOPS), "figure_trajectories": Field("int"),
-               "sigma": Field("float")}
+               "stop": Field("str"), "figure_trajectories": Field("int"),
+               "sigma": Field("float"), "steps": Field("int")}
 _COMPARISON = {"methods": Field("any", required=True)}
+TUBE_METHODS = ("exact", "inner", "auto")
+_TUBE = {"method": Field("str", choices=TUBE_METHODS), "complexity": Field("int"),
+         "budget_seconds": Field("float"), "budget_facets": Field("int"),
+         "margin": Field("float")}
 _RSTMPC = {"horizon": Field("int"), "M_max": Field("int"),
            "input_mode": Field("str", choices=("zoh", "sequence")),
            "rule": Field("str", choices=("A", "B")), "beta": Field("float"),
            "tradeoff_betas": Field("any")}
 _VARIANT = {"description": Field("str"), "sets": Field("table"), "notes": Field("any"),
-            "expect_infeasible": Field("bool")}
+            "expect_infeasible": Field("bool"), "controller": Field("table"),
+            "simulation": Field("table")}
 
 
 @dataclass(frozen=True)
@@ -201,6 +217,42 @@ class Scenario:
     planning: Mapping[str, Any] | None
     variants: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     raw: Mapping[str, Any] = field(default_factory=dict, repr=False)
+    tube: Mapping[str, Any] = field(default_factory=dict)
+    # the built problem and its tube, computed once on first use (not copied by replace())
+    _cache: dict[str, Any] = field(default_factory=dict, init=False, repr=False,
+                                   compare=False)
+
+    def __repr__(self) -> str:
+        kind = "time-invariant" if self.is_time_invariant else f"{len(self.segments)} segments"
+        return (f"Scenario({self.name!r}, source={self.source!r}, nx={self.nx}, nu={self.nu}, "
+                f"horizon={self.horizon!r}, {kind}, methods={list(self.methods)})")
+
+    @property
+    def built(self) -> Any:
+        """The :class:`~selftrig.scenarios.BuiltProblem` of the first initial state (cached).
+
+        Building computes the LQR gain, an invariant terminal set and a minimal horizon when
+        the file asks for them; see :func:`selftrig.scenarios.build_problem`.
+        """
+        if "built" not in self._cache:
+            from selftrig.scenarios.build import build_problem
+
+            self._cache["built"] = build_problem(self)
+        return self._cache["built"]
+
+    @property
+    def problem(self) -> Any:
+        """The :class:`~selftrig.systems.Problem` of the file (built on first use)."""
+        return self.built.problem
+
+    def target_tube(self, *, progress: bool = False) -> Any:
+        """The target tube with the file's ``[tube]`` options (computed once, cached)."""
+        return self.built.target_tube(progress=progress)
+
+    def controller_options(self) -> dict[str, Any]:
+        """The file's ``[controller]`` and ``[cost]`` as SelfTriggeredController arguments."""
+        out: dict[str, Any] = dict(self.built.controller_options())
+        return out
 
     @property
     def nx(self) -> int:
@@ -217,6 +269,21 @@ class Scenario:
         """Whether one segment covers every step."""
         return len(self.segments) == 1
 
+    def with_tube(self, **options: Any) -> Scenario:
+        """Return the scenario with ``[tube]`` options replaced (None values are ignored).
+
+        The CLI flags ``--tube-method``, ``--complexity``, ``--budget-seconds`` and
+        ``--budget-facets`` go through here; they override the file's keys.
+        """
+        given = {k: v for k, v in options.items() if v is not None}
+        if not given:
+            return self
+        check_table(given, _TUBE, "tube", self.source)
+        tube = {**self.tube, **given}
+        check_tube_options(tube, self.source)
+        raw = {**self.raw, "tube": tube}
+        return dataclasses.replace(self, tube=tube, raw=raw)
+
     def with_variant(self, variant: str) -> Scenario:
         """Return the scenario with the ``[variants.NAME]`` set overrides applied."""
         if variant not in self.variants:
@@ -227,6 +294,9 @@ class Scenario:
         sets = dict(raw.get("sets", {}))
         sets.update(over.get("sets", {}))
         raw["sets"] = sets
+        for key in ("controller", "simulation"):  # e.g. a run-for-ever variant (issue #12)
+            if key in over:
+                raw[key] = {**raw.get(key, {}), **over[key]}
         # a variant's notes replace the base notes (they describe different data)
         if "notes" in over:
             raw["notes"] = list(_notes(over["notes"], f"variants.{variant}.notes", self.source))
@@ -323,7 +393,7 @@ def parse_scenario(data: Mapping[str, Any], source: str) -> Scenario:
             horizon = n_steps
         if horizon != n_steps:
             raise ProblemFileError(f"{source}: `problem.horizon` = {horizon!r} but the system "
-                                   f"segments cover {n_steps} steps")
+                                   f"segments cover {n_steps} step{'s' if n_steps != 1 else ''}")
     if horizon is None:
         raise ProblemFileError(f"{source}: missing required key `problem.horizon` "
                                "(an integer >= 1 or \"minimal\")")
@@ -353,9 +423,18 @@ def parse_scenario(data: Mapping[str, Any], source: str) -> Scenario:
     check_table(controller, _CONTROLLER, "controller", source)
     simulation = dict(data.get("simulation", {}))
     check_table(simulation, _SIMULATION, "simulation", source)
+    stop = simulation.get("stop", "horizon")
+    if stop not in (*STOPS, "never"):  # "never" (issue #12): run past N with a tail
+        raise ProblemFileError(
+            f"{source}: `simulation.stop` must be one of {', '.join(map(repr, STOPS))}; got "
+            f"{stop!r} (or 'never': run simulation.steps steps past N, with controller.tail)")
     if "sigma" in simulation:
         number(simulation["sigma"], "simulation.sigma", source)
-    comparison = data.get("comparison", {"methods": ["algorithm1-exact"]})
+    # no [comparison]: Algorithm 1 with the file's [controller] solver and input rule
+    default_method = f"algorithm1-{controller.get('solver', 'exact')}"
+    if "input_rule" in controller:
+        default_method += f"/{controller['input_rule']}"
+    comparison = data.get("comparison", {"methods": [default_method]})
     check_table(comparison, _COMPARISON, "comparison", source)
     methods = comparison["methods"]
     if not isinstance(methods, list) or not all(isinstance(m, str) for m in methods) or not methods:
@@ -366,6 +445,10 @@ def parse_scenario(data: Mapping[str, Any], source: str) -> Scenario:
         check_method_name(m, source)
     rstmpc = dict(data.get("rstmpc", {}))
     check_table(rstmpc, _RSTMPC, "rstmpc", source)
+    _check_ranges(simulation, rstmpc, source)
+    tube = dict(data.get("tube", {}))
+    check_table(tube, _TUBE, "tube", source)
+    check_tube_options(tube, source)
     variants_raw = data.get("variants", {})
     variants: dict[str, Mapping[str, Any]] = {}
     for name, var in variants_raw.items():
@@ -383,7 +466,48 @@ def parse_scenario(data: Mapping[str, Any], source: str) -> Scenario:
         notes=_notes(data.get("notes"), "notes", source), horizon=horizon,
         max_horizon=max_horizon, segments=segments, sets=sets, x0=x0s, Q=Q, R=R,
         controller=controller, simulation=simulation, methods=tuple(methods), rstmpc=rstmpc,
-        planning=planning, variants=variants, raw=dict(data))
+        planning=planning, variants=variants, raw=dict(data), tube=tube)
+
+
+def _check_ranges(simulation: Mapping[str, Any], rstmpc: Mapping[str, Any], source: str) -> None:
+    """Values the commands need in range (the kinds were checked by the schema)."""
+    for key, low in (("runs", 1), ("figure_trajectories", 0)):
+        if key in simulation and simulation[key] < low:
+            raise ProblemFileError(f"{source}: `simulation.{key}` must be >= {low}; "
+                                   f"got {simulation[key]!r}")
+    if "sigma" in simulation and not number(simulation["sigma"], "simulation.sigma",
+                                            source) > 0:
+        raise ProblemFileError(f"{source}: `simulation.sigma` must be > 0; "
+                               f"got {simulation['sigma']!r}")
+    for key in ("horizon", "M_max"):
+        if key in rstmpc and rstmpc[key] < 1:
+            raise ProblemFileError(f"{source}: `rstmpc.{key}` must be >= 1; got {rstmpc[key]!r}")
+    if "beta" in rstmpc and not number(rstmpc["beta"], "rstmpc.beta", source) >= 1:
+        raise ProblemFileError(f"{source}: `rstmpc.beta` must be >= 1; got {rstmpc['beta']!r}")
+
+
+def check_tube_options(tube: Mapping[str, Any], source: str, *, prefix: str = "tube.") -> None:
+    """Raise ProblemFileError for out-of-range ``[tube]`` values (kinds already checked).
+
+    ``prefix`` names the keys in the message (``"tube."`` for a file, ``"--"`` for flags).
+    """
+    def name(key: str) -> str:
+        return f"--{key.replace('_', '-')}" if prefix == "--" else f"`{prefix}{key}`"
+
+    where = f"{source}: " if source else ""
+    for key in ("complexity", "budget_facets"):
+        if key in tube and not tube[key] >= 1:
+            raise ProblemFileError(f"{where}{name(key)} must be an integer >= 1; "
+                                   f"got {tube[key]!r}")
+    if "budget_seconds" in tube and not float(tube["budget_seconds"]) > 0:
+        raise ProblemFileError(f"{where}{name('budget_seconds')} must be > 0 (seconds); "
+                               f"got {tube['budget_seconds']!r}")
+    if "margin" in tube and not float(tube["margin"]) >= 0:
+        raise ProblemFileError(f"{where}{name('margin')} must be >= 0 (relative tightening "
+                               f"of every row, see the guide); got {tube['margin']!r}")
+    if tube.get("method") == "exact" and "complexity" in tube:
+        raise ProblemFileError(f"{where}{name('complexity')} applies to the inner and auto "
+                               "tube methods only; the exact tube has no complexity bound")
 
 
 def load_file(path: str | Path) -> Scenario:

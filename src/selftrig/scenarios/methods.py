@@ -12,12 +12,13 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
+from selftrig.control.vocabulary import INPUT_RULES, SOLVERS
 from selftrig.errors import ProblemFileError
 
 __all__ = ["MethodSpec", "check_method_name", "parse_method"]
 
-_SOLVERS = ("exact", "exact-milp", "paper-milp")
-_RULES = ("least-cost", "closest-to-feedback", "max-margin", "solver")
+_SOLVERS = SOLVERS
+_RULES = INPUT_RULES
 _PATTERN = re.compile(
     r"^(?:algorithm1-(?P<solver>exact-milp|paper-milp|exact)(?:/(?P<rule>[a-z-]+))?"
     r"|rstmpc(?:/(?P<mode>zoh|sequence)-(?P<trig>[AB]))?|(?P<periodic>periodic))$")

@@ -13,6 +13,13 @@ verification raises :class:`selftrig.errors.SolverError` instead of returning a 
 
 from __future__ import annotations
 
+import contextlib
+import functools
+import itertools
+import threading
+from collections.abc import Callable, Iterator
+from typing import Any, TypeVar
+
 import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
@@ -22,6 +29,65 @@ from selftrig.optim import LPModel, Status
 from selftrig.sets._lp import lp_chebyshev, lp_feasible_point
 from selftrig.sets._redundancy import dedupe_rows, normalise_rows
 from selftrig.tolerance import Tolerance
+
+_F = TypeVar("_F", bound=Callable[..., Any])
+_BLAS = threading.local()
+_CONTROLLER: list[list[Any]] = []  # [[BLAS lib controllers]] once looked up
+
+
+def _blas_libs() -> list[Any]:
+    """threadpoolctl's controllers of the loaded BLAS libraries ([] without threadpoolctl)."""
+    if not _CONTROLLER:
+        try:
+            from threadpoolctl import ThreadpoolController
+            libs = [c for c in ThreadpoolController().lib_controllers if c.user_api == "blas"]
+        except ImportError:  # pragma: no cover - optional speed-up only
+            libs = []
+        _CONTROLLER.append(libs)
+    return list(_CONTROLLER[0])
+
+
+@contextlib.contextmanager
+def single_blas() -> Iterator[None]:
+    """Run the enclosed dense kernels with one BLAS thread, then restore the user's setting.
+
+    Notes
+    -----
+    The geometry kernels multiply tall, thin matrices (inner dimension n <= 10): BLAS
+    gains nothing from a second thread there, and when the other core is busy a split
+    product waits for it (measured: a (500 x 4)(4 x 800) product took 16 ms with two
+    OpenBLAS threads against 0.45 ms with one; ``benchmarks/bench_peers.py --threads``).
+    Uses ``threadpoolctl``'s library handles when installed (a no-op otherwise); one
+    get/set call per library on the outermost entry (about 1 us), re-entrant. The limit is
+    process-wide while inside, so other threads' numpy calls in that window also run on
+    one BLAS thread; the previous thread counts are restored on exit.
+    """
+    if getattr(_BLAS, "depth", 0):
+        yield
+        return
+    libs = _blas_libs()
+    old = [c.get_num_threads() for c in libs]
+    _BLAS.depth = 1
+    try:
+        for c, k in zip(libs, old, strict=True):
+            if k != 1:
+                c.set_num_threads(1)
+        yield
+    finally:
+        _BLAS.depth = 0
+        for c, k in zip(libs, old, strict=True):
+            if k != 1:
+                c.set_num_threads(k)
+
+
+def blas1(fn: _F) -> _F:
+    """Decorator form of :func:`single_blas`."""
+    @functools.wraps(fn)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        with single_blas():
+            return fn(*args, **kwargs)
+    return wrapper  # type: ignore[return-value]
+
 
 #: thickness below which a set is handled as lower-dimensional (absolute, in state units)
 FLAT_WIDTH = 1e-8
@@ -80,6 +146,7 @@ def affine_hull(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance
     return x0, N, U, w
 
 
+@blas1
 def facet_rows_dual_hull(A: NDArray[np.float64], b: NDArray[np.float64],
                          center: NDArray[np.float64], tol: Tolerance
                          ) -> NDArray[np.bool_] | None:
@@ -142,6 +209,303 @@ def _verify(V: NDArray[np.float64], A: NDArray[np.float64], b: NDArray[np.float6
             f"by {viol:.3g}", backend=backend)
 
 
+@blas1
+def _verify_complete(V: NDArray[np.float64], A: NDArray[np.float64], b: NDArray[np.float64],
+                     tol: Tolerance, backend: str) -> None:
+    """Check that no vertex is missing: ``{A x <= b}`` must lie inside ``conv(V)``.
+
+    ``_verify`` only proves ``conv(V) ⊆ P``; a backend that drops vertices (cdd on a
+    degenerate 4-D set with 868 rows returned 39 of its 1,434 vertices) passes it, and
+    supports read from such a list are too small -- an unsafe error for a disturbance set.
+    For every facet ``g'x <= γ`` of ``conv(V)``: a row of ``P`` parallel to ``g`` with
+    ``b_i <= γ`` proves ``h_P(g) <= γ`` at once; the other facets get one LP each
+    (``h_P(g) <= γ + feas (1 + |γ|)`` required). Cost: one hull of V, one product
+    (facets x rows), LPs for the unmatched facets only.
+    """
+    if V.shape[0] == 0:
+        return
+    try:
+        G, g = _point_hull_rows(V, tol)
+    except SolverError:
+        G, g = _joggled_hull_rows(V)
+    matched = _facets_matched(G, g, A, b, tol, radius=1.0 + float(np.abs(V).max()))
+    scale = 1.0 + np.abs(g)
+    todo = np.flatnonzero(~matched)
+    if todo.size == 0:
+        return
+    h, statuses = LPModel(A, b).maximize_many(G[todo])
+    bad = [st for st in statuses if st is not Status.OPTIMAL]
+    if bad:
+        raise SolverError(f"{backend} vertex check: support LP failed ({bad[0].value})",
+                          backend=backend)
+    excess = h - g[todo] - tol.feas * scale[todo]
+    if np.any(excess > 0.0):
+        raise SolverError(
+            f"{backend} vertex enumeration missed vertices: the set reaches "
+            f"{float(excess.max()):.3g} beyond the hull of the {V.shape[0]} vertices found",
+            backend=backend)
+
+
+def _facets_matched(G: NDArray[np.float64], g: NDArray[np.float64], A: NDArray[np.float64],
+                    b: NDArray[np.float64], tol: Tolerance, *, radius: float
+                    ) -> NDArray[np.bool_]:
+    """Mask of the facets ``g_j'x <= γ_j`` of conv(V) implied by a parallel row of ``A x <= b``.
+
+    A matched facet needs no LP: for ``x`` in P, ``g_j'x = a_i'x + (g_j - a_i)'x <= b_i +
+    |g_j - a_i| R``, so the row must satisfy ``b_i + |g_j - a_i| R <= γ_j + abs (1 + |γ_j|)``
+    with ``R = 1 + max |v|`` (``radius``; first order: if P reached much farther than V,
+    some facet would fail the test or its LP). A cosine test alone (``cos >= 1 - 1e-9``,
+    an angle of 4e-5) would accept tilted facets of thin hulls and hide missing vertices
+    by up to 4e-5 R. Cost: one (facets x rows) product, in chunks of facets.
+    """
+    out = np.zeros(G.shape[0], dtype=bool)
+    step = max(1, 2_000_000 // max(1, A.shape[0]))
+    for s in range(0, G.shape[0], step):
+        Gs, gs = G[s:s + step], g[s:s + step]
+        lim = gs + tol.abs * (1.0 + np.abs(gs))
+        jj, ii = np.nonzero((Gs @ A.T >= 1.0 - 1e-9) & (b[None, :] <= lim[:, None]))
+        if jj.size:
+            gap = b[ii] + np.linalg.norm(Gs[jj] - A[ii], axis=1) * radius
+            ok = jj[gap <= lim[jj]]
+            out[s + ok] = True
+    return out
+
+
+def _polish(V: NDArray[np.float64], A: NDArray[np.float64], b: NDArray[np.float64]
+            ) -> NDArray[np.float64]:
+    """Keep the candidates with ``A v <= b + 1e-10 (1 + |b|)``, re-solving the others once.
+
+    A candidate outside by more is re-solved by least squares on its rows active within
+    ``1e-6 (1 + |b|)`` (when they have rank n) and kept only if it then passes; anything
+    else is dropped (the caller's completeness check then decides, so dropping is safe).
+    """
+    lim = 1e-10 * (1.0 + np.abs(b))
+    R = V @ A.T - b
+    ok = np.all(lim >= R, axis=1)
+    bad = np.flatnonzero(~ok)
+    if bad.size == 0:
+        return V
+    V = V.copy()
+    n = A.shape[1]
+    for j in bad:
+        act = np.abs(R[j]) <= 1e-6 * (1.0 + np.abs(b))
+        if act.sum() < n:
+            continue
+        x, _, rank, _ = np.linalg.lstsq(A[act], b[act], rcond=None)
+        if rank == n and np.all(A @ x - b <= lim):
+            V[j], ok[j] = x, True
+    return V[ok]
+
+
+#: smallest ratio of the point cloud's singular values for the LP-free completeness proof
+ROUNDNESS = 1e-3
+
+
+def _well_rounded(V: NDArray[np.float64]) -> bool:
+    """Whether conv(V) is full-dimensional and not thin (``s_min >= ROUNDNESS s_max``).
+
+    The facet-matching proof tolerates ``abs (1 + |γ|)`` per facet; on a thin hull the
+    facets meet at tiny angles and that slack moves the hull's rim by slack / angle (a
+    flat simplex of 5 of 9 vertices of a 3-D set in R^4 passed every facet test), so thin
+    point sets take the route with LPs. Cost: one economy SVD of (k, n).
+    """
+    if V.shape[0] <= V.shape[1]:
+        return False
+    s = np.linalg.svd(V - V.mean(axis=0), compute_uv=False)
+    return bool(s[-1] >= ROUNDNESS * s[0] and s[-1] > 1e-9 * (1.0 + float(np.abs(V).max())))
+
+
+def _max_dot(G: NDArray[np.float64], V: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``max_v g_j'v`` for each row of ``G``, chunked over the points (bounded memory)."""
+    out = np.full(G.shape[0], -np.inf)
+    step = max(1, 2_000_000 // max(1, G.shape[0]))
+    for s in range(0, V.shape[0], step):
+        np.maximum(out, (G @ V[s:s + step].T).max(axis=1), out=out)
+    return out
+
+
+def _polygon_hull(V: NDArray[np.float64]) -> NDArray[np.int64]:
+    """Indices of the extreme points of planar points, counter-clockwise (monotone chain).
+
+    Exact up to the sign of each 2x2 cross product; points within ``1e-12`` (relative) of
+    an edge are dropped as collinear (they are not vertices). O(k log k).
+    """
+    order = np.lexsort((V[:, 1], V[:, 0]))
+    scale = 1e-12 * (1.0 + float(np.abs(V).max())) ** 2
+    P = V.tolist()
+
+    def chain(idx: list[int]) -> list[int]:
+        out: list[int] = []
+        for i in idx:
+            px, py = P[i]
+            while len(out) >= 2:
+                ax, ay = P[out[-2]]
+                bx, by = P[out[-1]]
+                if (bx - ax) * (py - ay) - (by - ay) * (px - ax) > scale:
+                    break
+                out.pop()
+            out.append(i)
+        return out
+
+    idx = order.tolist()
+    lower = chain(idx)
+    upper = chain(idx[::-1])
+    return np.asarray(lower[:-1] + upper[:-1], dtype=np.int64)
+
+
+def _polygon_rows(H: NDArray[np.float64]
+                  ) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+    """Edge half-planes (unit outward normals) of the convex polygon H (counter-clockwise)."""
+    if H.shape[0] < 3:
+        return None
+    E = H[np.r_[1:H.shape[0], 0]] - H
+    G = np.column_stack([E[:, 1], -E[:, 0]])
+    norms = np.linalg.norm(G, axis=1)
+    if not np.all(norms > 1e-12 * (1.0 + float(np.abs(H).max()))):
+        return None
+    G = G / norms[:, None]
+    return G, np.einsum("ij,ij->i", G, H)
+
+
+def _point_hull_rows(V: NDArray[np.float64], tol: Tolerance
+                     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Facets ``G x <= g`` (unit rows) of conv(V): a polygon walk in 2-D, else qhull.
+
+    Full-dimensional point sets take one hull and no SVD (the common case for a vertex
+    list that is being checked); lower-dimensional ones go through :func:`hrep_of_points`.
+    Raises SolverError when qhull fails.
+    """
+    k, n = V.shape
+    rounded = _well_rounded(V)
+    if n == 2 and 3 <= k <= 32 and rounded:
+        # a Python walk beats qhull's fixed cost only on a few points (measured: 11 vs 28 us
+        # on 12 points, 95 vs 45 us on 144)
+        rows = _polygon_rows(V[_polygon_hull(V)])
+        if rows is not None:
+            return rows
+    if k > n and rounded:
+        try:
+            hull = ConvexHull(V)
+        except (QhullError, ValueError):
+            hull = None
+        if hull is not None:
+            G = hull.equations[:, :-1]
+            return G, -hull.equations[:, -1]
+    G, g, _ = hrep_of_points(V, tol)
+    return G, g
+
+
+@functools.lru_cache(maxsize=64)
+def _row_subsets(m: int, n: int) -> NDArray[np.int64]:
+    """All n-subsets of range(m) as a read-only (C(m, n), n) array (cached)."""
+    idx = np.array(list(itertools.combinations(range(m), n)), dtype=np.int64).reshape(-1, n)
+    idx.setflags(write=False)
+    return idx
+
+
+#: the LP-free route of :func:`vertices_small` is tried up to this many row subsets
+SMALL_BASES = 4_000
+#: ... and with cdd up to this many rows per dimension (cdd's cost grows with the vertex
+#: count; beyond it the LP + qhull route of :func:`vertices_qhull` is the cheaper one)
+SMALL_ROWS_PER_DIM = 16
+
+
+@blas1
+def vertices_small(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance
+                   ) -> NDArray[np.float64] | None:
+    """Vertices of a small compact full-dimensional {A x <= b} without any LP, or ``None``.
+
+    Notes
+    -----
+    For the fixed costs of small sets (n <= 6): candidates come from cdd's double
+    description when it is installed (m <= 16 n; 0.06 ms for 12 rows in 2-D), otherwise
+    from the solutions of every well-conditioned n x n row subsystem (all C(m, n) of them,
+    batched, when at most ``SMALL_BASES``); the feasible ones
+    (``A v <= b + 1e-10 (1 + |b|)``, :func:`_polish`) are the vertex candidates. The
+    result is returned only when it is *proven* to be the whole set: ``conv(V) ⊆ P``
+    (every point feasible) and every facet of conv(V) is a row of ``P`` (:func:`_facets_matched`, so
+    ``P ⊆ conv(V)``, which also proves the set bounded and non-empty), on a well-rounded
+    hull (:func:`_well_rounded`). Anything else -- empty, unbounded, thin sets, an
+    unmatched facet -- returns ``None`` and the caller takes the LP route. Direction: as
+    the LP route's completeness check, a facet may be off by ``abs (1 + |γ|)`` (1e-9).
+    Cost: one batched solve or one cdd call, one hull of the candidates, one
+    (facets x rows) product; no LP.
+    """
+    m, n = A.shape
+    if n < 2 or n > 6 or m <= n:
+        return None
+    from math import comb
+
+    V: NDArray[np.float64] | None = None
+    cdd_ok = m <= SMALL_ROWS_PER_DIM * n and have_cdd()
+    if not cdd_ok and comb(m, n) <= SMALL_BASES:
+        idx = _row_subsets(m, n)
+        M = A[idx]
+        det = np.linalg.det(M)
+        ok = np.abs(det) > 1e-9
+        if ok.any():
+            X = np.linalg.solve(M[ok], b[idx[ok]][:, :, None])[:, :, 0]
+            V = X
+    elif cdd_ok:
+        import cdd
+
+        try:
+            mat = cdd.matrix_from_array(np.hstack([b[:, None], -A]).tolist(),
+                                        rep_type=cdd.RepType.INEQUALITY)
+            gen = np.array(cdd.copy_generators(cdd.polyhedron_from_matrix(mat)).array,
+                           dtype=float)
+        except (RuntimeError, ValueError):
+            return None
+        if gen.size == 0 or np.any(np.abs(gen[:, 0]) < 0.5):
+            return None
+        V = gen[:, 1:] / gen[:, :1]
+    if V is not None:
+        # a tight filter (below tol.abs: a point of a facet shifted out by 1e-9 is not a
+        # vertex); candidates off by more (cdd's float pivots: 2.4e-9 seen in 4-D) are
+        # re-solved on their active rows first; the completeness check decides the rest
+        V = _polish(V, A, b)
+    # duplicates (a degenerate vertex found once per basis) need no merging: the polygon
+    # walk pops them as collinear and qhull reports them as coplanar, not as vertices
+    if V is None or V.shape[0] <= n or not _well_rounded(V):
+        return None
+    try:
+        if n == 2 and V.shape[0] <= 32:
+            V = V[_polygon_hull(V)]
+            rows = _polygon_rows(V)
+            if rows is None:
+                return None
+            G, g = rows
+        else:
+            hull = ConvexHull(V)
+            V = V[np.sort(hull.vertices)]
+            G, g = hull.equations[:, :-1], -hull.equations[:, -1]
+    except (QhullError, ValueError, SolverError):
+        return None
+    radius = 1.0 + float(np.abs(V).max())
+    if V.shape[0] <= n or not np.all(_facets_matched(G, g, A, b, tol, radius=radius)):
+        return None
+    _verify(V, A, b, tol, "vertices")
+    return V
+
+
+def _joggled_hull_rows(V: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Supporting half-spaces ``g'x <= max_v g'v`` of conv(V) from a joggled hull (qhull QJ).
+
+    For point sets on which the exact hull fails (near-duplicate ridges of degenerate
+    vertices). Each row is a valid supporting half-space of conv(V) (the offsets are
+    recomputed from V itself); together they describe conv(V) up to the joggle (~1e-11).
+    """
+    c = V.mean(axis=0)
+    try:
+        hull = ConvexHull(V - c, qhull_options="QJ")
+    except (QhullError, ValueError) as exc:
+        raise SolverError(f"qhull failed on {V.shape[0]} points even with joggling: {exc}",
+                          backend="qhull") from exc
+    G = hull.equations[:, :-1]
+    G = G / np.linalg.norm(G, axis=1, keepdims=True)
+    return G, (G @ V.T).max(axis=1)
+
+
 def _unique_points(P: NDArray[np.float64], tol: float) -> NDArray[np.float64]:
     if P.shape[0] <= 1:
         return P
@@ -173,6 +537,7 @@ def extreme_points(P: NDArray[np.float64]) -> NDArray[np.float64]:
     return P[np.sort(hull.vertices)]
 
 
+@blas1
 def vertices_qhull(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance,
                    _depth: int = 0) -> NDArray[np.float64]:
     """Vertices of the bounded non-empty {A x <= b} with qhull, in intrinsic coordinates.
@@ -211,11 +576,17 @@ def vertices_qhull(A: NDArray[np.float64], b: NDArray[np.float64], tol: Toleranc
         lo = np.max(br[a < 0] / a[a < 0])
         Z = np.array([[lo], [hi]]) if hi - lo > 1e-12 else np.array([[0.5 * (lo + hi)]])
     else:
-        cz, rz = lp_chebyshev(Ar, br)
+        if radius > FLAT_WIDTH:
+            # T = I, x0 = centre: the shifted set's Chebyshev ball is known (no second LP)
+            cz, rz = np.zeros(n), radius
+        else:
+            cz, rz = lp_chebyshev(Ar, br)
         if rz <= FLAT_WIDTH and T is not None and _depth < n:
             # still thin after one stretch (LP widths near HiGHS's tolerance): recurse
             Vr = x0[None, :] + vertices_qhull(Ar, br, tol, _depth + 1) @ T.T
             _verify(Vr, A, b, tol, "qhull")
+            if _depth == 0:
+                _verify_complete(Vr, A, b, tol, "qhull")
             return Vr
         if not rz > 0.0:
             raise SolverError("qhull needs an interior point; the reduced set has none",
@@ -225,12 +596,22 @@ def vertices_qhull(A: NDArray[np.float64], b: NDArray[np.float64], tol: Toleranc
         except QhullError as exc:
             raise SolverError(f"qhull halfspace intersection failed: {exc}",
                               backend="qhull") from exc
-        Z = extreme_points(hs.intersections)
+        try:
+            Z = extreme_points(hs.intersections)
+        except SolverError:
+            # a degenerate vertex comes back once per simplicial facet of the dual hull and
+            # the near-duplicates can break qhull's hull ("dupridge"); every intersection
+            # is a vertex, so merging duplicates is enough (the checks below decide)
+            scale_z = 1.0 + float(np.abs(hs.intersections).max())
+            Z = _unique_points(hs.intersections, 1e-9 * scale_z)
     V = x0[None, :] + Z @ T.T
     _verify(V, A, b, tol, "qhull")
+    if _depth == 0:
+        _verify_complete(V, A, b, tol, "qhull")
     return V
 
 
+@blas1
 def vertices_cdd(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance
                  ) -> NDArray[np.float64]:
     """Vertices of the bounded non-empty {A x <= b} with cddlib (double description)."""
@@ -246,9 +627,11 @@ def vertices_cdd(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance
         raise SolverError("cdd found rays: the set is unbounded", backend="cdd")
     V = extreme_points(gen[:, 1:] / gen[:, :1])
     _verify(V, A, b, tol, "cdd")
+    _verify_complete(V, A, b, tol, "cdd")
     return V
 
 
+@blas1
 def generators_cdd(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance
                    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Return ``(vertices, rays)`` of the non-empty {A x <= b} (Minkowski-Weyl) with cdd.
@@ -278,27 +661,50 @@ def generators_cdd(A: NDArray[np.float64], b: NDArray[np.float64], tol: Toleranc
     return V, R
 
 
+@blas1
 def hrep_of_points(V: NDArray[np.float64], tol: Tolerance
                    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Return ``(A, b, extreme)``: an H-representation of conv(V) and its extreme points.
 
     Degenerate point sets get equality rows (as pairs of inequalities) for their affine hull.
-    Cost: one SVD and one qhull call in the intrinsic dimension.
+    Cost: one SVD (economy size: only the n x n factor is formed) and one qhull call in the
+    intrinsic dimension, whose vertices are the extreme points (no second hull).
     """
-    k = V.shape[0]
+    k, n = V.shape
     c = V.mean(axis=0)
-    _, s, vt = np.linalg.svd(V - c, full_matrices=True)
     scale = max(1.0, float(np.abs(V).max()))
+    # a well-rounded cloud (the n x n Gram matrix's eigenvalues, s^2, far from 0) needs no
+    # SVD and no rotation; the Gram test cannot resolve s below ~1e-8 scale, so anything
+    # less clear-cut goes through the SVD
+    ev = np.linalg.eigvalsh((V - c).T @ (V - c)) if k > n >= 2 else np.zeros(n)
+    if ev[0] > 1e-6 * max(ev[-1], scale * scale * 1e-12) and ev[0] > 0.0:
+        # full-dimensional: one hull in the ambient coordinates; its facet normals are
+        # unit already (no rotation, no renormalisation: the fixed cost of small sums)
+        try:
+            hull = ConvexHull(V)
+        except QhullError:
+            hull = None
+        if hull is not None:
+            A = hull.equations[:, :-1]
+            ext = V[np.sort(hull.vertices)]
+            b = np.maximum(-hull.equations[:, -1], _max_dot(A, ext))  # outward rounding
+            if n >= 3:
+                A, b = _merge_parallel(A, b)
+            return A, b, ext
+    # only vt (n x n) is needed: full U would be k x k (0.14 GB for 4,000 points)
+    _, s, vt = np.linalg.svd(V - c, full_matrices=k < n)
     r = int(np.sum(s > 1e-10 * scale))
     U = vt[:r].T
     N = vt[r:].T
     rows = []
     rhs = []
+    ext = V[:1]
     if r >= 1:
         Z = (V - c) @ U
         if r == 1:
             Ar = np.array([[1.0], [-1.0]])
             br = np.array([Z[:, 0].max(), -Z[:, 0].min()])
+            ext = V[[int(np.argmin(Z[:, 0])), int(np.argmax(Z[:, 0]))]]
         else:
             try:
                 hull = ConvexHull(Z)
@@ -307,6 +713,7 @@ def hrep_of_points(V: NDArray[np.float64], tol: Tolerance
                                   backend="qhull") from exc
             Ar = hull.equations[:, :-1]
             br = -hull.equations[:, -1]
+            ext = V[np.sort(hull.vertices)]
         rows.append(Ar @ U.T)
         rhs.append(br + (Ar @ U.T) @ c)
     if N.shape[1]:
@@ -318,5 +725,29 @@ def hrep_of_points(V: NDArray[np.float64], tol: Tolerance
     A = np.vstack(rows)
     b = np.concatenate(rhs)
     A, b, _ = normalise_rows(A, b, tol)
-    A, b = dedupe_rows(A, b, tol)
-    return A, b, extreme_points(V)
+    # qhull's offsets carry ~1e-15 rounding: recompute them from the extreme points (a
+    # linear function peaks at one of them), so that conv(V) is contained in the result
+    # (rounding outward, toward the safe side)
+    b = np.maximum(b, _max_dot(A, ext))
+    if r >= 3 or N.shape[1]:
+        # qhull triangulates non-simplicial facets (parallel duplicates); 2-D hulls have none
+        A, b = _merge_parallel(A, b)
+    return A, b, ext
+
+
+def _merge_parallel(A: NDArray[np.float64], b: NDArray[np.float64]
+                    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """:func:`dedupe_rows` (same 1e-12 grid, smallest b kept) by one lexsort, no np.unique.
+
+    np.unique(axis=0) cost 0.17 ms on a 30-row hull, as much as the hull itself. Exact:
+    of two rows with the same normal only the tighter one binds.
+    """
+    m, n = A.shape
+    if m <= 1:
+        return A, b
+    key = np.round(A * 1e12).astype(np.int64)
+    order = np.lexsort((b, *(key[:, j] for j in range(n - 1, -1, -1))))
+    ks = key[order]
+    first = order[np.concatenate([[True], np.any(ks[1:] != ks[:-1], axis=1)])]
+    first.sort()
+    return A[first], b[first]

@@ -18,18 +18,27 @@ coordinates:
   lies on a combined row iff it lay on both parents), so eliminating ``n_u`` inputs costs
   one enumeration. No LP per row: the output is already irredundant, except for the few
   pairs whose adjacency is numerically borderline, which get the usual LP test.
+* :func:`vertex_eliminate` -- the image of the vertices of the compact lifted set and one
+  convex hull in the kept dimensions (issue #14: FM built 3.3M rows for a 2,000-facet
+  answer that this route gives in a fraction of a second).
+
+:func:`eliminate_auto` picks one from cheap estimates (:func:`choose_elimination`: number
+of eliminated coordinates, FM pairs ``p q``, dimension, compactness) and falls back
+vertices -> adjacency -> FM. ``deadline`` arguments stop FM with
+:class:`ProjectionBudgetError` (the tube's ``budget_seconds``).
 """
 
 from __future__ import annotations
 
 import logging
+import time
 from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import HalfspaceIntersection, QhullError
 
-from selftrig.errors import SelfTrigError, SolverError
+from selftrig.errors import EmptySetError, SelfTrigError, SolverError
 from selftrig.optim import LPModel, Status
 from selftrig.sets._lp import lp_chebyshev
 from selftrig.sets._redundancy import (
@@ -37,15 +46,20 @@ from selftrig.sets._redundancy import (
     dedupe_rows,
     normalise_rows,
     remove_redundant,
+    retry_max,
 )
 from selftrig.tolerance import Tolerance
 
 __all__ = [
     "DEFAULT_ROW_LIMIT",
+    "ProjectionBudgetError",
     "ProjectionTooLargeError",
     "adjacency_eliminate",
+    "choose_elimination",
+    "eliminate_auto",
     "fm_eliminate",
     "fm_step",
+    "vertex_eliminate",
 ]
 
 logger = logging.getLogger(__name__)
@@ -85,6 +99,38 @@ class ProjectionTooLargeError(SelfTrigError, RuntimeError):
         self.limit = limit
 
 
+#: advice appended to every ProjectionTooLargeError raised while building a tube; the
+#: problem-file key and CLI flag are wired by ``selftrig.scenarios`` / ``selftrig.cli``
+TOO_LARGE_ADVICE = (
+    "the exact backward set is too large to compute; set `[tube] method = \"auto\"` (with "
+    "`budget_facets`, e.g. 2000, and/or `budget_seconds`) in the problem file or pass "
+    "`--tube-method auto --budget-facets 2000` on the command line to switch to certified "
+    "inner sets from this step on, or `method = \"inner\"` for inner sets throughout")
+
+
+class ProjectionBudgetError(SelfTrigError, RuntimeError):
+    """A projection was stopped because it passed its time budget (``deadline``).
+
+    Parameters
+    ----------
+    message : str
+        What was running.
+    seconds : float
+        The time spent when it was stopped.
+    """
+
+    def __init__(self, message: str, *, seconds: float) -> None:
+        super().__init__(message)
+        self.seconds = seconds
+
+
+def _check_deadline(deadline: float | None, what: str) -> None:
+    if deadline is not None:
+        now = time.perf_counter()
+        if now > deadline:
+            raise ProjectionBudgetError(f"{what} passed its time budget", seconds=now)
+
+
 class _DeclineError(Exception):
     """Internal: the adjacency method cannot handle this input (caller falls back to FM)."""
 
@@ -119,7 +165,7 @@ def _box_inactive(A: NDArray[np.float64], b: NDArray[np.float64],
 
 def fm_step(A: NDArray[np.float64], b: NDArray[np.float64], j: int, tol: Tolerance, *,
             box: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
-            row_limit: int = DEFAULT_ROW_LIMIT
+            row_limit: int = DEFAULT_ROW_LIMIT, deadline: float | None = None
             ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """One Fourier-Motzkin step eliminating x_j, built in blocks with exact pruning.
 
@@ -132,6 +178,9 @@ def fm_step(A: NDArray[np.float64], b: NDArray[np.float64], j: int, tol: Toleran
         coordinate j). Combined rows strictly inactive on it are dropped.
     row_limit : int
         Largest number of surviving rows; above it :class:`ProjectionTooLargeError`.
+    deadline : float, optional
+        ``time.perf_counter()`` value after which :class:`ProjectionBudgetError` is raised
+        (checked between blocks).
 
     Returns
     -------
@@ -152,6 +201,7 @@ def fm_step(A: NDArray[np.float64], b: NDArray[np.float64], j: int, tol: Toleran
     if P.size and N.size:
         per_block = max(1, _BLOCK_ELEMENTS // max(1, N.size * n))
         for s in range(0, P.size, per_block):
+            _check_deadline(deadline, f"Fourier-Motzkin elimination of x_{j}")
             Pb = P[s:s + per_block]
             pi = np.repeat(Pb, N.size)
             ni = np.tile(N, Pb.size)
@@ -184,7 +234,7 @@ def fm_step(A: NDArray[np.float64], b: NDArray[np.float64], j: int, tol: Toleran
 
 def fm_eliminate(A: NDArray[np.float64], b: NDArray[np.float64], drop: Sequence[int],
                  tol: Tolerance, *, row_limit: int = DEFAULT_ROW_LIMIT,
-                 bounded: bool = False
+                 bounded: bool = False, deadline: float | None = None
                  ) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
     """Eliminate the coordinates ``drop`` by Fourier-Motzkin + redundancy removal per step.
 
@@ -202,11 +252,12 @@ def fm_eliminate(A: NDArray[np.float64], b: NDArray[np.float64], drop: Sequence[
         if box is not None:
             kept_cols = [c for c in range(len(cols)) if c != j]
             sub = (box[0][kept_cols], box[1][kept_cols])
-        A, b = fm_step(A, b, j, tol, box=sub, row_limit=row_limit)
+        A, b = fm_step(A, b, j, tol, box=sub, row_limit=row_limit, deadline=deadline)
         if box is not None:
             kc = [c for c in range(len(cols)) if c != j]
             box = (box[0][kc], box[1][kc])
         del cols[j]
+        _check_deadline(deadline, "Fourier-Motzkin redundancy removal")
         red = remove_redundant(A, b, tol)
         if red is None:
             return None
@@ -410,7 +461,170 @@ def _lp_redundant_subset(A: NDArray[np.float64], b: NDArray[np.float64],
         if res.status is Status.INFEASIBLE:
             return None
         if res.status not in (Status.OPTIMAL, Status.UNBOUNDED):
-            raise SolverError(f"redundancy LP failed: {res.status.value} ({res.message})",
-                              status=res.status, backend=res.backend)
+            # numerical failure: re-solve cold / other backend, keep the row if unproven
+            st2, val = retry_max(A[i], A, rhs)
+            model = LPModel(A, b)
+            if st2 is Status.OPTIMAL and val <= b[i] + tol.abs * (1.0 + abs(b[i])):
+                kept[i] = False
+                rhs[i] = 1e30
+                continue
         rhs[i] = b[i]
     return kept
+
+
+# ----------------------------------------------------------------------- vertex route
+#: vertices of the lifted polytope above which the vertex route declines (memory of the
+#: qhull output and of the projected hull; 2e6 x 10 floats = 160 MB)
+MAX_LIFTED_VERTICES = 2_000_000
+#: largest lifted dimension for the vertex route (qhull's halfspace intersection is a
+#: convex hull in that dimension; beyond ~9 its output and run time explode)
+VERTEX_MAX_DIM = 9
+#: largest kept dimension for the hull of the projected vertices
+VERTEX_MAX_KEPT_DIM = 7
+#: one Fourier-Motzkin step is chosen when it creates at most this many combined rows
+FM_PAIR_BUDGET = 20_000
+
+
+def vertex_eliminate(A: NDArray[np.float64], b: NDArray[np.float64], drop: Sequence[int],
+                     tol: Tolerance, *, max_vertices: int = MAX_LIFTED_VERTICES
+                     ) -> tuple[tuple[NDArray[np.float64], NDArray[np.float64]] | None,
+                                NDArray[np.float64]] | None:
+    """Exact projection of a compact full-dimensional polytope through its vertices.
+
+    Parameters
+    ----------
+    A, b : unit rows (redundant rows allowed) of a compact set with non-empty interior
+    drop : coordinates to eliminate
+    max_vertices : decline above this many lifted vertices
+
+    Returns
+    -------
+    ``((A', b'), V)``: the minimal H-form of the projection and the lifted vertices it was
+    built from (``V[:, keep]`` generate it; the dropped coordinates of a row of ``V`` are
+    a witness, e.g. the input u of a vertex of P_k); ``(None, V)`` when the projection is
+    empty (never for a non-empty input); ``None`` when the route declines (thin,
+    unbounded, qhull failure, too many vertices): the caller then uses another method.
+
+    Notes
+    -----
+    Theory: the projection of conv(V) is conv(V[:, keep]), so one halfspace intersection
+    in dimension d (qhull, output-sensitive: about the number of lifted vertices) and one
+    convex hull in the kept dimension replace the pairwise products of Fourier-Motzkin,
+    whose intermediate systems can be orders of magnitude larger than the answer (issue
+    #14: 3.3M rows for a 2,000-facet set). Floating point: each vertex is the solution
+    of d of the facet equations (error ~1e-13) and is verified against the H-form
+    (violation <= 1e-6 (1 + |b|), else the route declines); a missed vertex can only make
+    the result smaller (toward safety); hull offsets are qhull's (maxoutside ~1e-13).
+    The tube margin (1e-8) dominates these errors and the tube's vertex certificate
+    (:mod:`selftrig.reachability._exact`) checks the result independently. Cost: one
+    Chebyshev LP, one qhull call in d and one in ``d - len(drop)`` dimensions, then the
+    redundancy removal of the hull facets (duplicates of a triangulated facet).
+    """
+    d = A.shape[1]
+    dropset = {int(j) for j in drop}
+    keep = [j for j in range(d) if j not in dropset]
+    if d > VERTEX_MAX_DIM or len(keep) > VERTEX_MAX_KEPT_DIM or len(keep) < 1:
+        return None
+    try:
+        V = _vertices_full_dim(A, b, tol)
+    except EmptySetError:
+        return None, np.zeros((0, d))
+    except _DeclineError as exc:
+        logger.debug("vertex projection declined: %s", exc)
+        return None
+    if V.shape[0] > max_vertices:
+        logger.debug("vertex projection declined: %d lifted vertices", V.shape[0])
+        return None
+    from selftrig.sets._hv import hrep_of_points  # _hv imports _redundancy, not this
+
+    Vp = V[:, keep]
+    try:
+        Ah, bh, _ = hrep_of_points(Vp, tol)
+    except SolverError as exc:
+        logger.debug("vertex projection declined: %s", exc)
+        return None
+    return remove_redundant(Ah, bh, tol), V
+
+
+def choose_elimination(m: int, d: int, n_drop: int, pairs: int, bounded: bool) -> str:
+    """Pick the elimination for one projection from cheap estimates.
+
+    Parameters
+    ----------
+    m, d : rows and dimension of the (minimal) lifted system
+    n_drop : number of eliminated coordinates
+    pairs : ``p q`` of the first Fourier-Motzkin step (rows it would create)
+    bounded : whether the lifted set is compact
+
+    Returns
+    -------
+    ``"fourier-motzkin"`` or ``"vertices"``.
+
+    Notes
+    -----
+    FM is exact and cheap when it eliminates one coordinate with few pairs (the
+    p q rows, then one LP per row). Each further coordinate multiplies the rows again
+    (the reproducer of issue #14: 3.3M rows at the second elimination), so two or more
+    eliminations, or one with more than :data:`FM_PAIR_BUDGET` pairs, go through the
+    vertices when the set is compact and the dimensions are ones qhull handles.
+    """
+    vertex_ok = bounded and d <= VERTEX_MAX_DIM and d - n_drop <= VERTEX_MAX_KEPT_DIM
+    if not vertex_ok:
+        return "fourier-motzkin"
+    if n_drop == 1 and pairs <= FM_PAIR_BUDGET:
+        return "fourier-motzkin"
+    if d <= 3 and m <= 40:
+        return "fourier-motzkin"  # tiny: FM's few LPs are cheaper than two qhull calls
+    return "vertices"
+
+
+def eliminate_auto(A: NDArray[np.float64], b: NDArray[np.float64], drop: Sequence[int],
+                   tol: Tolerance, *, bounded: bool, row_limit: int = DEFAULT_ROW_LIMIT,
+                   deadline: float | None = None, prefer: str | None = None
+                   ) -> tuple[tuple[NDArray[np.float64], NDArray[np.float64]] | None, str,
+                              NDArray[np.float64] | None]:
+    """Project ``{A x <= b}`` (unit rows) with the cheapest exact method that works.
+
+    Returns
+    -------
+    ``(red, method, V)``: the minimal H-form of the projection (``None`` if empty), the
+    method that produced it (``"fourier-motzkin"``, ``"vertices"``, ``"adjacency"``) and,
+    for the vertex route, the lifted vertices (else ``None``).
+
+    Notes
+    -----
+    Order: the choice of :func:`choose_elimination` (or ``prefer``), then the vertex
+    route, then adjacency-pruned FM, then plain FM with ``row_limit`` (which raises
+    :class:`ProjectionTooLargeError`). The input need not be minimal: the vertex route
+    does not care (qhull skips redundant halfspaces), and the FM routes remove the
+    redundant rows first (one LP per row, which is why the vertex route skips it). Every
+    method is exact; see each for the rounding direction. ``deadline`` stops FM
+    (:class:`ProjectionBudgetError`); qhull calls are not interruptible.
+    """
+    drop = sorted({int(j) for j in drop})
+    A, b = dedupe_rows(A, b, tol)
+    d = A.shape[1]
+    if not drop:
+        return remove_redundant(A, b, tol), "none", None
+    j = drop[-1]
+    col = A[:, j]
+    pairs = int(np.count_nonzero(col > tol.zero)) * int(np.count_nonzero(col < -tol.zero))
+    choice = prefer or choose_elimination(A.shape[0], d, len(drop), pairs, bounded)
+    if choice == "vertices" and bounded:
+        out = vertex_eliminate(A, b, drop, tol)
+        if out is not None:
+            return out[0], "vertices", out[1]
+        _check_deadline(deadline, "vertex projection")
+    red0 = remove_redundant(A, b, tol)
+    if red0 is None:
+        return None, "none", None
+    A, b = red0
+    if choice == "vertices" and bounded and d <= 10:
+        red = adjacency_eliminate(A, b, drop, tol)
+        if red is not None:
+            return remove_redundant(*red, tol), "adjacency", None
+        logger.debug("vertex and adjacency projections declined; using Fourier-Motzkin")
+    _check_deadline(deadline, "projection")
+    red = fm_eliminate(A, b, drop, tol, row_limit=row_limit, bounded=bounded,
+                       deadline=deadline)
+    return red, "fourier-motzkin", None

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import logging
+
 import numpy as np
 from numpy.typing import NDArray
 
-from selftrig.errors import EmptySetError, SolverError
-from selftrig.optim import LPModel, Status
+from selftrig.errors import EmptySetError
+from selftrig.optim import LPModel, Status, solve_lp
 from selftrig.sets._lp import lp_chebyshev
 from selftrig.tolerance import Tolerance
 
@@ -53,6 +55,31 @@ def dedupe_rows(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance
 #: right-hand side that HiGHS reads as +inf (its ``infinite_bound`` is 1e20): a dropped row
 _FREE_ROW = 1e30
 
+logger = logging.getLogger(__name__)
+
+
+def retry_max(c: NDArray[np.float64], A: NDArray[np.float64], rhs: NDArray[np.float64]
+              ) -> tuple[Status, float]:
+    """Re-solve ``max c'x s.t. A x <= rhs`` (rows with ``rhs >= _FREE_ROW`` omitted) cold.
+
+    Used when the warm-started HiGHS model reports a numerical failure: the same LP is
+    re-solved from scratch with HiGHS, then with the SciPy backend, on the active rows only
+    (the 1e30 "free" rows of the warm model are a frequent cause of HiGHS trouble), and
+    rescaled so that the largest |rhs| is 1. Returns ``(status, max)``; the status is
+    ``NUMERICAL_ERROR`` when every attempt failed (the caller must then *keep* the row
+    it was testing: keeping an unproven row is safe, dropping it is not).
+    """
+    act = rhs < _FREE_ROW
+    Aa, ba = A[act], rhs[act]
+    scale = max(1.0, float(np.abs(ba).max(initial=0.0)))
+    for backend in ("highspy", "scipy"):
+        res = solve_lp(-c, Aa, ba / scale, backend=backend)
+        if res.status is Status.OPTIMAL:
+            return res.status, -res.fun * scale
+        if res.status in (Status.INFEASIBLE, Status.UNBOUNDED):
+            return res.status, float("nan")
+    return Status.NUMERICAL_ERROR, float("nan")
+
 
 def bounding_box(A: NDArray[np.float64], b: NDArray[np.float64]
                  ) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
@@ -62,12 +89,18 @@ def bounding_box(A: NDArray[np.float64], b: NDArray[np.float64]
     """
     n = A.shape[1]
     h, statuses = LPModel(A, b).maximize_many(np.vstack([np.eye(n), -np.eye(n)]))
-    for st in statuses:
+    D = np.vstack([np.eye(n), -np.eye(n)])
+    h = np.array(h, dtype=np.float64)
+    for i, st in enumerate(statuses):
         if st is Status.INFEASIBLE:
             return None
         if st not in (Status.OPTIMAL, Status.UNBOUNDED):
-            raise SolverError(f"bounding-box LP failed: {st.value}", status=st,
-                              backend="highspy")
+            st2, val = retry_max(D[i], A, b)
+            if st2 is Status.INFEASIBLE:
+                return None
+            # an unknown bound is +inf: a larger box only prunes fewer rows (safe)
+            h[i] = val if st2 is Status.OPTIMAL else np.inf
+            logger.debug("bounding-box LP %d failed (%s); re-solved: %s", i, st.value, st2.value)
     return -h[n:], h[:n]
 
 
@@ -174,7 +207,15 @@ def remove_redundant(
         elif res.status is Status.INFEASIBLE:
             return None
         elif res.status is not Status.UNBOUNDED:
-            raise SolverError(f"redundancy LP failed: {res.status.value} ({res.message})",
-                              status=res.status, backend=res.backend)
+            # numerical failure of the warm model: re-solve cold / other backend; a row
+            # that cannot be proven redundant is kept (toward safety: the set never grows)
+            st2, val = retry_max(Ac[i], Ac, rhs)
+            logger.debug("redundancy LP of row %d failed (%s); re-solved: %s", i,
+                         res.status.value, st2.value)
+            model = LPModel(Ac, bc)  # a fresh instance: the failed basis is not reused
+            if st2 is Status.OPTIMAL and val <= bc[i] + tol.abs * (1.0 + abs(bc[i])):
+                kept[i] = False
+                rhs[i] = _FREE_ROW
+                continue
         rhs[i] = bc[i]
     return Ac[kept], bc[kept]

@@ -46,6 +46,13 @@ def support_of_vertices(V: ArrayLike, directions: ArrayLike) -> NDArray[np.float
 #: ``eliminate(method="auto")`` uses Fourier-Motzkin up to this (lifted) dimension
 AUTO_FM_MAX_DIM = 5
 
+#: ``support`` of an H-only set with at most this many rows per dimension first tries the
+#: LP-free vertex list (:func:`selftrig.sets._hv.vertices_small`)
+SUPPORT_VERTEX_ROWS = 8
+
+#: ``eliminate(method="auto")`` projects *known* vertices (one hull) up to this many
+VERTEX_PROJECTION_MAX = 5_000
+
 
 def _projection_probe_ok(lifted: Polytope, keep: list[int], A: NDArray[np.float64],
                          b: NDArray[np.float64]) -> bool:
@@ -87,8 +94,8 @@ class Polytope:
     Properties are cheap; anything that solves an LP is a method.
     """
 
-    __slots__ = ("_A", "_b", "_bounded", "_box", "_empty", "_generators", "_minimal",
-                 "_vertices")
+    __slots__ = ("_A", "_b", "_bounded", "_box", "_cheap_tried", "_empty", "_generators",
+                 "_minimal", "_vertices")
     __array_ufunc__ = None  # so that ``M @ P`` with an ndarray M calls __rmatmul__
 
     def __init__(self, A: ArrayLike, b: ArrayLike, *, tol: Tolerance | None = None) -> None:
@@ -124,10 +131,14 @@ class Polytope:
         self._vertices = freeze(np.zeros((0, n)))
 
     @classmethod
-    def _raw(cls, A: NDArray[np.float64], b: NDArray[np.float64]) -> Polytope:
-        """Build from already validated arrays (internal; still normalises rows)."""
+    def _raw(cls, A: NDArray[np.float64], b: NDArray[np.float64], *,
+             unit_rows: bool = False) -> Polytope:
+        """Build from already validated arrays (internal; normalises rows unless unit_rows)."""
         P = cls.__new__(cls)
-        An, bn, trivially_empty = normalise_rows(A, b, resolve(None))
+        if unit_rows:  # rows known to be unit and non-zero (hull facets)
+            An, bn, trivially_empty = A, b, False
+        else:
+            An, bn, trivially_empty = normalise_rows(A, b, resolve(None))
         P._A = freeze(np.ascontiguousarray(An))
         P._b = freeze(np.ascontiguousarray(bn))
         P._empty = True if trivially_empty else (False if An.shape[0] == 0 else None)
@@ -141,6 +152,7 @@ class Polytope:
         return P
 
     @classmethod
+    @_hv.blas1
     def from_vertices(cls, V: ArrayLike, *, tol: Tolerance | None = None) -> Polytope:
         """Return conv(V) for points V of shape (k, n).
 
@@ -155,7 +167,7 @@ class Polytope:
         if Vm.shape[0] == 0:
             raise InvalidInputError("`V` must contain at least one point; use Polytope.empty")
         A, b, ext = _hv.hrep_of_points(Vm, resolve(tol))
-        P = cls._raw(A, b)
+        P = cls._raw(A, b, unit_rows=True)
         P._empty = False
         P._bounded = True
         P._minimal = True
@@ -301,8 +313,9 @@ class Polytope:
         Notes
         -----
         Closed form for boxes (``sum`` of ``d_i`` times the bound of matching sign), exact
-        max over the generators when the vertices are known, otherwise one LP per
-        direction. Serves the Pontryagin difference (6a) and the containment test
+        max over the generators when the vertices are known or, for small sets (at most
+        ``SUPPORT_VERTEX_ROWS`` rows per dimension), obtainable without LP; otherwise one
+        LP per direction. Serves the Pontryagin difference (6a) and the containment test
         (erratum 3).
         """
         D, single = as_points(directions, "directions", self.dim)
@@ -316,6 +329,9 @@ class Polytope:
             lo, hi = self._box
             return np.asarray(np.where(D > 0, D * hi, D * lo).sum(axis=1), dtype=np.float64)
         gens = self._generators if self._generators is not None else self._vertices
+        if gens is None:
+            # small sets: an LP-free vertex list (proven complete) costs less than one LP
+            gens = self._small_vertices()
         if gens is not None and gens.shape[0] > 0:
             return support_of_vertices(gens, D)
         h, _ = lp_support(self._A, self._b, D)
@@ -376,6 +392,7 @@ class Polytope:
         self._empty = False
         return c, r
 
+    @_hv.blas1
     def minimal(self, tol: Tolerance | None = None) -> Polytope:
         """Return the same set with every redundant row removed.
 
@@ -399,6 +416,7 @@ class Polytope:
         P._box = self._box
         return P
 
+    @_hv.blas1
     def vertices(self, backend: VertexBackend = "auto",
                  tol: Tolerance | None = None) -> NDArray[np.float64]:
         """Return the vertices, shape (k, n) (computed once and cached).
@@ -415,7 +433,11 @@ class Polytope:
         The result is verified against the H-representation. Cost: exponential in n in the
         worst case; meant for plotting and low-dimensional checks.
         """
-        if self._vertices is not None and backend == "auto":
+        if backend == "auto" and tol is None:
+            cheap = self._cheap_vertices()
+            if cheap is not None:
+                return cheap
+        elif self._vertices is not None and backend == "auto":
             return self._vertices
         if self.is_empty():
             return freeze(np.zeros((0, self.dim)))
@@ -439,6 +461,46 @@ class Polytope:
         if backend == "auto":
             self._vertices = V
         return V
+
+    def _small_vertices(self) -> NDArray[np.float64] | None:
+        """:meth:`_cheap_vertices`, tried only on small sets (``SUPPORT_VERTEX_ROWS`` per dim)."""
+        if self._vertices is not None or self._box is not None:
+            return self._cheap_vertices()
+        if self._empty is True or self.n_constraints > SUPPORT_VERTEX_ROWS * self.dim:
+            return None
+        return self._cheap_vertices()
+
+    def _cheap_vertices(self) -> NDArray[np.float64] | None:
+        """The vertices if cached or obtainable without LP (cached then), else ``None``."""
+        if self._vertices is not None:
+            return self._vertices
+        if self._empty is True or getattr(self, "_cheap_tried", False):
+            return None
+        fast = self._vertices_closed_form(resolve(None))
+        if fast is None:
+            self._cheap_tried = True  # declined once: do not pay again on every support()
+            return None
+        self._vertices = freeze(np.ascontiguousarray(fast))
+        self._empty, self._bounded = False, True
+        return self._vertices
+
+    def _vertices_closed_form(self, t: Tolerance) -> NDArray[np.float64] | None:
+        """Vertices without any LP when that is cheap and provable, else ``None``.
+
+        Boxes: the 2^n corners (n <= 12; degenerate sides merged). Small sets (n <= 6, few
+        row subsets): :func:`selftrig.sets._hv.vertices_small`, which returns a list only
+        when it has proven it is the whole set. Saves the emptiness, boundedness and
+        Chebyshev LPs (about 1 ms each of fixed cost) of the general route.
+        """
+        n = self.dim
+        if self._box is not None and n <= 12:
+            lo, hi = self._box
+            bits = ((np.arange(2 ** n)[:, None] >> np.arange(n)[None, :]) & 1).astype(bool)
+            C = np.where(bits, hi, lo)
+            return C if np.all(hi > lo) else np.unique(C, axis=0)
+        if n >= 2 and self._empty is not True and self._bounded is not False:
+            return _hv.vertices_small(self._A, self._b, t)
+        return None
 
     def generators(self, tol: Tolerance | None = None
                    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -584,6 +646,7 @@ class Polytope:
             P._box = (freeze(-self._box[1]), freeze(-self._box[0]))
         return P
 
+    @_hv.blas1
     def pontryagin_difference(self, other: Polytope) -> Polytope:
         """Return self ⊖ other = {x : x + w in self for all w in other} (eq. (6a), erratum 2).
 
@@ -595,7 +658,8 @@ class Polytope:
         target). ``other`` unbounded in a row direction makes the result empty.
         """
         self._check_dim(other, "other")
-        if other.is_empty():
+        # a small subtrahend's LP-free vertices prove it non-empty and give h at once
+        if other._small_vertices() is None and other.is_empty():
             return Polytope.universe(self.dim)
         if self._empty is True:
             return self
@@ -617,22 +681,33 @@ class Polytope:
                 "Minkowski (Pontryagin) difference or P + (-Q) for the Minkowski sum with -Q")
         return self.translate(-as_vector(other, "t", size=self.dim))  # type: ignore[arg-type]
 
+    @_hv.blas1
     def minkowski_sum(self, other: Polytope) -> Polytope:
         """Return self ⊕ other = {x + y}.
 
         Notes
         -----
         Bounded operands: sum of the vertex sets and one convex hull (exact; cost grows
-        with the product of the vertex counts, so meant for low dimensions). Unbounded
+        with the product of the vertex counts, so meant for low dimensions). Vertices
+        already known, of a box, or of a small set enumerated without LP
+        (:func:`selftrig.sets._hv.vertices_small`) skip the emptiness and boundedness LPs,
+        so the sum costs about one hull of the pairwise sums. Unbounded
         operands: lift to {(x, y) : y in self, x - y in other} and eliminate y by
         Fourier-Motzkin (exact). For support values only, prefer summing supports:
         h_{P⊕Q} = h_P + h_Q costs no set construction.
         """
         self._check_dim(other, "other")
-        if self.is_empty() or other.is_empty():
+        if self._empty is True or other._empty is True:
             return Polytope.empty(self.dim)
-        if self.is_bounded() and other.is_bounded():
-            V1, V2 = self.vertices(), other.vertices()
+        # known or LP-free vertices first: the emptiness/boundedness LPs below are the
+        # fixed cost that made small sums 15x slower than a plain vertex route
+        V1, V2 = self._cheap_vertices(), other._cheap_vertices()
+        if V1 is None or V2 is None:
+            if self.is_empty() or other.is_empty():
+                return Polytope.empty(self.dim)
+            if self.is_bounded() and other.is_bounded():
+                V1, V2 = self.vertices(), other.vertices()
+        if V1 is not None and V2 is not None:
             S = (V1[:, None, :] + V2[None, :, :]).reshape(-1, self.dim)
             return Polytope.from_vertices(S)
         n = self.dim
@@ -650,6 +725,7 @@ class Polytope:
     def __radd__(self, other: object) -> Polytope:
         return self.__add__(other)
 
+    @_hv.blas1
     def linear_image(self, M: ArrayLike) -> Polytope:
         """Return M P = {M x : x in P} for any matrix M of shape (p, n).
 
@@ -662,6 +738,10 @@ class Polytope:
         """
         Mm = as_matrix(M, "M", cols=self.dim)
         p = Mm.shape[0]
+        if p != self.dim:
+            V = self._cheap_vertices()
+            if V is not None:  # no emptiness / boundedness LPs
+                return Polytope.from_vertices(V @ Mm.T)
         if self.is_empty():
             return Polytope.empty(p)
         if p == self.dim and np.linalg.cond(Mm) < 1e10:
@@ -701,6 +781,7 @@ class Polytope:
             b = b - self._A @ as_vector(t, "t", size=self.dim)
         return Polytope._raw(self._A @ Mm, b)
 
+    @_hv.blas1
     def eliminate(self, dims: Sequence[int] | range, tol: Tolerance | None = None,
                   method: ProjectionMethod = "auto", *,
                   row_limit: int = DEFAULT_ROW_LIMIT) -> Polytope:
@@ -718,7 +799,9 @@ class Polytope:
             sets; falls back to FM otherwise). ``"vertices"``: projection of the vertices
             and one convex hull (bounded sets only; for cross-checks). ``"auto"`` (default):
             adjacency for compact sets of dimension <= 10, else FM (rule and measurements
-            in ``benchmarks/bench_projection.py``).
+            in ``benchmarks/bench_projection.py``); a set whose vertices are already known
+            (at most ``VERTEX_PROJECTION_MAX``) is projected through them (one hull, no
+            LP: 10-100x cheaper on small sets, ``benchmarks/bench_peers.py``).
         row_limit : int
             Largest FM intermediate system; above it :class:`ProjectionTooLargeError`
             (raised instead of exhausting memory).
@@ -749,6 +832,10 @@ class Polytope:
             return Polytope.empty(len(keep))
         if method == "vertices":
             return Polytope.from_vertices(self.vertices()[:, keep])
+        if (method == "auto" and self._vertices is not None
+                and 0 < self._vertices.shape[0] <= VERTEX_PROJECTION_MAX):
+            # known vertices: one hull of the projected points (exact) instead of FM's LPs
+            return Polytope.from_vertices(self._vertices[:, keep])
         t = resolve(tol)
         cur = self.minimal(t)
         if cur.is_empty():

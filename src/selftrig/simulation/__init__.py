@@ -13,9 +13,12 @@ from selftrig.simulation.disturbances import (
     WorstCase,
     disturbance_from_name,
 )
+from selftrig.simulation.forever import run_forever
 from selftrig.simulation.metrics import (
     aggregate,
+    aggregate_phases,
     common_disturbances,
+    phase_metrics,
     run_metrics,
     solve_time_stats,
 )
@@ -33,8 +36,11 @@ __all__ = [
     "Violation",
     "WorstCase",
     "aggregate",
+    "aggregate_phases",
     "common_disturbances",
     "disturbance_from_name",
+    "phase_metrics",
+    "run_forever",
     "run_metrics",
     "simulate",
     "solve_time_stats",

@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 import math
+import sys
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -33,7 +34,22 @@ __all__ = ["RunRecord", "Violation", "simulate"]
 
 logger = logging.getLogger(__name__)
 
-StopRule = Literal["horizon", "terminal"]
+StopRule = Literal["horizon", "terminal", "never"]
+
+
+class _TailSets(Sequence["Polytope"]):
+    """``X*_0..X*_N`` followed by the tail set T for every ``j > N`` (O(1) memory)."""
+
+    def __init__(self, sets: Sequence[Polytope], T: Polytope) -> None:
+        self._sets, self._T = tuple(sets), T
+
+    def __len__(self) -> int:
+        return sys.maxsize
+
+    def __getitem__(self, j: Any) -> Any:
+        if not isinstance(j, int | np.integer):
+            raise TypeError("tail sets are indexed by an integer step")
+        return self._sets[j] if 0 <= j < len(self._sets) else self._T
 
 
 def to_jsonable(value: Any) -> Any:
@@ -294,9 +310,11 @@ def simulate(
         Seed of the disturbance generator (recorded). ``None`` is refused on purpose.
     x0 : array_like, optional
         Initial state (default ``problem.x0``).
-    stop : {"horizon", "terminal"}
+    stop : {"horizon", "terminal", "never"}
         ``"horizon"``: run until k = N (or ``max_steps``). ``"terminal"``: additionally stop
         at the first k at which ``x_k`` lies in ``terminal`` (Example 1's rule).
+        ``"never"``: run ``max_steps`` steps (required), past N (a controller with a
+        tail, or a time-invariant problem).
     terminal : Polytope, optional
         The terminal set for ``stop="terminal"`` (default ``problem.X[N]``).
     max_steps : int, optional
@@ -304,7 +322,11 @@ def simulate(
         ``max_steps > N`` is allowed and runs the stationary system beyond N (MPC baselines):
         ``A, B, U, W`` are the last entries and the state constraint for ``k >= N`` is
         ``X_{N-1}`` -- ``X_N`` is then the prediction's terminal set, not a closed-loop
-        constraint. For a time-varying problem ``max_steps > N`` raises.
+        constraint. For a time-varying problem ``max_steps > N`` raises, unless the
+        controller has a tail (``controller.tail``, :class:`selftrig.control.Tail`): then
+        for ``k >= N`` the model is the tail's (``A, B, U, W``) and the state constraint
+        for ``k > N`` is ``tail.state_set`` (``X_N`` still at ``k = N``); certificates
+        index ``X*_j = T`` after N.
     Q, R : array_like, optional
         Cost weights (default identities).
     tol : Tolerance, optional
@@ -349,14 +371,19 @@ def simulate(
     N = problem.N
     nx, nu = problem.nx, problem.nu
     tol_ = resolve(tol)
-    if stop not in ("horizon", "terminal"):
-        raise InvalidInputError(f"`stop` must be 'horizon' or 'terminal'; got {stop!r}")
+    if stop not in ("horizon", "terminal", "never"):
+        raise InvalidInputError(f"`stop` must be 'horizon', 'terminal' or 'never'; got {stop!r}")
     if max_steps is not None:
         if isinstance(max_steps, bool) or int(max_steps) != max_steps or max_steps < 0:
             raise InvalidInputError(f"`max_steps` must be an integer >= 0; got {max_steps!r}")
         max_steps = int(max_steps)
+    if stop == "never" and max_steps is None:
+        raise InvalidInputError("`max_steps` is required with stop='never'")
+    tail = getattr(controller, "tail", None)
+    if tail is not None and not all(hasattr(tail, a) for a in ("A", "B", "U", "W", "T")):
+        tail = None  # not a selftrig Tail (duck-typed: simulation does not import control)
     extended = max_steps is not None and max_steps > N
-    if extended and not problem.is_time_invariant:
+    if extended and tail is None and not problem.is_time_invariant:
         raise InvalidInputError(
             f"`max_steps` = {max_steps} exceeds the horizon N = {N}, which is only allowed "
             "for a time-invariant problem"
@@ -380,10 +407,22 @@ def simulate(
     if certificate_sets is None:
         tube = getattr(controller, "tube", None)
         certificate_sets = getattr(tube, "sets", None)
-    sets = tuple(problem.X) if certificate_sets is None else tuple(certificate_sets)
+    sets: Sequence[Polytope] = (tuple(problem.X) if certificate_sets is None
+                                else tuple(certificate_sets))
+    if tail is not None:
+        sets = _TailSets(sets, tail.T)
 
     def X_at(j: int) -> Polytope:
+        if tail is not None:  # X_N at N (the tube's promise), the tail's constraint after
+            return problem.X[j] if j <= N else tail.state_set
         return problem.X[j] if j < N or not extended else problem.X[N - 1]
+
+    def model(j: int) -> tuple[Any, Any, Polytope, Polytope]:
+        if j < N:
+            return problem.A[j], problem.B[j], problem.U[j], problem.W[j]
+        if tail is not None:
+            return tail.A, tail.B, tail.U, tail.W
+        return problem.A[N - 1], problem.B[N - 1], problem.U[N - 1], problem.W[N - 1]
 
     rec = RunRecord(
         seed=seed, rng_state=rng_state, controller=str(getattr(controller, "name", "?")),
@@ -454,9 +493,8 @@ def simulate(
             pending = planned[: min(hold, end - k)]
         u = pending[0]
         pending = pending[1:]
-        jj = min(k, N - 1)
-        ok = check(u, problem.U[jj], k, "input")
-        W = problem.W[jj]
+        A_k, B_k, U_k, W = model(k)
+        ok = check(u, U_k, k, "input")
         ctx = DisturbanceContext(k=k, x=x.copy(), decision=decision, problem=problem, sets=sets)
         w = np.asarray(disturbance.sample(k, W, gen, ctx), dtype=np.float64).reshape(-1)
         if w.shape != (nx,) or not np.all(np.isfinite(w)):
@@ -471,7 +509,7 @@ def simulate(
             )
         inputs.append(u.copy())
         ws.append(w)
-        x = problem.A[jj] @ x + problem.B[jj] @ u + w
+        x = A_k @ x + B_k @ u + w
         states.append(x.copy())
         k += 1
         halt = not ok

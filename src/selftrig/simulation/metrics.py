@@ -17,9 +17,11 @@ from selftrig.simulation.closed_loop import RunRecord
 from selftrig.simulation.disturbances import DisturbanceModel, Fixed, WorstCase
 
 if TYPE_CHECKING:
+    from selftrig.sets import Polytope
     from selftrig.systems import Problem
 
-__all__ = ["aggregate", "common_disturbances", "run_metrics", "solve_time_stats"]
+__all__ = ["aggregate", "aggregate_phases", "common_disturbances", "phase_metrics",
+           "run_metrics", "solve_time_stats"]
 
 
 def solve_time_stats(times: Sequence[float]) -> dict[str, float | None]:
@@ -161,4 +163,82 @@ def common_disturbances(problem: Problem, model: DisturbanceModel, n_runs: int,
         seq = np.array([model.sample(k, problem.W[min(k, N - 1)], gen, None)
                         for k in range(L)], dtype=np.float64).reshape(L, problem.nx)
         out.append(Fixed(seq, source={"model": model.to_dict(), "seed": int(seed), "run": i}))
+    return out
+
+
+def _phase(record: RunRecord, lo: int, hi: int) -> dict[str, Any]:
+    """Metrics of the steps ``lo <= k < hi`` of a run."""
+    steps = max(hi - lo, 0)
+    n = sum(1 for k in record.sampling_instants if lo <= k < hi)
+    X, U = record.states[lo:hi], record.inputs[lo:hi]
+    cost = float(np.einsum("ki,ij,kj->", X, record.Q, X)
+                 + np.einsum("ki,ij,kj->", U, record.R, U)) if steps else 0.0
+    return {"steps": steps, "samplings": n,
+            "mean_inter_sampling_time": steps / n if n else None,
+            "cost": cost, "cost_per_step": cost / steps if steps else None,
+            "violations": sum(1 for v in record.violations if lo <= v.step < hi)}
+
+
+def phase_metrics(record: RunRecord, T: Polytope) -> dict[str, Any]:
+    """Metrics of a long run split at its entry into the tail set T (issue #12).
+
+    Parameters
+    ----------
+    record : RunRecord
+    T : Polytope
+        The tail set (``controller.tail.T``).
+
+    Returns
+    -------
+    dict
+        ``entry_step``: the first k with ``x_k`` in T (exact test ``A x <= b``, no slack;
+        None if the run never enters), ``transient`` (steps ``k < entry_step``) and
+        ``steady`` (``k >= entry_step``), each with ``steps``, ``samplings`` (sampling
+        instants in the phase), ``mean_inter_sampling_time`` (steps / samplings),
+        ``cost`` and ``cost_per_step`` (``||x_k||_Q^2 + ||u_k||_R^2``) and
+        ``violations``; plus ``failed``.
+
+    Notes
+    -----
+    A hold that starts before the entry and ends after it counts as a sampling of the
+    transient only (the steady phase starts with the first sampling at or after entry,
+    so its inter-sampling time is a slight over-estimate of at most one hold). Cost
+    ``O(K)`` membership products.
+    """
+    K = record.steps
+    X = record.states[: K + 1]
+    inside = np.all(np.asarray(T.b) >= X @ np.asarray(T.A).T, axis=1) if K + 1 else []
+    hits = np.flatnonzero(inside)
+    entry = int(hits[0]) if hits.size else None
+    cut = K if entry is None else min(entry, K)
+    return {"entry_step": entry, "transient": _phase(record, 0, cut),
+            "steady": _phase(record, cut, K) if entry is not None else None,
+            "failed": bool(record.failed)}
+
+
+def aggregate_phases(records: Iterable[RunRecord], T: Polytope) -> dict[str, Any]:
+    """Pool :func:`phase_metrics` over runs (ratios of sums, all runs included).
+
+    Returns ``runs``, ``failures``, ``violations``, ``never_entered`` (runs that never
+    reach T), ``mean_entry_step``, and for ``transient`` / ``steady``: ``steps``,
+    ``samplings``, ``mean_inter_sampling_time`` (total steps / total samplings),
+    ``cost_per_step`` (total cost / total steps) and ``violations``.
+    """
+    recs = list(records)
+    per = [phase_metrics(r, T) for r in recs]
+    out: dict[str, Any] = {
+        "runs": len(recs), "failures": sum(1 for r in recs if r.failed),
+        "violations": sum(len(r.violations) for r in recs),
+        "never_entered": sum(1 for m in per if m["entry_step"] is None)}
+    entries = [m["entry_step"] for m in per if m["entry_step"] is not None]
+    out["mean_entry_step"] = float(np.mean(entries)) if entries else None
+    for ph in ("transient", "steady"):
+        parts = [m[ph] for m in per if m[ph] is not None]
+        steps = sum(p["steps"] for p in parts)
+        n = sum(p["samplings"] for p in parts)
+        cost = sum(p["cost"] for p in parts)
+        out[ph] = {"steps": steps, "samplings": n,
+                   "mean_inter_sampling_time": steps / n if n else None,
+                   "cost_per_step": cost / steps if steps else None,
+                   "violations": sum(p["violations"] for p in parts)}
     return out

@@ -16,7 +16,7 @@ from selftrig.errors import (
 )
 from selftrig.sets import Polytope
 
-__all__ = ["Problem"]
+__all__ = ["Problem", "zero_order_hold"]
 
 
 def _check_set(P: Polytope, name: str, dim: int, *, compact: bool) -> None:
@@ -30,7 +30,41 @@ def _check_set(P: Polytope, name: str, dim: int, *, compact: bool) -> None:
         raise UnboundedSetError(f"`{name}` must be compact (Assumption 2.2); it is unbounded")
 
 
-@dataclass(frozen=True)
+def _input_matrix(B: ArrayLike, name: str, nx: int) -> NDArray[np.float64]:
+    """B as an (nx, nu) matrix; a 1-D B of length nx is the column of one input."""
+    arr = np.asarray(B, dtype=float) if not isinstance(B, np.ndarray) else B
+    if arr.ndim == 1 and arr.size == nx:
+        arr = arr.reshape(nx, 1)
+    return as_matrix(arr, name, rows=nx)
+
+
+def zero_order_hold(A: ArrayLike, B: ArrayLike, dt: float
+                    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Discretise ``dx/dt = A x + B u`` with a zero-order hold of sampling time ``dt``.
+
+    Returns ``(Ad, Bd)`` with ``Ad = e^{A dt}``, ``Bd = int_0^dt e^{A s} ds B``, both read
+    from one matrix exponential of the block matrix ``[[A, B], [0, 0]] dt`` (Van Loan),
+    which needs no inverse of A (A may be singular). Exact up to the accuracy of
+    ``scipy.linalg.expm`` (Padé with scaling and squaring, relative error ~1e-15).
+    """
+    from scipy.linalg import expm
+
+    if not (isinstance(dt, int | float) and not isinstance(dt, bool) and np.isfinite(dt)
+            and dt > 0):
+        raise InvalidInputError(f"`dt` (the sampling time) must be a number > 0; got {dt!r}")
+    Am = as_matrix(A, "A")
+    if Am.shape[0] != Am.shape[1]:
+        raise DimensionMismatchError(f"`A` must be square; got {Am.shape}")
+    nx = Am.shape[0]
+    Bm = _input_matrix(B, "B", nx)
+    nu = Bm.shape[1]
+    M = np.zeros((nx + nu, nx + nu))
+    M[:nx, :nx], M[:nx, nx:] = Am, Bm
+    E = expm(M * float(dt))
+    return E[:nx, :nx].copy(), E[:nx, nx:].copy()
+
+
+@dataclass(frozen=True, repr=False)
 class Problem:
     """A target-tube problem for x_{k+1} = A_k x_k + B_k u_k + w_k, k = 0..N-1.
 
@@ -73,10 +107,12 @@ class Problem:
                 raise DimensionMismatchError(
                     f"`{label}` must have {want} entries for horizon N = {N}; got {len(seq)}"
                 )
-        nx = self.A[0].shape[0]
-        nu = self.B[0].shape[1]
+        nx = np.shape(self.A[0])[0]
+        B0 = _input_matrix(self.B[0], "B[0]", nx)  # a 1-D B is the column of one input
+        nu = B0.shape[1]
         A = tuple(freeze(as_matrix(a, f"A[{k}]", rows=nx, cols=nx)) for k, a in enumerate(self.A))
-        B = tuple(freeze(as_matrix(b, f"B[{k}]", rows=nx, cols=nu)) for k, b in enumerate(self.B))
+        B = tuple(freeze(as_matrix(_input_matrix(b, f"B[{k}]", nx), f"B[{k}]", rows=nx, cols=nu))
+                  for k, b in enumerate(self.B))
         object.__setattr__(self, "A", A)
         object.__setattr__(self, "B", B)
         object.__setattr__(self, "U", tuple(self.U))
@@ -93,6 +129,12 @@ class Problem:
                 checked.add((id(P), dim))
         if self.x0 is not None:
             object.__setattr__(self, "x0", freeze(as_vector(self.x0, "x0", size=nx)))
+
+    def __repr__(self) -> str:
+        kind = "time-invariant" if self.is_time_invariant else "time-varying"
+        x0 = "None" if self.x0 is None else "[" + ", ".join(f"{v:.4g}" for v in self.x0) + "]"
+        name = f"{self.name!r}, " if self.name else ""
+        return f"Problem({name}N={self.N}, nx={self.nx}, nu={self.nu}, {kind}, x0={x0})"
 
     @property
     def N(self) -> int:
@@ -123,29 +165,31 @@ class Problem:
                                atol=1e-12) for w in self.W)
 
     @classmethod
-    def time_invariant(
+    def time_invariant(  # noqa: PLR0917 - positional use is documented API (issue #15)
         cls,
         A: ArrayLike,
         B: ArrayLike,
-        *,
         U: Polytope,
         W: Polytope,
         X: Polytope,
         terminal: Polytope,
         horizon: int,
         x0: ArrayLike | None = None,
+        *,
         initial_set: Polytope | None = None,
         name: str = "",
     ) -> Problem:
         """Build the time-invariant problem with X_0..X_{N-1} = X and X_N = terminal.
 
-        ``initial_set`` overrides X_0 (default: X).
+        Arguments may be positional, in the order ``A, B, U, W, X, terminal, horizon, x0``.
+        ``B`` may be 1-D (the column of a single input). ``initial_set`` overrides X_0
+        (default: X).
         """
-        if int(horizon) != horizon or horizon < 1:
+        if isinstance(horizon, bool) or int(horizon) != horizon or horizon < 1:
             raise InvalidInputError(f"`horizon` must be an integer >= 1; got {horizon!r}")
         N = int(horizon)
         Am = as_matrix(A, "A")
-        Bm = as_matrix(B, "B", rows=Am.shape[0])
+        Bm = _input_matrix(B, "B", Am.shape[0])
         X0 = X if initial_set is None else initial_set
         return cls(
             A=(Am,) * N,
@@ -158,13 +202,64 @@ class Problem:
         )
 
     @classmethod
-    def from_statespace(cls, sys: object, **kwargs: object) -> Problem:
-        """Build a time-invariant problem from a discrete-time ``control.StateSpace``.
+    def from_statespace(  # noqa: PLR0917 - positional use is documented API (issue #15)
+        cls,
+        sys: object,
+        U: Polytope,
+        W: Polytope,
+        X: Polytope,
+        terminal: Polytope,
+        horizon: int,
+        x0: ArrayLike | None = None,
+        *,
+        dt: float | None = None,
+        initial_set: Polytope | None = None,
+        name: str = "",
+    ) -> Problem:
+        """Build a time-invariant problem from a state-space model (only A and B are used).
 
-        Requires the optional extra ``selftrig[control]``. Keyword arguments are those of
-        :meth:`time_invariant`.
+        Parameters
+        ----------
+        sys : control.StateSpace or scipy.signal.StateSpace
+            Discrete-time (``sys.dt > 0`` or ``True``) or continuous-time (python-control
+            ``dt = 0``, scipy ``dt = None``). A continuous-time system needs ``dt``.
+        U, W, X, terminal, horizon, x0, initial_set, name
+            As in :meth:`time_invariant` (positional in this order). ``W`` bounds the
+            discrete-time disturbance w_k of system (5), whatever the model's origin.
+        dt : float, optional
+            Sampling time. For a continuous-time ``sys`` it is discretised with a
+            zero-order hold (:func:`zero_order_hold`, exact for piecewise-constant
+            inputs, which is what a self-triggered controller applies). For a
+            discrete-time ``sys`` it must equal ``sys.dt`` when both are numbers.
+
+        Raises
+        ------
+        InvalidInputError
+            ``sys`` has no ``A``/``B``, is continuous without ``dt``, or ``dt`` disagrees
+            with a discrete ``sys.dt``.
         """
-        dt = getattr(sys, "dt", None)
-        if dt is None or dt == 0 or not hasattr(sys, "A"):
-            raise InvalidInputError("`sys` must be a discrete-time control.StateSpace (dt > 0)")
-        return cls.time_invariant(np.asarray(sys.A), np.asarray(sys.B), **kwargs)  # type: ignore[attr-defined,arg-type]
+        if not (hasattr(sys, "A") and hasattr(sys, "B")):
+            raise InvalidInputError(
+                "`sys` must be a state-space model with `A` and `B` (control.StateSpace or "
+                f"scipy.signal.StateSpace); got {type(sys).__name__}; for bare matrices use "
+                "Problem.time_invariant(A, B, ...)")
+        A = np.asarray(sys.A, dtype=float)
+        B = np.asarray(sys.B, dtype=float)
+        sys_dt = getattr(sys, "dt", None)
+        continuous = sys_dt is None or (sys_dt is not True and not sys_dt)
+        if continuous:
+            if dt is None:
+                raise InvalidInputError(
+                    "`sys` is a continuous-time system: pass its sampling time, "
+                    "`Problem.from_statespace(sys, ..., dt=T)`, to discretise it by "
+                    "zero-order hold, or pass a discrete-time system (control.c2d(sys, T) "
+                    "or scipy.signal.cont2discrete((A, B, C, D), T))")
+            A, B = zero_order_hold(A, B, dt)
+        elif (dt is not None and sys_dt is not None and sys_dt is not True
+              and not np.isclose(float(sys_dt), dt)):
+            raise InvalidInputError(
+                f"`sys` is already discrete-time with dt = {sys_dt}; `dt` = {dt} differs "
+                "(leave `dt` out, or resample the model, e.g. control.sample_system of the "
+                "continuous model)")
+        return cls.time_invariant(A, B, U, W, X, terminal, horizon, x0,
+                                  initial_set=initial_set, name=name)

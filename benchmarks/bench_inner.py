@@ -1,0 +1,217 @@
+"""Benchmark of the certified inner tubes (issue #11): conservatism, survival, time.
+
+* Conservatism where the exact tube finishes (n_x = 2, 3, 4; Examples 1-2, random
+  systems): volume ratio vol(Y_0)/vol(X*_0) and radial coverage from the Chebyshev centre
+  of X*_0 in 1,000 seeded directions (ratio of the distance to the boundary of Y_0 and of
+  X*_0 along each ray; 1 = no loss).
+* Scaling (n_x = 6, 10, 20): survival of the chain to k = 0 and seconds per step, on
+  systems that have a known robust control invariant box inside X_N (so the exact tube is
+  non-empty at every k and a collapse is the method's loss, not the problem's), and on the
+  random systems of ``selftrig.experiments.benchmarks.random_problem`` (exact status
+  unknown).
+
+Usage::
+
+    python benchmarks/bench_inner.py            # conservatism + n_x = 6, 10 scaling
+    python benchmarks/bench_inner.py --n20      # also n_x = 20, N = 20 (minutes)
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from selftrig.errors import EmptySetError, SelfTrigError
+from selftrig.experiments.benchmarks import random_problem
+from selftrig.reachability import compute_tube
+from selftrig.reachability.inner_tube import InnerStep, default_complexity, inner_chain
+from selftrig.sets import Polytope
+from selftrig.systems import Problem
+
+SEED = 20261215
+
+
+def example1(N: int = 10) -> Problem:
+    """Example 1 (erratum B = [0.5; 1]) with terminal box ±2."""
+    return Problem.time_invariant(
+        np.array([[1.0, 1.0], [0.0, 1.0]]), np.array([[0.5], [1.0]]),
+        U=Polytope.box([-4.5], [4.5]), W=Polytope.box([-0.25, -0.25], [0.25, 0.25]),
+        X=Polytope.box([-20.0, -8.0], [20.0, 8.0]),
+        terminal=Polytope.box([-2.0, -2.0], [2.0, 2.0]), horizon=N, name="example1")
+
+
+def example2() -> Problem:
+    """The runnable Example 2 of the scenarios package (terminal box ±0.1, singular A_k)."""
+    from selftrig.scenarios import build_problem, load
+
+    problem: Problem = build_problem(load("example2")).problem
+    return problem
+
+
+def invariant_box_problem(nx: int, nu: int, N: int, seed: int) -> Problem:
+    """A random system with a known robust control invariant box Ω ⊆ X_N.
+
+    ``A = A_cl - B K`` with ``||A_cl||_inf = 0.9``; Ω = [-r, r]^nx with r = 0.4 and
+    W = [-0.02, 0.02]^nx satisfy ``A_cl Ω ⊕ W ⊆ Ω`` and ``K Ω ⊆ U = [-1, 1]^nu``, hence
+    Ω ⊆ X*_k for every k (X = [-5, 5]^nx, X_N = [-1, 1]^nx).
+    """
+    rng = np.random.default_rng([seed, nx, nu, 7])
+    B = rng.normal(size=(nx, nu))
+    K = rng.normal(size=(nu, nx))
+    K *= 0.5 / (0.4 * np.abs(K).sum(axis=1).max())  # ||K||_inf r = 0.5
+    Acl = rng.normal(size=(nx, nx))
+    Acl *= 0.9 / np.abs(Acl).sum(axis=1).max()
+    return Problem.time_invariant(
+        Acl - B @ K, B, U=Polytope.box(-np.ones(nu), np.ones(nu)),
+        W=Polytope.box(-0.02 * np.ones(nx), 0.02 * np.ones(nx)),
+        X=Polytope.box(-5 * np.ones(nx), 5 * np.ones(nx)),
+        terminal=Polytope.box(-np.ones(nx), np.ones(nx)), horizon=N,
+        name=f"invbox{nx}x{nu}")
+
+
+@dataclass(frozen=True)
+class Conservatism:
+    """Inner against exact on one problem."""
+
+    name: str
+    nx: int
+    N: int
+    complexity: int
+    volume_ratio: float        # vol(Y_0) / vol(X*_0)
+    min_volume_ratio: float    # min over k
+    coverage_median: float     # radial coverage of X*_0 by Y_0, median over rays
+    coverage_min: float
+    inner_seconds: float
+    exact_seconds: float
+
+
+@dataclass(frozen=True)
+class Scaling:
+    """Survival and time of one inner chain."""
+
+    name: str
+    nx: int
+    nu: int
+    N: int
+    complexity: int
+    survived: bool
+    reached_k: int             # smallest k whose set was computed (0 if survived)
+    seconds: float
+    seconds_per_step: float
+    cpu_per_step: float        # process CPU seconds per step (robust to a loaded machine)
+    rows: int                  # max rows over the sets
+    min_rel_slack: float       # min certified slack / (1 + |b|) over steps
+
+
+def radial_coverage(inner: Polytope, outer: Polytope, rays: int = 1000,
+                    seed: int = SEED) -> np.ndarray:
+    """Ray-length ratios inner/outer from the Chebyshev centre of ``inner`` (inner ⊆ outer).
+
+    The centre of the inner set lies in both sets, so every ratio is in [0, 1]; 1 means
+    no loss along that ray. ``rays`` seeded directions, uniform on the sphere.
+    """
+    c, _ = inner.chebyshev_ball()
+    rng = np.random.default_rng(seed)
+    D = rng.normal(size=(rays, outer.dim))
+    D /= np.linalg.norm(D, axis=1, keepdims=True)
+
+    def ray(P: Polytope) -> np.ndarray:
+        ad = D @ P.A.T
+        slack = np.maximum(P.b - P.A @ c, 0.0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = np.where(ad > 1e-14, slack[None, :] / ad, np.inf)
+        return np.asarray(t.min(axis=1))
+
+    return np.asarray(ray(inner) / ray(outer))
+
+
+def conservatism(problem: Problem, complexity: int | None = None) -> Conservatism:
+    """Volume ratio and radial coverage of Y_0 against X*_0 (exact tube must finish)."""
+    m = default_complexity(problem.nx) if complexity is None else complexity
+    t0 = time.perf_counter()
+    exact = compute_tube(problem)
+    te = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    chain = inner_chain(problem, complexity=m)
+    ti = time.perf_counter() - t0
+    ratios = [chain[k].set.volume() / exact.sets[k].volume() for k in range(problem.N + 1)]
+    cov = radial_coverage(chain[0].set, exact.sets[0])
+    return Conservatism(problem.name, problem.nx, problem.N, m, ratios[0], min(ratios),
+                        float(np.median(cov)), float(cov.min()), ti, te)
+
+
+def scaling(problem: Problem, complexity: int | None = None) -> Scaling:
+    """Run the inner chain; report survival to k = 0 and the time per step."""
+    m = default_complexity(problem.nx) if complexity is None else complexity
+    t0, c0 = time.perf_counter(), time.process_time()
+    steps: tuple[InnerStep, ...] = ()
+    reached = problem.N
+    try:
+        steps = inner_chain(problem, complexity=m)
+        survived, reached = True, 0
+    except EmptySetError as exc:
+        survived = False
+        reached = (exc.step if exc.step is not None else problem.N) + 1
+    except SelfTrigError:
+        survived = False
+    sec, cpu = time.perf_counter() - t0, time.process_time() - c0
+    done = max(problem.N - reached, 1)
+    rows = max((s.set.n_constraints for s in steps), default=m)
+    slack = min((s.certificate.min_relative_slack for s in steps[:-1]), default=float("nan"))
+    return Scaling(problem.name, problem.nx, problem.nu, problem.N, m, survived, reached,
+                   sec, sec / done, cpu / done, rows, slack)
+
+
+def conservatism_grid() -> list[Conservatism]:
+    """Examples 1 (N = 10, 20) and 2, random and invariant-box systems with n_x = 2, 3, 4."""
+    cons = [conservatism(example1(10)), conservatism(example1(20)), conservatism(example2())]
+    for nx in (2, 3):
+        for s in range(4):
+            for make in (random_problem, invariant_box_problem):
+                try:
+                    cons.append(conservatism(make(nx, 1, 5, SEED + s)))
+                except EmptySetError:
+                    continue  # the exact tube itself is empty: nothing to compare
+    cons.append(conservatism(invariant_box_problem(4, 2, 3, SEED)))
+    return cons
+
+
+def scaling_grid(n20: bool = False) -> list[Scaling]:
+    """n_x = 6 (N = 50, two systems), 10 (N = 50) and optionally 20 (N = 20)."""
+    scal = [scaling(invariant_box_problem(6, 2, 50, SEED)),
+            scaling(random_problem(6, 2, 50, SEED)),
+            scaling(invariant_box_problem(10, 3, 50, SEED))]
+    if n20:
+        scal.append(scaling(invariant_box_problem(20, 3, 20, SEED)))
+    return scal
+
+
+def main() -> None:  # pragma: no cover - command line
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n20", action="store_true", help="also n_x = 20, N = 20")
+    ap.add_argument("--part", choices=("all", "conservatism", "scaling"), default="all")
+    args = ap.parse_args()
+    cons = conservatism_grid() if args.part in ("all", "conservatism") else []
+    scal = scaling_grid(args.n20) if args.part in ("all", "scaling") else []
+    if cons:
+        print(f"{'problem':22} {'nx':>3} {'N':>3} {'m':>3} {'vol Y0/X*0':>10} {'min_k':>6} "
+              f"{'cov med':>8} {'cov min':>8} {'inner s':>8} {'exact s':>8}")
+        for c in cons:
+            print(f"{c.name:22} {c.nx:3d} {c.N:3d} {c.complexity:3d} {c.volume_ratio:10.3f} "
+                  f"{c.min_volume_ratio:6.3f} {c.coverage_median:8.3f} {c.coverage_min:8.3f} "
+                  f"{c.inner_seconds:8.2f} {c.exact_seconds:8.2f}")
+        print(f"median volume ratio: {np.median([c.volume_ratio for c in cons]):.3f}")
+    if scal:
+        print(f"\n{'problem':16} {'nx':>3} {'nu':>3} {'N':>3} {'m':>3} {'survived':>8} "
+              f"{'k':>3} {'s total':>8} {'s/step':>7} {'cpu/st':>7} {'rows':>5} "
+              f"{'min slack':>10}")
+    for s in scal:
+        print(f"{s.name:16} {s.nx:3d} {s.nu:3d} {s.N:3d} {s.complexity:3d} "
+              f"{s.survived!s:>8} {s.reached_k:3d} {s.seconds:8.1f} {s.seconds_per_step:7.2f} "
+              f"{s.cpu_per_step:7.2f} {s.rows:5d} {s.min_rel_slack:10.2e}")
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

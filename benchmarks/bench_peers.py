@@ -1,0 +1,488 @@
+"""Side-by-side geometry benchmark against peer libraries (issue #16), with correctness checks.
+
+Usage: ``python benchmarks/bench_peers.py [--repeats 7] [--dims 2 3 4 5] [--seed 0]``
+(``pip install selftrig[bench]`` installs the BSD-licensed tulip-control ``polytope``; rows
+of a missing peer say "missing").
+
+Every operation runs on the same seeded inputs for every route, built fresh from arrays in
+each repetition (no cached vertices or flags leak between calls). Routes:
+
+* ``selftrig`` -- the public API (``Polytope``; the backward reachable set through the
+  tube's own step functions);
+* ``polytope`` -- tulip-control ``polytope`` 0.2.5 where it has the operation;
+* ``cdd`` / ``plain`` -- reference routes written here in a few lines: cdd's double
+  description (what ``pytope`` does for vertices) and the "plain vertex route" (vertices
+  by cdd or given, pairwise sums / images, one scipy ``ConvexHull``).
+
+Each result is checked by an independent LP check: its support values in 24 seeded
+directions are compared with ``scipy.optimize.linprog`` on the *defining* data (e.g.
+``h_P + h_Q`` for a Minkowski sum, the lifted (x, u) system for a backward reachable set).
+A wrong result is reported as ``wrong`` and gets no time. The ratio is selftrig's median
+over the fastest correct peer that returns the same representation ("H" or "V"); all
+numbers of one table come from one run, so only the ratios are comparable across machines.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import io
+import logging
+import statistics
+import time
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import linprog
+from scipy.spatial import ConvexHull
+
+from selftrig.sets import Polytope
+from selftrig.tolerance import DEFAULT_TOL
+
+Arr = NDArray[np.float64]
+
+#: relative error of a support value above which a result is "wrong"
+CHECK_TOL = 1e-6
+
+
+@dataclass(frozen=True)
+class RouteResult:
+    """One route of one operation: median milliseconds (None unless correct) and status."""
+
+    route: str
+    representation: str
+    median_ms: float | None
+    status: str  # "ok", "wrong", "failed: ...", "missing", "n/a"
+    max_error: float | None = None
+
+
+@dataclass(frozen=True)
+class OperationResult:
+    """All routes of one operation at one dimension, and selftrig's ratio."""
+
+    operation: str
+    n: int
+    representation: str
+    routes: tuple[RouteResult, ...]
+    ratio: float | None = None  # selftrig / fastest correct peer of the same representation
+    fastest_peer: str | None = None
+
+
+@dataclass(frozen=True)
+class PeerBenchmark:
+    """The whole table (one run)."""
+
+    results: tuple[OperationResult, ...]
+    repeats: int
+    seed: int
+    peers: dict[str, str] = field(default_factory=dict)  # name -> version or "missing"
+
+    def table(self) -> str:
+        """The results as a fixed-width text table."""
+        routes = sorted({r.route for o in self.results for r in o.routes} - {"selftrig"})
+        cols = ["selftrig", *routes]
+        head = f"{'operation':<34}{'n':>3}{'rep':>5}" + "".join(f"{c:>13}" for c in cols)
+        lines = [head + f"{'ratio':>9}  fastest peer", "-" * (len(head) + 24)]
+        for o in self.results:
+            by = {r.route: r for r in o.routes}
+            cells = []
+            for c in cols:
+                r = by.get(c)
+                if r is None:
+                    cells.append("")
+                elif r.median_ms is not None:
+                    cells.append(f"{r.median_ms:.3f}")
+                else:
+                    cells.append(r.status.split(":")[0])
+            ratio = f"{o.ratio:.2f}" if o.ratio is not None else "-"
+            lines.append(f"{o.operation:<34}{o.n:>3}{o.representation:>5}"
+                         + "".join(f"{c:>13}" for c in cells)
+                         + f"{ratio:>9}  {o.fastest_peer or ''}")
+        lines.append(f"times: median ms of {self.repeats} calls; ratio = selftrig / fastest "
+                     "correct peer with the same representation")
+        return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------- inputs
+def random_vertices(rng: np.random.Generator, n: int, k: int) -> Arr:
+    """k points on a stretched, rotated sphere (all of them vertices of their hull)."""
+    Q, _ = np.linalg.qr(rng.normal(size=(n, n)))
+    U = rng.normal(size=(k, n))
+    U /= np.linalg.norm(U, axis=1, keepdims=True)
+    return np.asarray((U * rng.uniform(0.5, 2.0, size=n)) @ Q.T, dtype=np.float64)
+
+
+def hrep(V: Arr) -> tuple[Arr, Arr]:
+    """Facet rows of conv(V) (unit normals; one scipy hull; deduplicated by selftrig)."""
+    P = Polytope.from_vertices(V)
+    return np.array(P.A), np.array(P.b)
+
+
+# ---------------------------------------------------------------------- checks
+def lp_support(A: Arr, b: Arr, D: Arr, *, free: int = 0) -> Arr:
+    """max d'x over {A x <= b} with scipy's HiGHS (extra variables ``free`` appended)."""
+    out = np.empty(D.shape[0])
+    for i, d in enumerate(D):
+        c = -np.concatenate([d, np.zeros(free)])
+        res = linprog(c, A_ub=A, b_ub=b, bounds=(None, None), method="highs")
+        if res.status == 3:
+            out[i] = np.inf
+        elif res.status != 0:
+            raise RuntimeError(f"check LP failed: {res.message}")
+        else:
+            out[i] = -res.fun
+    return out
+
+
+def support_of(result: Any, rep: str, D: Arr) -> Arr:
+    """Support values of a route's result: LPs on its rows ("H") or a max ("V")."""
+    if rep == "V":
+        V = np.asarray(result, dtype=np.float64)
+        return np.asarray((D @ V.T).max(axis=1))
+    A, b = result
+    return lp_support(np.asarray(A, dtype=np.float64), np.asarray(b, dtype=np.float64), D)
+
+
+def check(result: Any, rep: str, truth: Arr, D: Arr) -> tuple[bool, float]:
+    """Whether the result's supports match the true ones; the largest relative error."""
+    try:
+        h = support_of(result, rep, D)
+    except (RuntimeError, ValueError) as exc:  # an unusable result (e.g. None)
+        raise ValueError(f"unusable result: {exc}") from exc
+    err = float(np.max(np.abs(h - truth) / (1.0 + np.abs(truth))))
+    return bool(err <= CHECK_TOL), err
+
+
+def timed(fn: Callable[[], Any], repeats: int) -> tuple[float, Any]:
+    """Median milliseconds of ``repeats`` calls and the last result."""
+    out = []
+    res = None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        res = fn()
+        out.append(time.perf_counter() - t0)
+    return 1e3 * statistics.median(out), res
+
+
+# ---------------------------------------------------------------------- peers
+def _load_tulip() -> Any:
+    # polytope logs a warning about cvxopt at import; it then uses scipy's linprog
+    logging.getLogger("polytope").setLevel(logging.ERROR)
+    try:
+        with contextlib.redirect_stdout(io.StringIO()), warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            import polytope as pc
+    except ImportError:
+        return None
+    return pc
+
+
+def _load_cdd() -> Any:
+    try:
+        import cdd
+    except ImportError:
+        return None
+    return cdd
+
+
+def cdd_vertices(cdd: Any, A: Arr, b: Arr) -> Arr:
+    """Vertices by cdd's double description (pytope's route), no verification."""
+    mat = cdd.matrix_from_array(np.hstack([b[:, None], -A]).tolist(),
+                                rep_type=cdd.RepType.INEQUALITY)
+    gen = np.array(cdd.copy_generators(cdd.polyhedron_from_matrix(mat)).array, dtype=float)
+    return np.asarray(gen[:, 1:] / gen[:, :1])
+
+
+def hull_rows(S: Arr) -> tuple[Arr, Arr]:
+    """One scipy hull: the plain vertex route's H-representation."""
+    h = ConvexHull(S)
+    return h.equations[:, :-1], -h.equations[:, -1]
+
+
+def _h(P: Polytope) -> tuple[Arr, Arr]:
+    return np.array(P.A), np.array(P.b)
+
+
+def _tulip_h(p: Any) -> tuple[Arr, Arr]:
+    return np.asarray(p.A, dtype=float), np.asarray(p.b, dtype=float).ravel()
+
+
+# ---------------------------------------------------------------------- operations
+Route = tuple[str, Callable[[], Any]]
+
+
+Op = tuple[str, str, list[Route], Callable[[Arr], Arr], int]
+
+
+def _operations(n: int, rng: np.random.Generator, tulip: Any, cdd: Any) -> list[Op]:
+    """(name, representation, routes, truth(D), output dim) for each operation at dim n."""
+    VP = random_vertices(rng, n, 12)
+    VQ = 0.3 * random_vertices(rng, n, 6)
+    AP, bP = hrep(VP)
+    AQ, bQ = hrep(VQ)
+    shift = 0.1 * rng.normal(size=n)
+    A2, b2 = AP, bP + AP @ shift
+    M = rng.normal(size=(n, n))
+    Ms = rng.normal(size=(n - 1, n)) if n > 2 else rng.normal(size=(1, n))
+    PV, QV = Polytope.from_vertices(VP), Polytope.from_vertices(VQ)
+    ops: list[Op] = []
+
+    def true_P(D: Arr) -> Arr:
+        return lp_support(AP, bP, D)
+
+    def true_Q(D: Arr) -> Arr:
+        return lp_support(AQ, bQ, D)
+
+    # vertex enumeration of a 12-vertex polytope given by its facets
+    r: list[Route] = [("selftrig", lambda: np.array(Polytope(AP, bP).vertices()))]
+    if tulip is not None:
+        r.append(("polytope", lambda: tulip.extreme(tulip.Polytope(AP, bP))))
+    if cdd is not None:
+        r.append(("cdd", lambda: cdd_vertices(cdd, AP, bP)))
+    ops.append(("vertex enumeration (12 vertices)", "V", r, true_P, n))
+
+    # Minkowski sum, H-only operands: selftrig returns H (pytope would return V only)
+    r = [("selftrig", lambda: _h(Polytope(AP, bP) + Polytope(AQ, bQ)))]
+    if cdd is not None:
+        def plain_sum_h() -> tuple[Arr, Arr]:
+            V1, V2 = cdd_vertices(cdd, AP, bP), cdd_vertices(cdd, AQ, bQ)
+            return hull_rows((V1[:, None, :] + V2[None, :, :]).reshape(-1, n))
+        r.append(("plain", plain_sum_h))
+    ops.append(("minkowski sum (H operands)", "H", r, lambda D: true_P(D) + true_Q(D), n))
+
+    # Minkowski sum, vertices known: within 2x of pairwise sums + one hull (target)
+    r = [("selftrig", lambda: _h(PV + QV)),
+         ("plain", lambda: hull_rows((VP[:, None, :] + VQ[None, :, :]).reshape(-1, n)))]
+    ops.append(("minkowski sum (V known)", "H", r, lambda D: true_P(D) + true_Q(D), n))
+
+    # linear images
+    r = [("selftrig", lambda: _h(M @ Polytope(AP, bP)))]
+    if cdd is not None:
+        r.append(("plain", lambda: hull_rows(cdd_vertices(cdd, AP, bP) @ M.T)))
+    ops.append(("linear image (invertible M)", "H", r, lambda D: true_P(D @ M), n))
+    if Ms.shape[0] >= 2:
+        r = [("selftrig", lambda: _h(Ms @ Polytope(AP, bP)))]
+        if cdd is not None:
+            r.append(("plain", lambda: hull_rows(cdd_vertices(cdd, AP, bP) @ Ms.T)))
+        ops.append((f"linear image ({Ms.shape[0]}x{n} M)", "H", r,
+                    lambda D: true_P(D @ Ms), Ms.shape[0]))
+
+    # intersection + minimal H-representation
+    Ai, bi = np.vstack([AP, A2]), np.concatenate([bP, b2])
+    r = [("selftrig", lambda: _h((Polytope(AP, bP) & Polytope(A2, b2)).minimal()))]
+    if tulip is not None:
+        r.append(("polytope", lambda: _tulip_h(tulip.reduce(
+            tulip.Polytope(AP, bP).intersect(tulip.Polytope(A2, b2))))))
+    ops.append(("intersection + minimal", "H", r, lambda D: lp_support(Ai, bi, D), n))
+
+    # Pontryagin difference P ⊖ Q (Q given by facets); tulip has none
+    hQ = lp_support(AQ, bQ, AP)
+    r = [("selftrig", lambda: _h(Polytope(AP, bP).pontryagin_difference(Polytope(AQ, bQ))))]
+    if cdd is not None:
+        r.append(("plain", lambda: (AP, bP - (AP @ cdd_vertices(cdd, AQ, bQ).T).max(axis=1))))
+    ops.append(("pontryagin difference", "H", r, lambda D: lp_support(AP, bP - hQ, D), n))
+    return ops
+
+
+def _presets(tulip: Any) -> list[tuple[str, int, list[Route], Callable[[Arr], Arr]]]:
+    """One backward reachable set of Example 1 and of a seeded random 3-state system."""
+    from selftrig.reachability._step import predecessor, robust_target
+    from selftrig.scenarios import load
+    from selftrig.scenarios.build import build_problem
+
+    out = []
+    prob = build_problem(load("example1")).problem
+    cases: list[tuple[str, Arr, Arr, Polytope, Polytope, Polytope, Polytope]] = [
+        ("backward reachable set (Ex. 1)", np.asarray(prob.A[-1]), np.asarray(prob.B[-1]),
+         prob.X[-1], prob.U[-1], prob.W[-1], prob.X[-2])]
+    rng = np.random.default_rng(3)
+    A3 = np.eye(3) + 0.3 * rng.normal(size=(3, 3))
+    B3 = rng.normal(size=(3, 1))
+    T3 = Polytope.from_vertices(random_vertices(rng, 3, 16))
+    cases.append(("backward reachable set (3 states)", A3, B3, Polytope(T3.A, T3.b),
+                  Polytope.box([-1.0], [1.0]), Polytope.box(-0.05 * np.ones(3),
+                                                            0.05 * np.ones(3)),
+                  Polytope.box(-3 * np.ones(3), 3 * np.ones(3))))
+    for name, A, B, target, U, W, X in cases:
+        nx, nu = B.shape
+        F, f = np.array(target.A), np.array(target.b)
+        E, e = np.array(U.A), np.array(U.b)
+        G, g = np.array(X.A), np.array(X.b)
+        Wv = np.array(W.vertices())
+        hW = (F @ Wv.T).max(axis=1)
+        Al = np.vstack([np.hstack([F @ A, F @ B]), np.hstack([np.zeros((E.shape[0], nx)), E]),
+                        np.hstack([G, np.zeros((G.shape[0], nu))])])
+        bl = np.concatenate([f - hW, e, g])
+
+        def sel(F=F, f=f, A=A, B=B, E=E, e=e, G=G, g=g, Wv=Wv) -> tuple[Arr, Arr]:
+            Q = robust_target(Polytope(F, f), Polytope.from_vertices(Wv), k=0, tol=DEFAULT_TOL)
+            P = predecessor(Q, A, B, Polytope(E, e), within=Polytope(G, g), tol=DEFAULT_TOL)
+            return _h(P)
+
+        r: list[Route] = [("selftrig", sel)]
+        if tulip is not None:
+            def tul(Al=Al, bl=bl, nx=nx) -> tuple[Arr, Arr]:
+                p = tulip.projection(tulip.Polytope(Al, bl), list(range(1, nx + 1)))
+                return _tulip_h(tulip.reduce(p))
+            r.append(("polytope", tul))
+
+        def truth(D: Arr, Al=Al, bl=bl, nu=nu) -> Arr:
+            return lp_support(Al, bl, D, free=nu)
+
+        out.append((name, nx, r, truth))
+    return out
+
+
+def _run_op(name: str, n: int, p: int, rep: str, routes: list[Route],
+            truth: Callable[[Arr], Arr], repeats: int, rng: np.random.Generator
+            ) -> OperationResult:
+    D = rng.normal(size=(24, p))
+    D /= np.linalg.norm(D, axis=1, keepdims=True)
+    h_true = truth(D)
+    res: list[RouteResult] = []
+    for route, fn in routes:
+        try:
+            with warnings.catch_warnings(), contextlib.redirect_stdout(io.StringIO()):
+                warnings.simplefilter("ignore")
+                ms, out = timed(fn, repeats)
+                ok, err = check(out, rep, h_true, D)
+        except Exception as exc:  # a peer's failure is a table entry, not a crash
+            res.append(RouteResult(route, rep, None, f"failed: {type(exc).__name__}: {exc}"))
+            continue
+        res.append(RouteResult(route, rep, ms if ok else None, "ok" if ok else "wrong", err))
+    mine = next(r for r in res if r.route == "selftrig")
+    peers = [r for r in res if r.route != "selftrig" and r.median_ms is not None]
+    ratio = fastest = None
+    if peers and mine.median_ms is not None:
+        best = min(peers, key=lambda r: r.median_ms or np.inf)
+        ratio, fastest = mine.median_ms / (best.median_ms or np.inf), best.route
+    return OperationResult(name, n, rep, tuple(res), ratio, fastest)
+
+
+def run_peer_benchmark(dims: tuple[int, ...] = (2, 3, 4, 5), repeats: int = 7,
+                       seed: int = 0) -> PeerBenchmark:
+    """Run every operation on every route; return typed results (see :class:`PeerBenchmark`).
+
+    Peers that are not installed are reported in ``peers`` as "missing" and left out.
+    """
+    tulip, cdd = _load_tulip(), _load_cdd()
+    peers = {"polytope": getattr(tulip, "__version__", "?") if tulip else "missing",
+             "cdd": getattr(cdd, "__version__", "installed") if cdd else "missing"}
+    results: list[OperationResult] = []
+    for n in dims:
+        rng = np.random.default_rng(seed + 1000 * n)
+        for name, rep, routes, truth, p in _operations(n, rng, tulip, cdd):
+            results.append(_run_op(name, n, p, rep, routes, truth, repeats, rng))
+    rng = np.random.default_rng(seed)
+    for name, nx, routes, truth in _presets(tulip):
+        results.append(_run_op(name, nx, nx, "H", routes, truth, repeats, rng))
+    return PeerBenchmark(tuple(results), repeats, seed, peers)
+
+
+_THREAD_PROBE = """
+import time, statistics, numpy as np
+from selftrig.sets import Polytope
+from selftrig.reachability import compute_tube
+from selftrig.scenarios import load
+from selftrig.scenarios.build import build_problem
+prob = build_problem(load("example1")).problem
+rng = np.random.default_rng(0)
+def pts(n, k):
+    U = rng.normal(size=(k, n)); return U / np.linalg.norm(U, axis=1, keepdims=True)
+P, Q = Polytope.from_vertices(pts(4, 40)), Polytope.from_vertices(0.3 * pts(4, 20))
+def med(f, r):
+    out = []
+    for _ in range(r):
+        t0 = time.perf_counter(); f(); out.append(time.perf_counter() - t0)
+    return 1e3 * statistics.median(out)
+from selftrig.sets._hv import single_blas
+def tube_limited():
+    with single_blas():  # what a one-line wrapper in compute_tube would do
+        compute_tube(prob)
+print(med(lambda: compute_tube(prob), {r}), med(lambda: P + Q, {r2}), med(tube_limited, {r}))
+"""
+
+
+@dataclass(frozen=True)
+class ThreadCheck:
+    """compute_tube (Example 1) and a 4-D Minkowski sum, default BLAS threads vs one thread.
+
+    Measured in two subprocesses run alternately while a third process keeps one core
+    busy; ``ratio_*`` = default / one-thread median (<= 1 means threads do not hurt).
+    """
+
+    tube_ms_default: float
+    tube_ms_one: float
+    sum_ms_default: float
+    sum_ms_one: float
+    tube_ms_limited: float  # default threads, compute_tube wrapped in ``single_blas()``
+
+    @property
+    def ratio_tube(self) -> float:
+        """Default-threads time over one-thread time for compute_tube."""
+        return self.tube_ms_default / self.tube_ms_one
+
+    @property
+    def ratio_sum(self) -> float:
+        """Default-threads time over one-thread time for the Minkowski sum."""
+        return self.sum_ms_default / self.sum_ms_one
+
+
+def run_thread_check(rounds: int = 3, repeats: int = 3) -> ThreadCheck:
+    """Measure :class:`ThreadCheck` (subprocesses; BLAS thread count set by environment)."""
+    import os
+    import subprocess
+    import sys
+
+    code = _THREAD_PROBE.replace("{r}", str(repeats)).replace("{r2}", str(10 * repeats))
+    busy = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+    try:
+        res: dict[str, list[tuple[float, float, float]]] = {"default": [], "one": []}
+        for _ in range(rounds):
+            for key in ("default", "one"):
+                env = dict(os.environ)
+                for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+                    env.pop(var, None)
+                    if key == "one":
+                        env[var] = "1"
+                out = subprocess.run([sys.executable, "-c", code], env=env, check=True,
+                                     capture_output=True, text=True).stdout.split()
+                res[key].append((float(out[0]), float(out[1]), float(out[2])))
+    finally:
+        busy.kill()
+        busy.wait()
+    med = {k: [statistics.median(x[i] for x in v) for i in range(3)] for k, v in res.items()}
+    return ThreadCheck(med["default"][0], med["one"][0], med["default"][1], med["one"][1],
+                       med["default"][2])
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--repeats", type=int, default=7)
+    ap.add_argument("--dims", type=int, nargs="+", default=[2, 3, 4, 5])
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--threads", action="store_true",
+                    help="also compare default BLAS threads with one thread (subprocesses)")
+    args = ap.parse_args()
+    if args.threads:
+        tc = run_thread_check()
+        print(f"compute_tube(example1): default threads {tc.tube_ms_default:.1f} ms, one "
+              f"thread {tc.tube_ms_one:.1f} ms, ratio {tc.ratio_tube:.2f}; wrapped in "
+              f"single_blas(): {tc.tube_ms_limited:.1f} ms, ratio "
+              f"{tc.tube_ms_limited / tc.tube_ms_one:.2f}")
+        print(f"4-D minkowski sum:      default threads {tc.sum_ms_default:.2f} ms, one "
+              f"thread {tc.sum_ms_one:.2f} ms, ratio {tc.ratio_sum:.2f}")
+    bench = run_peer_benchmark(tuple(args.dims), args.repeats, args.seed)
+    for name, ver in bench.peers.items():
+        if ver == "missing":
+            hint = " (pip install selftrig[bench])" if name == "polytope" else ""
+            print(f"peer {name}: not installed, its rows are skipped{hint}")
+    print(bench.table())
+
+
+if __name__ == "__main__":
+    main()
