@@ -30,6 +30,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from selftrig.control.numerics import SMALL_KERNEL_VIOL
+
 __all__ = [
     "HOLD_FEASIBLE",
     "HOLD_INFEASIBLE",
@@ -55,7 +57,7 @@ _EPS = float(np.finfo(float).eps)
 # scale_r = 1 + |b_r| + ||a_r||_1 * ||u||_inf-bound (the size of the rounding of the slack).
 # The kernel's "feasible" therefore means "a point violating no row by more than about
 # 1e-11 of its scale": far inside HiGHS's primal tolerance (1e-7), far outside round-off.
-_VIOL = 1e-11
+_VIOL = SMALL_KERNEL_VIOL
 # a_p is treated as a combination of the active normals if ||z||^2 <= _DEP ||a_p||^2
 _DEP = 1e-20
 _RATIO_EPS = 1e-14

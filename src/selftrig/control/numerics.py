@@ -31,3 +31,5 @@ SLACK_CAP = 1.0
 RADIUS_CAP = 1e6
 #: Largest input dimension of the small dense kernel (its algebra is O(nu^3) Python floats).
 SMALL_NU = 3
+#: feasibility tolerance of the small dense kernel's steps (its `_VIOL`; the C export reads it)
+SMALL_KERNEL_VIOL = 1e-11

@@ -163,7 +163,7 @@ class Tail:
             If no two consecutive sets of the tube are the same set (no convergence) on a
             stretch whose model is constant.
         """
-        from selftrig.reachability._exact import same_step_data
+        from selftrig.reachability import same_step_data
 
         p, sets = tube.problem, tube.sets
         for k in range(p.N - 1):

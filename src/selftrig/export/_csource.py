@@ -108,7 +108,7 @@ COMMON_C = """\
 #define SHRINK @SHRINK@      /* inward shrink of the scalar interval (solvers._SHRINK) */
 #define TIGHTEN @TIGHTEN@    /* tightening of the QP rows (solvers._TIGHTEN) */
 #define BOUNDARY @BOUNDARY@  /* allowance of the boundary rule (BOUNDARY_SLACK) */
-#define VIOL @VIOL@          /* feasibility tolerance of the small kernel (_smalllp._VIOL) */
+#define VIOL @VIOL@          /* small-kernel feasibility tolerance (numerics.SMALL_KERNEL_VIOL) */
 #define MARGIN_POS @MARGIN_POS@    /* 1: the tube has a margin (acceptance allowance > 0) */
 #define SLACK_CAP @SLACK_CAP@      /* cap of the max-slack LP (solvers._SLACK_CAP) */
 #define SCALAR_ALLOW @SCALAR_ALLOW@ /* 1: the scalar check accepts slack >= -allow, 0: >= 0 */

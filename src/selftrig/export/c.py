@@ -159,14 +159,14 @@ def _controller_constants() -> dict[str, float]:
     Read at export time from :mod:`selftrig.control.numerics` (``_VIOL`` of the small
     kernel is still private), so that a change there is followed by the next export.
     """
-    from selftrig.control import _smalllp, numerics
+    from selftrig.control import numerics
 
     return {
         "member_feas": float(numerics.MEMBER_FEAS),
         "shrink": float(numerics.SHRINK),
         "tighten": float(numerics.TIGHTEN),
         "boundary": float(numerics.BOUNDARY_SLACK),
-        "viol": float(_smalllp._VIOL),
+        "viol": float(numerics.SMALL_KERNEL_VIOL),
         "slack_cap": float(numerics.SLACK_CAP),
     }
 

@@ -1,6 +1,6 @@
 """Backward reachable sets of the target tube (Section 3.1.1, Lemma 4.1, Remarks 3.1/3.2)."""
 
-from selftrig.reachability._exact import CertificationError, ExactCertificate
+from selftrig.reachability._exact import CertificationError, ExactCertificate, same_step_data
 from selftrig.reachability.horizon import (
     BackwardSetsConvergedError,
     minimal_horizon,
@@ -28,4 +28,5 @@ __all__ = [
     "compute_tube",
     "minimal_horizon",
     "minimal_horizon_tube",
+    "same_step_data",
 ]

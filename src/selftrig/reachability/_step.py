@@ -18,8 +18,7 @@ from numpy.typing import NDArray
 from scipy.spatial import ConvexHull, QhullError
 
 from selftrig.errors import EmptySetError
-from selftrig.sets import Polytope
-from selftrig.sets._projection import DEFAULT_ROW_LIMIT, eliminate_auto
+from selftrig.sets import DEFAULT_ROW_LIMIT, Polytope, eliminate_auto
 from selftrig.tolerance import Tolerance
 
 logger = logging.getLogger(__name__)
@@ -170,7 +169,7 @@ def minkowski_predecessor(  # noqa: PLR0917 - the step's data in the order of Le
     hull of ``|V(Q)| |V(U)|`` points, one redundancy removal in n_x dimensions.
     """
     from selftrig.errors import SolverError, UnboundedSetError
-    from selftrig.sets._hv import hrep_of_points
+    from selftrig.sets import hrep_of_points
 
     nx = A.shape[0]
     if nx > MINKOWSKI_MAX_DIM:
@@ -312,7 +311,7 @@ def _choose(Q: Polytope, B: NDArray[np.float64], L: Polytope, bounded: bool,
     n_u = 1 and p q <= :data:`selftrig.sets._projection.FM_PAIR_BUDGET`; otherwise the
     Minkowski route (n_x <= 7), else the lifted vertex route.
     """
-    from selftrig.sets._projection import FM_PAIR_BUDGET
+    from selftrig.sets import FM_PAIR_BUDGET
 
     nx, nu = B.shape
     if not bounded:

@@ -16,9 +16,9 @@ from selftrig.errors import EmptySetError, InfeasibleProblemError, InvalidInputE
 from selftrig.reachability import _exact, _step
 from selftrig.reachability._exact import CertificationError, ExactCertificate
 from selftrig.reachability.inner import InnerApproximation
-from selftrig.sets import Polytope
-from selftrig.sets._projection import (
+from selftrig.sets import (
     TOO_LARGE_ADVICE,
+    Polytope,
     ProjectionBudgetError,
     ProjectionTooLargeError,
 )

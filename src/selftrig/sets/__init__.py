@@ -1,6 +1,16 @@
 """Polytope geometry: the immutable H-polyhedron type and its operations."""
 
-from selftrig.sets._projection import ProjectionTooLargeError
+from selftrig.sets._hv import hrep_of_points
+from selftrig.sets._projection import (
+    DEFAULT_ROW_LIMIT,
+    FM_PAIR_BUDGET,
+    TOO_LARGE_ADVICE,
+    ProjectionBudgetError,
+    ProjectionTooLargeError,
+    eliminate_auto,
+)
 from selftrig.sets.polytope import Polytope, support_of_vertices
 
-__all__ = ["Polytope", "ProjectionTooLargeError", "support_of_vertices"]
+__all__ = ["DEFAULT_ROW_LIMIT", "FM_PAIR_BUDGET", "TOO_LARGE_ADVICE", "Polytope",
+           "ProjectionBudgetError", "ProjectionTooLargeError", "eliminate_auto",
+           "hrep_of_points", "support_of_vertices"]
