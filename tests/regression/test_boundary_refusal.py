@@ -102,6 +102,18 @@ def test_reproducer_state_is_decided_with_positive_true_slack(exact_tube, solver
     _check_sound(d, x)
 
 
+@pytest.mark.parametrize("solver", SOLVERS)
+@pytest.mark.parametrize("rule", INPUT_RULES)
+def test_reproducer_state_on_the_default_tube_is_recovered(margin_tube, solver, rule):
+    """The reproducer's x is just outside the default (margin) tube; it still gets an input
+    that keeps the true hold-1 rows, flagged ``outside_margin`` (as the shared script runs)."""
+    S = margin_tube.sets[0]
+    assert not np.all(S.A @ x <= S.b)  # outside the tightened tube by ~2e-8
+    d = SelfTriggeredController(margin_tube, solver=solver, input_rule=rule).decide(0, x)
+    assert d.info.get("outside_margin") is True
+    _check_sound(d, x)
+
+
 def _boundary_points(S: Polytope) -> list[np.ndarray]:
     """Vertices, edge midpoints and the reproducer's x pulled onto S (exact membership)."""
     V = S.vertices()

@@ -611,7 +611,19 @@ class SelfTriggeredController:
         found = self._max_slack(tab, b, 1)
         u = None if found is None else found[0]
         s = None if u is None else b - A @ u
-        if u is None or s is None or not bool(np.all(s >= -allow)):
+        recovered = False
+        if (u is not None and s is not None and not bool(np.all(s >= -allow))
+                and self.margin > 0.0 and tab.weight is not None
+                and bool(np.all(s + self.margin * tab.weight[:e] >= 0.0))):
+            # x is outside the tightened tube (e.g. measured just outside it) but an input
+            # still keeps the hold-1 tube inside X*_{k+1} for every disturbance (true slack
+            # >= 0): use it rather than refuse; the margin's guarantee resumes once the
+            # state is back inside the tube
+            recovered = True
+            _LOG.warning("k=%d: x is outside the tube's margin (membership margin %.3g); "
+                         "the max-slack input keeps the true hold-1 rows (slack >= 0)",
+                         k, worst)
+        if not recovered and (u is None or s is None or not bool(np.all(s >= -allow))):
             best = "n/a" if found is None else f"{found[1]:.3g}"
             raise InfeasibleProblemError(
                 f"no input keeps the tube of step {k + 1} inside X*_{k + 1} from x = "
@@ -621,6 +633,8 @@ class SelfTriggeredController:
         _LOG.info("k=%d: hold-1 max-slack input (state near the boundary of X*_%d), slack "
                   "%.3g on the tightened rows", k, k, cert.margin)
         info: dict[str, Any] = {"boundary_slack": cert.margin}
+        if recovered:
+            info["outside_margin"] = True
         self._report(plan, 1, s, info)
         return Decision(u=u, inputs=u[None, :].copy(), hold=1, next_sample=k + 1,
                         certificate=cert, solve_time=time.perf_counter() - t0, info=info)
