@@ -623,7 +623,7 @@ class SelfTriggeredController:
             _LOG.warning("k=%d: x is outside the tube's margin (membership margin %.3g); "
                          "the max-slack input keeps the true hold-1 rows (slack >= 0)",
                          k, worst)
-        if not recovered and (u is None or s is None or not bool(np.all(s >= -allow))):
+        if u is None or s is None or not (recovered or bool(np.all(s >= -allow))):
             best = "n/a" if found is None else f"{found[1]:.3g}"
             raise InfeasibleProblemError(
                 f"no input keeps the tube of step {k + 1} inside X*_{k + 1} from x = "
