@@ -160,20 +160,21 @@ def test_random_systems_match(build: Build, nu: int, nx: int) -> None:
 
 # ------------------------------------------------------------------ the full check (slow)
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["example1", "example2", "example3", "random1", "random2"])
+@pytest.mark.parametrize("name", ["example1", "example2", "example3", "example3-all", "random1",
+                                  "random2"])
 def test_ten_thousand_states_per_step(build: Build, name: str) -> None:
-    """10^4 states per step (Example 3: every 6th of its 107 steps, the Python side takes
-    ~0.5 ms per decision): all decisions agree."""
+    """10^4 states per step (``example3``: every 6th of its 107 steps, ``example3-all``: every
+    step, ~10 min: the Python side takes ~0.5 ms per decision): all decisions agree."""
     ks = None
-    if name == "example3":
+    if name.startswith("example3"):
         ctrls = [example3_controller()]
-        ks = range(0, ctrls[0].problem.N, 6)
+        ks = range(0, ctrls[0].problem.N, 6) if name == "example3" else None
     elif name.startswith("random"):
         ctrls = _random_controllers(int(name[-1]), 1, "least-cost")
     else:
         ctrls = [example_controller(name)]
     for i, ctrl in enumerate(ctrls):
-        _, lib = build(ctrl, f"full_{name}_{i}")
+        _, lib = build(ctrl, f"full_{name.replace('-', '_')}_{i}")
         c = compare(ctrl, lib, n=10_000, seed=7, ks=ks)
         assert c["states"] == 10_000 * len(ks if ks is not None else range(ctrl.problem.N))
 

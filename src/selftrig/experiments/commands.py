@@ -353,8 +353,9 @@ def toml_text(data: Mapping[str, Any]) -> str:
 
 def bench(*, quick: bool, out: Path) -> int:
     """Run the benchmark suite (figures and ratios, not assertions)."""
-    from selftrig.experiments.benchmarks import run_suite
+    from selftrig.experiments.benchmarks import run_suite, summary_table
 
     path = run_suite(quick=quick, out=out)
+    _emit(summary_table(json.loads(Path(path).read_text())))
     _emit(f"benchmarks: {path}")
     return 0
