@@ -35,20 +35,9 @@ def _png_figures(paths: list[Path]) -> list[Figure]:
 
 
 def _metric_rows(res: ComparisonResult) -> list[dict[str, Any]]:
-    rows = []
-    for name, m in res.results["methods"].items():
-        med, p95 = m.get("solve_time_median_s"), m.get("solve_time_p95_s")
-        rows.append({
-            "method": name,
-            "mean inter-sampling time": m["mean_inter_sampling_time"],
-            "mean samplings / run": m["mean_samplings"],
-            "mean cost J": m["mean_cost"],
-            "solve time median [us]": None if med is None else 1e6 * med,
-            "solve time p95 [us]": None if p95 is None else 1e6 * p95,
-            "violations": m["violations"],
-            "failed runs": m["failures"],
-        })
-    return rows
+    from selftrig.experiments.problem_report import metric_rows
+
+    return metric_rows(res)
 
 
 def _offline_log(res: ComparisonResult) -> str:
