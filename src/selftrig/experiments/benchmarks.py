@@ -102,6 +102,17 @@ TARGETS: dict[str, tuple[str, float, str]] = {
 
 
 # ---------------------------------------------------------------------------- helpers
+def _stop_process(proc: Any, recv: Any) -> None:
+    """End a measurement subprocess (terminate, then kill) and close its pipe."""
+    if proc.is_alive():
+        proc.terminate()
+    proc.join(5)
+    if proc.is_alive():  # pragma: no cover - terminate ignored
+        proc.kill()
+        proc.join()
+    recv.close()
+
+
 def machine_info() -> dict[str, Any]:
     """CPU, cores, OS, Python and the versions of the numerical packages used."""
     cpu = platform.processor() or platform.machine()
@@ -658,13 +669,7 @@ def _run_config(nx: int, nu: int, N: int, budget: float) -> dict[str, Any]:
         else:
             row.update(msg)
             final = status
-    if proc.is_alive():
-        proc.terminate()
-    proc.join(5)
-    if proc.is_alive():  # pragma: no cover - terminate ignored
-        proc.kill()
-        proc.join()
-    recv.close()
+    _stop_process(proc, recv)
     row["status"] = final
     row.setdefault("offline_peak_bytes", None)
     if "facets_per_step" not in row and steps:
@@ -1137,13 +1142,7 @@ def _in_child(fn: Callable[..., dict[str, Any]], args: tuple[Any, ...],
         out = recv.recv() if recv.poll(budget) else {"status": f"timeout ({budget:.0f} s)"}
     except EOFError:
         out = {"status": f"crashed (exit code {proc.exitcode})"}
-    if proc.is_alive():
-        proc.terminate()
-    proc.join(5)
-    if proc.is_alive():  # pragma: no cover - terminate ignored
-        proc.kill()
-        proc.join()
-    recv.close()
+    _stop_process(proc, recv)
     out["wall_s"] = time.perf_counter() - t0
     return out
 
