@@ -1,6 +1,6 @@
 """Time each polytope operation on random (seeded) polytopes of dimension 2..6.
 
-Usage: ``python benchmarks/bench_geometry.py [--repeats 5] [--dims 2 3 4 5 6]``.
+Usage: ``python benchmarks/bench_geometry.py [--repeats 5] [--dims 2 3 4 5 6] [--clock cpu]``.
 Prints one row per operation: the median wall time in milliseconds per dimension.
 Figures, not assertions: absolute times depend on the machine and its load.
 """
@@ -29,12 +29,18 @@ def random_polytope(rng: np.random.Generator, n: int, k: int) -> Polytope:
     return Polytope(P.A, P.b)
 
 
+#: wall time by default; ``--clock cpu`` (process CPU time) is steadier on a loaded machine
+CLOCK: list[Callable[[], float]] = [time.perf_counter]
+
+
 def timed(fn: Callable[[], object], repeats: int) -> float:
+    """Median milliseconds of ``repeats`` calls of ``fn``."""
     out = []
+    clock = CLOCK[0]
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = clock()
         fn()
-        out.append(time.perf_counter() - t0)
+        out.append(clock() - t0)
     return 1e3 * statistics.median(out)
 
 
@@ -43,7 +49,11 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--dims", type=int, nargs="+", default=[2, 3, 4, 5, 6])
     ap.add_argument("--points", type=int, default=12, help="points per random polytope")
+    ap.add_argument("--clock", choices=["wall", "cpu"], default="wall",
+                    help="wall time (default) or process CPU time (steadier under load)")
     args = ap.parse_args()
+    if args.clock == "cpu":
+        CLOCK[0] = time.process_time
     rows: dict[str, dict[int, float]] = {}
     facets: dict[int, int] = {}
     for n in args.dims:

@@ -7,13 +7,14 @@
 * Scaling (n_x = 6, 10, 20): survival of the chain to k = 0 and seconds per step, on
   systems that have a known robust control invariant box inside X_N (so the exact tube is
   non-empty at every k and a collapse is the method's loss, not the problem's), and on the
-  random systems of ``selftrig.experiments.benchmarks.random_problem`` (exact status
+  random systems of ``bench_suite.random_problem`` (exact status
   unknown).
 
 Usage::
 
     python benchmarks/bench_inner.py            # conservatism + n_x = 6, 10 scaling
     python benchmarks/bench_inner.py --n20      # also n_x = 20, N = 20 (minutes)
+    python benchmarks/bench_inner.py --data 0   # the fixed template only (session 2)
 """
 
 from __future__ import annotations
@@ -23,9 +24,9 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from bench_suite import random_problem
 
 from selftrig.errors import EmptySetError, SelfTrigError
-from selftrig.experiments.benchmarks import random_problem
 from selftrig.reachability import compute_tube
 from selftrig.reachability.inner_tube import InnerStep, default_complexity, inner_chain
 from selftrig.sets import Polytope
@@ -128,14 +129,15 @@ def radial_coverage(inner: Polytope, outer: Polytope, rays: int = 1000,
     return np.asarray(ray(inner) / ray(outer))
 
 
-def conservatism(problem: Problem, complexity: int | None = None) -> Conservatism:
+def conservatism(problem: Problem, complexity: int | None = None,
+                 data: int | None = None) -> Conservatism:
     """Volume ratio and radial coverage of Y_0 against X*_0 (exact tube must finish)."""
     m = default_complexity(problem.nx) if complexity is None else complexity
     t0 = time.perf_counter()
     exact = compute_tube(problem)
     te = time.perf_counter() - t0
     t0 = time.perf_counter()
-    chain = inner_chain(problem, complexity=m)
+    chain = inner_chain(problem, complexity=m, data=data)
     ti = time.perf_counter() - t0
     ratios = [chain[k].set.volume() / exact.sets[k].volume() for k in range(problem.N + 1)]
     cov = radial_coverage(chain[0].set, exact.sets[0])
@@ -143,14 +145,15 @@ def conservatism(problem: Problem, complexity: int | None = None) -> Conservatis
                         float(np.median(cov)), float(cov.min()), ti, te)
 
 
-def scaling(problem: Problem, complexity: int | None = None) -> Scaling:
+def scaling(problem: Problem, complexity: int | None = None,
+            data: int | None = None) -> Scaling:
     """Run the inner chain; report survival to k = 0 and the time per step."""
     m = default_complexity(problem.nx) if complexity is None else complexity
     t0, c0 = time.perf_counter(), time.process_time()
     steps: tuple[InnerStep, ...] = ()
     reached = problem.N
     try:
-        steps = inner_chain(problem, complexity=m)
+        steps = inner_chain(problem, complexity=m, data=data)
         survived, reached = True, 0
     except EmptySetError as exc:
         survived = False
@@ -165,27 +168,28 @@ def scaling(problem: Problem, complexity: int | None = None) -> Scaling:
                    sec, sec / done, cpu / done, rows, slack)
 
 
-def conservatism_grid() -> list[Conservatism]:
+def conservatism_grid(data: int | None = None) -> list[Conservatism]:
     """Examples 1 (N = 10, 20) and 2, random and invariant-box systems with n_x = 2, 3, 4."""
-    cons = [conservatism(example1(10)), conservatism(example1(20)), conservatism(example2())]
+    cons = [conservatism(example1(10), data=data), conservatism(example1(20), data=data),
+            conservatism(example2(), data=data)]
     for nx in (2, 3):
         for s in range(4):
             for make in (random_problem, invariant_box_problem):
                 try:
-                    cons.append(conservatism(make(nx, 1, 5, SEED + s)))
+                    cons.append(conservatism(make(nx, 1, 5, SEED + s), data=data))
                 except EmptySetError:
                     continue  # the exact tube itself is empty: nothing to compare
-    cons.append(conservatism(invariant_box_problem(4, 2, 3, SEED)))
+    cons.append(conservatism(invariant_box_problem(4, 2, 3, SEED), data=data))
     return cons
 
 
-def scaling_grid(n20: bool = False) -> list[Scaling]:
+def scaling_grid(n20: bool = False, data: int | None = None) -> list[Scaling]:
     """n_x = 6 (N = 50, two systems), 10 (N = 50) and optionally 20 (N = 20)."""
-    scal = [scaling(invariant_box_problem(6, 2, 50, SEED)),
-            scaling(random_problem(6, 2, 50, SEED)),
-            scaling(invariant_box_problem(10, 3, 50, SEED))]
+    scal = [scaling(invariant_box_problem(6, 2, 50, SEED), data=data),
+            scaling(random_problem(6, 2, 50, SEED), data=data),
+            scaling(invariant_box_problem(10, 3, 50, SEED), data=data)]
     if n20:
-        scal.append(scaling(invariant_box_problem(20, 3, 20, SEED)))
+        scal.append(scaling(invariant_box_problem(20, 3, 20, SEED), data=data))
     return scal
 
 
@@ -193,9 +197,12 @@ def main() -> None:  # pragma: no cover - command line
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n20", action="store_true", help="also n_x = 20, N = 20")
     ap.add_argument("--part", choices=("all", "conservatism", "scaling"), default="all")
+    ap.add_argument("--data", type=int, default=None,
+                    help="data-driven template rounds per step (default: the module's, "
+                         "2 for n_x <= 4, 0 above; 0 = the fixed template only)")
     args = ap.parse_args()
-    cons = conservatism_grid() if args.part in ("all", "conservatism") else []
-    scal = scaling_grid(args.n20) if args.part in ("all", "scaling") else []
+    cons = conservatism_grid(args.data) if args.part in ("all", "conservatism") else []
+    scal = scaling_grid(args.n20, args.data) if args.part in ("all", "scaling") else []
     if cons:
         print(f"{'problem':22} {'nx':>3} {'N':>3} {'m':>3} {'vol Y0/X*0':>10} {'min_k':>6} "
               f"{'cov med':>8} {'cov min':>8} {'inner s':>8} {'exact s':>8}")

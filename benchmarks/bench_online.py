@@ -93,6 +93,7 @@ def time_solver(ctrl: SelfTriggeredController, states, repeats: int):  # type: i
 def _multi_input_cases(seed: int):  # type: ignore[no-untyped-def]
     """(name, tube, problem, states): Example 3 closed loop; random 4x2 closed loop + samples."""
     from selftrig.experiments.benchmarks import _interior_start, random_problem
+
     from selftrig.planning import load_example
     from selftrig.reachability import compute_tube
     from selftrig.scenarios import load

@@ -20,6 +20,9 @@ directions are compared with ``scipy.optimize.linprog`` on the *defining* data (
 A wrong result is reported as ``wrong`` and gets no time. The ratio is selftrig's median
 over the fastest correct peer that returns the same representation ("H" or "V"); all
 numbers of one table come from one run, so only the ratios are comparable across machines.
+The routes of one operation are timed round-robin (one call of each per round), so a
+change of machine load hits them alike; ``--clock cpu`` times process CPU time instead of
+wall time, which does not count time spent descheduled on a shared machine.
 """
 
 from __future__ import annotations
@@ -157,15 +160,50 @@ def check(result: Any, rep: str, truth: Arr, D: Arr) -> tuple[bool, float]:
     return bool(err <= CHECK_TOL), err
 
 
+#: the clock of every timing: wall time by default; ``--clock cpu`` (process CPU time) is
+#: steadier on a loaded machine (descheduled time is not counted)
+CLOCK: list[Callable[[], float]] = [time.perf_counter]
+
+
 def timed(fn: Callable[[], Any], repeats: int) -> tuple[float, Any]:
     """Median milliseconds of ``repeats`` calls and the last result."""
     out = []
     res = None
+    clock = CLOCK[0]
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = clock()
         res = fn()
-        out.append(time.perf_counter() - t0)
+        out.append(clock() - t0)
     return 1e3 * statistics.median(out), res
+
+
+def timed_interleaved(fns: list[Callable[[], Any]], repeats: int
+                      ) -> list[tuple[float, Any] | BaseException]:
+    """Median milliseconds of each function, called round-robin (one call each per round).
+
+    Interleaving makes a change of machine load hit every route alike, so the ratios of
+    one table stay comparable on a shared machine. A route that raises is reported by its
+    exception and dropped from later rounds.
+    """
+    times: list[list[float]] = [[] for _ in fns]
+    last: list[Any] = [None] * len(fns)
+    err: list[BaseException | None] = [None] * len(fns)
+    clock = CLOCK[0]
+    for _ in range(repeats):
+        for i, fn in enumerate(fns):
+            if err[i] is not None:
+                continue
+            try:
+                t0 = clock()
+                last[i] = fn()
+                times[i].append(clock() - t0)
+            except Exception as exc:  # a peer's failure is a table entry, not a crash
+                err[i] = exc
+    out: list[tuple[float, Any] | BaseException] = []
+    for i in range(len(fns)):
+        e = err[i]
+        out.append(e if e is not None else (1e3 * statistics.median(times[i]), last[i]))
+    return out
 
 
 # ---------------------------------------------------------------------- peers
@@ -344,12 +382,15 @@ def _run_op(name: str, n: int, p: int, rep: str, routes: list[Route],
     D /= np.linalg.norm(D, axis=1, keepdims=True)
     h_true = truth(D)
     res: list[RouteResult] = []
-    for route, fn in routes:
+    with warnings.catch_warnings(), contextlib.redirect_stdout(io.StringIO()):
+        warnings.simplefilter("ignore")
+        measured = timed_interleaved([fn for _, fn in routes], repeats)
+    for (route, _), m in zip(routes, measured, strict=True):
         try:
-            with warnings.catch_warnings(), contextlib.redirect_stdout(io.StringIO()):
-                warnings.simplefilter("ignore")
-                ms, out = timed(fn, repeats)
-                ok, err = check(out, rep, h_true, D)
+            if isinstance(m, BaseException):
+                raise m
+            ms, out = m
+            ok, err = check(out, rep, h_true, D)
         except Exception as exc:  # a peer's failure is a table entry, not a crash
             res.append(RouteResult(route, rep, None, f"failed: {type(exc).__name__}: {exc}"))
             continue
@@ -467,7 +508,11 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", action="store_true",
                     help="also compare default BLAS threads with one thread (subprocesses)")
+    ap.add_argument("--clock", choices=["wall", "cpu"], default="wall",
+                    help="wall time (default) or process CPU time (steadier under load)")
     args = ap.parse_args()
+    if args.clock == "cpu":
+        CLOCK[0] = time.process_time
     if args.threads:
         tc = run_thread_check()
         print(f"compute_tube(example1): default threads {tc.tube_ms_default:.1f} ms, one "

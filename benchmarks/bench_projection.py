@@ -30,7 +30,8 @@ METHODS = ("adjacency", "fourier-motzkin", "vertices")
 
 
 def _second_step(nx: int, nu: int, method: str, conn: Any) -> None:
-    from selftrig.experiments.benchmarks import random_problem
+    from bench_suite import random_problem
+
     from selftrig.reachability import _step
 
     pb = random_problem(nx, nu, 50, 20240611)
@@ -55,7 +56,8 @@ def _second_step(nx: int, nu: int, method: str, conn: Any) -> None:
 def _tube(nx: int, nu: int, N: int, conn: Any) -> None:
     import logging
 
-    from selftrig.experiments.benchmarks import random_problem
+    from bench_suite import random_problem
+
     from selftrig.reachability import compute_tube
 
     class _Fwd(logging.Handler):

@@ -19,9 +19,9 @@ import multiprocessing as mp
 import time
 
 import numpy as np
+from bench_suite import random_problem
 
 from selftrig.errors import EmptySetError
-from selftrig.experiments.benchmarks import random_problem
 from selftrig.reachability import compute_tube
 from selftrig.sets import Polytope
 from selftrig.systems import Problem

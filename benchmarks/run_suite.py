@@ -4,9 +4,10 @@ Usage::
 
     python benchmarks/run_suite.py [--quick] [--out DIR] [--n20] [--sections S ...]
 
-Writes ``DIR/bench.json`` (machine-readable) and ``DIR/bench.md`` (the Markdown table that
-BENCHMARKS.md holds). The suite itself lives in :mod:`selftrig.experiments.benchmarks` so
-that the installed ``selftrig bench`` runs it too.
+Writes ``DIR/bench.json`` (machine-readable; typed records of
+:mod:`bench_suite.records`) and ``DIR/bench.md`` (the Markdown table that BENCHMARKS.md
+holds). The suite is the package ``benchmarks/bench_suite`` of the source tree; it is not
+installed with selftrig, and ``selftrig bench`` imports it from a source checkout.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import json
 import logging
 from pathlib import Path
 
-from selftrig.experiments.benchmarks import SECTIONS, run_suite, summary_table
+from bench_suite import SECTIONS, run_suite, summary_table
 
 
 def main() -> None:

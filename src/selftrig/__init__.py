@@ -1,13 +1,30 @@
 """selftrig: robust self-triggered control via reachability analysis.
 
-Quick use::
+From a problem file, with the file's ``[tube]``, ``[controller]`` and ``[cost]`` options
+(what ``selftrig run`` does; building Example 1's terminal set and tube takes about 1 s)::
 
     import selftrig
-    problem = selftrig.scenarios.load("example1")
-    ctrl = selftrig.SelfTriggeredController(problem, solver="exact")
-    d = ctrl.decide(0, problem_x0)   # d.u, d.hold, d.next_sample, d.certificate
+    scenario = selftrig.scenarios.load("example1")
+    ctrl = selftrig.SelfTriggeredController(scenario)
+    d = ctrl.decide(0, scenario.problem.x0)   # d.u, d.hold, d.next_sample, d.certificate
 
 The public names below are imported lazily so that ``import selftrig`` stays cheap.
+
+Examples
+--------
+A problem built in code: the scalar integrator ``x+ = x + u + w`` with ``|u| <= 1``,
+``|w| <= 0.1``, ``|x| <= 5`` and the target ``|x| <= 1`` at N = 3.
+
+>>> import selftrig
+>>> from selftrig import Polytope, Problem, SelfTriggeredController
+>>> box = Polytope.box
+>>> problem = Problem.time_invariant(
+...     A=[[1.0]], B=[[1.0]], U=box([-1.0], [1.0]), W=box([-0.1], [0.1]),
+...     X=box([-5.0], [5.0]), terminal=box([-1.0], [1.0]), horizon=3, x0=[2.0])
+>>> ctrl = SelfTriggeredController(problem)   # computes the target tube X*_0..X*_3
+>>> d = ctrl.decide(0, problem.x0)
+>>> d.hold, d.next_sample
+(3, 3)
 """
 
 from __future__ import annotations

@@ -146,6 +146,14 @@ def build_parser() -> argparse.ArgumentParser:
     _sim_flags(p)
     p.add_argument("--as-printed", action="store_true",
                    help="example2: use the data exactly as printed (robustly infeasible)")
+    p.add_argument("--pareto-runs", type=int, default=None,
+                   help="example1: runs per configuration of the Pareto sweep (default --runs)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="example1: worker processes of the Pareto sweep (default 1)")
+    p.add_argument("--forever-runs", type=int, default=None,
+                   help="example1: runs of the run-for-ever variant (default 10; 0: skip)")
+    p.add_argument("--forever-steps", type=int, default=None,
+                   help="example1: steps per run-for-ever run (default 1000)")
     _common(p)
 
     p = sub.add_parser("run", help="run the comparison of a problem file; OUT/report.html")
@@ -200,6 +208,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("bench", help="run the benchmark suite (figures, not assertions)")
     p.add_argument("--quick", action="store_true", help="small sizes (CI smoke test)")
     p.add_argument("--out", type=Path, default=Path("bench-out"))
+    p.add_argument("--suite", type=Path, default=None, metavar="PATH",
+                   help="the benchmarks/ directory of a source checkout (default: "
+                        "$SELFTRIG_BENCH_DIR, else the checkout this package runs from)")
     _common(p)
 
     p = sub.add_parser("export-c", help="export the online decision as dependency-free C99")
@@ -257,6 +268,8 @@ class _StepThrottle(logging.Filter):
 
 #: the logger of compute_tube's per-step lines ("X*_k: facets, seconds")
 TUBE_LOGGER = "selftrig.reachability.tube"
+#: the logger of the paper-milp set-up's LP (10) step pairs
+PRECOMPUTE_LOGGER = "selftrig.control.precompute"
 
 
 def _configure_logging(args: argparse.Namespace) -> None:
@@ -266,7 +279,9 @@ def _configure_logging(args: argparse.Namespace) -> None:
         level = logging.WARNING
     elif getattr(args, "verbose", False) or debug:
         level = logging.DEBUG
-    handler = logging.StreamHandler(sys.stderr)
+    from selftrig.experiments.progress import StatusAwareHandler
+
+    handler = StatusAwareHandler(sys.stderr)  # lines never run into a terminal status line
     handler.setFormatter(_Readable(full=debug))
     root = logging.getLogger("selftrig")
     root.handlers[:] = [handler]
@@ -275,6 +290,10 @@ def _configure_logging(args: argparse.Namespace) -> None:
     tube = logging.getLogger(TUBE_LOGGER)
     tube.filters[:] = []
     tube.setLevel(logging.NOTSET)
+    # the paper-milp set-up's per-step-pair progress (a status line or periodic lines)
+    precompute = logging.getLogger(PRECOMPUTE_LOGGER)
+    precompute.setLevel(logging.WARNING if getattr(args, "no_progress", False)
+                        else logging.NOTSET)
     if level == logging.INFO and not getattr(args, "no_progress", False):
         # the per-step lines of the tube are its progress: show them (throttled) at INFO
         tube.setLevel(logging.DEBUG)
@@ -308,7 +327,11 @@ def _dispatch(args: argparse.Namespace) -> int:
     tube = {k: v for k, v in tube.items() if v is not None}  # only the flags given
     if args.command == "reproduce":
         return experiments.reproduce(args.target, out=args.out, runs=args.runs, seed=args.seed,
-                                     as_printed=args.as_printed, progress=progress)
+                                     as_printed=args.as_printed, progress=progress,
+                                     example1={"pareto_runs": args.pareto_runs,
+                                               "workers": args.workers,
+                                               "forever_runs": args.forever_runs,
+                                               "forever_steps": args.forever_steps})
     if args.command == "run":
         return experiments.run_problem(args.problem, variant=args.variant, out=args.out,
                                        runs=args.runs, seed=args.seed, progress=progress,
@@ -334,7 +357,7 @@ def _dispatch(args: argparse.Namespace) -> int:
                                            out=args.out, plane=args.plane, at=args.at,
                                            tube=tube, progress=progress)
     if args.command == "bench":
-        return experiments.bench(quick=args.quick, out=args.out)
+        return experiments.bench(quick=args.quick, out=args.out, suite=args.suite)
     if args.command == "export-c":
         from selftrig.export import export_problem_file
 

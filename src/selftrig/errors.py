@@ -97,8 +97,29 @@ class SolverError(SelfTrigError, RuntimeError):
         self.backend = backend
 
 
-class InfeasibleProblemError(SolverError):
-    """A control problem has no feasible solution (a domain event, not a crash)."""
+class InfeasibleProblemError(SelfTrigError, ValueError):
+    """A control problem has no feasible solution (a domain event, not a solver failure).
+
+    A state outside X*_k, a deadline that cannot be met, an LP that the solver proved
+    infeasible: the question has no answer, the solver worked. Not a subclass of
+    :class:`SolverError` (which means the backend failed to answer); catch both where
+    either may happen.
+
+    Parameters
+    ----------
+    message : str
+        What has no feasible solution and why.
+    status : object, optional
+        The :class:`selftrig.optim.Status` reported, when an optimisation proved it.
+    backend : str, optional
+        Name of the backend that proved infeasibility ("" when none was involved).
+    step : int, optional
+        The time step k at which the problem is infeasible.
+    margin : float, optional
+        The signed margin of the state at ``step`` (negative: the state lies outside
+        the feasible set by ``-margin``, the largest violation of a unit-norm row), in
+        the units of the state. Every raiser uses this sign.
+    """
 
     def __init__(
         self,
@@ -109,7 +130,9 @@ class InfeasibleProblemError(SolverError):
         step: int | None = None,
         margin: float | None = None,
     ) -> None:
-        super().__init__(message, status=status, backend=backend)
+        super().__init__(message)
+        self.status = status
+        self.backend = backend
         self.step = step
         self.margin = margin
 

@@ -62,11 +62,33 @@ class Tolerance:
             )
 
     def slack(self, b: np.ndarray) -> np.ndarray:
-        """Return the allowed constraint slack ``feas * (1 + |b|)`` for right-hand sides b."""
+        """Return the allowed constraint slack ``feas * (1 + |b|)`` for right-hand sides b.
+
+        Parameters
+        ----------
+        b : ndarray
+            Right-hand sides of normalised constraint rows ``a_i x <= b_i`` (any shape).
+
+        Returns
+        -------
+        ndarray
+            The slack, element-wise, same shape as ``b``.
+        """
         return self.feas * (1.0 + np.abs(b))
 
     def is_zero(self, value: float | np.ndarray) -> bool | np.ndarray:
-        """Return whether ``|value| <= zero`` (element-wise for arrays)."""
+        """Return whether ``|value| <= zero`` (element-wise for arrays).
+
+        Parameters
+        ----------
+        value : float or ndarray
+            The number(s) to test.
+
+        Returns
+        -------
+        bool or ndarray of bool
+            ``|value| <= self.zero``, element-wise for an array.
+        """
         return np.abs(value) <= self.zero
 
 

@@ -46,7 +46,7 @@ def test_max_hold_caps_every_hold(tube, solver):
     for k, x in states:
         d, c = full.decide(k, x), capped.decide(k, x)
         assert c.hold == min(d.hold, cap)
-        if d.hold > cap:
+        if d.hold >= cap:  # reaching the cap is reported as capped (documented)
             bound += 1
             assert c.info["hold_capped"] == cap
             assert c.certificate.limiting_step is None

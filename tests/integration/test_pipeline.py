@@ -72,3 +72,37 @@ def test_example3_reproduction(tmp_path: Path) -> None:
     data = json.loads((tmp_path / "example3" / "results.json").read_text())
     assert [c["case"] for c in data["cases"]] == ["case1", "case2"]
     assert all(c["violations"] == 0 for c in data["cases"])
+
+
+@pytest.mark.slow
+def test_example1_pareto_and_forever_keys(tmp_path: Path) -> None:
+    """reproduce example1 writes `pareto` and `forever` with the shared schema and figures."""
+    import math
+
+    from selftrig.experiments.pareto import ParetoGrid
+
+    grid = ParetoGrid(betas=(1.0, math.inf), horizons=(6, 8), rules=("cost-to-go",),
+                      rstmpc_betas=(1.0, 1.25), rstmpc_modes=("zoh",))
+    res = paper.example1(tmp_path, runs=3, seed=1, tradeoff_runs=2, pareto_grid=grid,
+                         forever_runs=2, forever_steps=50)
+    data = json.loads((tmp_path / "example1" / "results.json").read_text())
+    assert len(data["pareto"]) == 2 * 2 + 2 + 1
+    for p in data["pareto"]:
+        assert set(p) >= {"method", "params", "mean_inter_sampling_time", "mean_cost",
+                          "dominated"}
+        assert p["violations"] == 0 and p["failures"] == 0
+    assert any(not p["dominated"] for p in data["pareto"])
+    fe = data["forever"]
+    assert (fe["runs"], fe["steps"]) == (2, 50)
+    for m in fe["methods"].values():
+        assert set(m) >= {"violations", "failures", "transient_inter_sampling_time",
+                          "steady_state_inter_sampling_time", "steady_state_cost_per_step"}
+        assert m["violations"] == 0 and m["failures"] == 0
+    # the two ordering tables (RSTMPC at beta = 1 and 1.25), each with its sentence
+    assert [t["beta"] for t in data["pareto_tables"]] == [1.0, 1.25]
+    assert all(t["sentence"].startswith("Against RSTMPC at beta = ")
+               for t in data["pareto_tables"])
+    assert "Against RSTMPC at beta = 1.25" in res.table
+    assert {"pareto.png", "pareto.svg", "forever.png", "forever.svg"} <= {
+        p.name for p in res.figures}
+    assert res.ok

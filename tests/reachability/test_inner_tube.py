@@ -17,6 +17,7 @@ from selftrig.reachability import compute_tube
 from selftrig.reachability.inner_tube import (
     InnerStep,
     check_certificate,
+    check_template,
     default_complexity,
     inner_chain,
     inner_step,
@@ -133,7 +134,7 @@ def test_random_chain_inclusion_rows_and_certificates(data):
     for k, s in enumerate(steps):
         assert s.set.n_constraints <= max(m, problem.X[problem.N].n_constraints)
         if k < problem.N:
-            assert s.set.n_constraints == m
+            assert s.set.n_constraints <= m
             np.testing.assert_array_equal(s.certificate.H, s.set.A)
             np.testing.assert_array_equal(s.certificate.h, s.set.b)
             check_certificate(s.certificate, steps[k + 1].set, problem.A[k], problem.B[k],
@@ -172,7 +173,7 @@ def test_larger_systems_sampled_points(nx):
     problem = _random_problem(11 * nx, nx, 2, singular=True, varying=True)
     steps = inner_chain(problem, complexity=3 * nx)
     for k in range(problem.N):
-        assert steps[k].set.n_constraints == 3 * nx
+        assert steps[k].set.n_constraints <= 3 * nx
     assert _worst_violation(problem, steps, EPS, np.random.default_rng(nx)) <= 1e-7
 
 
@@ -353,7 +354,7 @@ def test_example1_scenario_chain_survives_its_horizon():
     check_certificate(steps[N].certificate, None, None, None, None, None, problem.X[N],
                       margin=EPS)
     for k in range(N):
-        assert steps[k].set.n_constraints == default_complexity(problem.nx)
+        assert steps[k].set.n_constraints <= default_complexity(problem.nx)
         check_certificate(steps[k].certificate, steps[k + 1].set, problem.A[k], problem.B[k],
                           problem.U[k], problem.W[k], problem.X[k], margin=EPS)
     assert _worst_violation(problem, steps, EPS, np.random.default_rng(6)) <= 1e-7
@@ -420,3 +421,114 @@ def test_contain_puts_x0_inside_y0():
     check_certificate(steps[0].certificate, steps[1].set, p.A[0], p.B[0], p.U[0], p.W[0],
                       p.X[0], margin=EPS)
     assert _worst_violation(p, steps, EPS, np.random.default_rng(10)) <= 1e-7
+
+
+# --------------------------------------------------------------------------- data-driven templates
+def test_check_template_refuses_non_compact():
+    """Planted fault: an unbounded template (missing directions, rank-deficient) is refused."""
+    check_template(template(3, 12))
+    with pytest.raises(InvalidInputError, match="unbounded"):
+        check_template(np.eye(2))  # only z_i <= 1: a quadrant
+    with pytest.raises(InvalidInputError, match="unbounded"):
+        check_template(np.array([[1.0, 0.0], [-1.0, 0.0], [2.0, 0.0]]))  # a slab
+    with pytest.raises(InvalidInputError, match="finite"):
+        check_template(np.array([[np.nan, 1.0], [1.0, 0.0]]))
+
+
+def test_select_rows_keeps_a_compact_subset():
+    """The row selection drops redundant rows first and never returns an unbounded set."""
+    import selftrig.reachability.inner_tube as it
+
+    box = np.vstack([np.eye(2), -np.eye(2)])
+    far = np.array([[1.0, 1.0], [-1.0, 1.0], [1.0, -1.0], [-1.0, -1.0]]) / np.sqrt(2.0)
+    g = np.vstack([far, box])
+    o = np.concatenate([np.full(4, 5.0), np.ones(4)])  # the diagonal rows are redundant
+    sel = it._select_rows(g, o, np.zeros(2), 4, np.random.default_rng(0))
+    assert sel is not None
+    assert sorted(sel[0].tolist()) == [4, 5, 6, 7]
+    # with one box row too many to drop, the kept rows must still be compact
+    sel = it._select_rows(g, o, np.zeros(2), 3, np.random.default_rng(0))
+    assert sel is None or Polytope(g[sel[0]], o[sel[0]]).is_bounded()
+
+
+def test_non_compact_data_template_falls_back(monkeypatch):
+    """Planted fault: a selection that is not compact is refused; the step stays certified."""
+    import selftrig.reachability.inner_tube as it
+
+    def half(g, o, c, m, rng):  # keep only rows with a positive first component
+        idx = np.flatnonzero(g[:, 0] > 0.0)[:m]
+        return idx, np.zeros((0, g.shape[1]))
+
+    monkeypatch.setattr(it, "_select_rows", half)
+    problem = example1(3)
+    steps = inner_chain(problem, complexity=8)
+    for k in range(problem.N):
+        assert steps[k].certificate.template is None  # the default template was kept
+        check_certificate(steps[k].certificate, steps[k + 1].set, problem.A[k], problem.B[k],
+                          problem.U[k], problem.W[k], problem.X[k], margin=EPS)
+
+
+@pytest.mark.parametrize("seed", [3, 8])
+def test_data_driven_chain_inclusion_at_vertices(seed):
+    """Data-driven templates are used, rows <= m, and every vertex of Y_k is steerable (LP)."""
+    problem = _random_problem(seed, 2, 4, singular=seed == 8, varying=True)
+    m = 8
+    steps = inner_chain(problem, complexity=m)
+    used = [k for k in range(problem.N) if steps[k].certificate.template is not None]
+    assert used, "no step used a data-driven template: the test would not exercise it"
+    for k in range(problem.N):
+        cert = steps[k].certificate
+        assert steps[k].set.n_constraints <= m
+        if cert.template is not None:
+            assert cert.template.shape[0] <= m
+            check_template(cert.template)
+        check_certificate(cert, steps[k + 1].set, problem.A[k], problem.B[k], problem.U[k],
+                          problem.W[k], problem.X[k], margin=EPS)
+    assert _worst_violation(problem, steps, EPS, np.random.default_rng(seed)) <= 1e-7
+
+
+def test_data_rounds_do_not_lose_volume():
+    """One step from the same target: the data-driven set is never (materially) smaller.
+
+    The choice is made on a sampled volume estimate, so a 3 % tolerance is allowed; on
+    Example 1 (N = 6) the whole chain gains (0.81 -> 0.91 of X*_0 with the scenario).
+    """
+    problem = example1(6)
+    base = inner_chain(problem, complexity=8, data=0)
+    for k in range(problem.N):
+        kw = {"k": k, "complexity": 8, "margin": EPS, "warm": base[k + 1].certificate}
+        args = (base[k + 1].set, problem.A[k], problem.B[k], problem.U[k], problem.W[k],
+                problem.X[k])
+        plain = inner_step(*args, data=0, **kw)  # type: ignore[arg-type]
+        data = inner_step(*args, data=1, **kw)  # type: ignore[arg-type]
+        assert data.set.volume() >= 0.97 * plain.set.volume()
+    chain = inner_chain(problem, complexity=8)
+    assert chain[0].set.volume() >= base[0].set.volume()
+
+
+def test_data_argument_is_validated():
+    """`data` must be a non-negative integer."""
+    X = Polytope.box([-1.0, -1.0], [1.0, 1.0])
+    U = Polytope.box([-1.0], [1.0])
+    W = Polytope.box([-0.01, -0.01], [0.01, 0.01])
+    for bad in (-1, 1.5):
+        with pytest.raises(InvalidInputError, match="`data` must be an integer >= 0"):
+            inner_step(X, np.eye(2), np.ones((2, 1)), U, W, X, k=0, complexity=4,
+                       margin=EPS, data=bad)  # type: ignore[arg-type]
+
+
+def test_more_rows_do_not_lose_volume_on_example1():
+    """Example 1 (N = 6): vol(Y_0)/vol(X*_0) does not drop as the complexity grows 4 -> 8 -> 16.
+
+    Not a theorem (the selection is a heuristic); a regression guard for the start template
+    being capped at 4 n_x rows (uncapped, 16 rows gave a worse start and a smaller Y_0 on
+    random 2-state systems), and for the data-driven gain (fixed template, data=0: 0.745 at
+    m = 8 and 0.716 at m = 16; data-driven: 0.916 and 0.960).
+    """
+    problem = example1(6)
+    exact = compute_tube(problem).sets[0].volume()
+    ratios = [inner_chain(problem, complexity=m)[0].set.volume() / exact for m in (4, 8, 16)]
+    assert ratios[1] >= ratios[0] - 0.01
+    assert ratios[2] >= ratios[1] - 0.01
+    assert ratios[1] >= 0.85
+    assert ratios[2] <= 1.0 + 1e-9

@@ -50,8 +50,8 @@ def test_max_horizon_exceeded_reports_best_margin():
         minimal_horizon(EX1_A, EX1_B, x0=EX1_X0, max_horizon=2, **EX1)
     tube = compute_tube(example1(2))
     best = min(float(compute_tube(example1(N)).sets[0].violation(EX1_X0)) for N in (1, 2))
-    assert info.value.margin == pytest.approx(best)
-    assert info.value.margin > 0
+    assert info.value.margin == pytest.approx(-best)  # signed: negative outside
+    assert info.value.margin < 0
     assert not tube.contains(0, EX1_X0)
 
 
@@ -64,7 +64,7 @@ def test_converged_backward_sets_raise_typed_error():
     with pytest.raises(BackwardSetsConvergedError, match="converged after 5 steps") as info:
         minimal_horizon(np.eye(2), np.array([[1.0], [0.0]]), x0=[0.0, 3.0], **kw)
     assert isinstance(info.value, InfeasibleProblemError)
-    assert info.value.step == 5 and info.value.margin == pytest.approx(2.0)
+    assert info.value.step == 5 and info.value.margin == pytest.approx(-2.0)
 
 
 def test_empty_backward_set_stops_the_search():

@@ -152,7 +152,7 @@ def test_check_initial_state_reports_violation(tube2):
     assert violation > 1e-3  # the opposite corner of X_0 is not in X*_0
     with pytest.raises(InfeasibleProblemError, match=r"x0 = \[10, 2\] is not in X\*_0") as info:
         check_initial_state(tube2, x0)
-    assert info.value.margin == pytest.approx(violation)
+    assert info.value.margin == pytest.approx(-violation)  # signed: negative outside
     assert info.value.step == 0
     assert f"{violation:.6g}" in str(info.value)
 

@@ -72,12 +72,20 @@ def test_tradeoff_labels_do_not_overlap() -> None:
 def test_paper_report_states_the_reconstruction_once(tmp_path: Path) -> None:
     """reproduce example1's report section: the reconstruction note only in the notice."""
     from selftrig.experiments import paper
+    from selftrig.experiments.pareto import ParetoGrid
     from selftrig.experiments.report import write_report
 
-    res = paper.example1(tmp_path, runs=3, tradeoff_runs=2)
+    grid = ParetoGrid(betas=(1.0,), horizons=(6,), rules=("least-cost",),
+                      rstmpc_betas=(1.0, 1.25), rstmpc_modes=("zoh",))
+    res = paper.example1(tmp_path, runs=3, tradeoff_runs=2, pareto_grid=grid,
+                         forever_runs=1, forever_steps=30)
     path = write_report({"example1": res}, tmp_path, seconds=1.0)
     html = path.read_text().lower()
     notice_end = html.index("</aside>")
     assert "reconstruction" in html[:notice_end]
     assert "reconstruction" not in html[notice_end:]
     assert "{&#x27;" not in html  # no raw dict in the log box
+    # the Pareto tables with their generated sentences, and the run-for-ever table
+    assert html.count("against rstmpc at beta = ") >= 2
+    assert "pareto comparison: the non-dominated points" in html
+    assert "run for ever: 1 run of 30 steps" in html

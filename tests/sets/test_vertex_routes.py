@@ -173,3 +173,38 @@ def test_cdd_route_proves_twelve_vertex_sets(n: int) -> None:
     V = _hv.vertices_small(np.asarray(P.A), np.asarray(P.b), DEFAULT_TOL)
     assert V is not None
     assert same_points(V, Polytope.from_vertices(V0).vertices(), tol=1e-8)
+
+
+def test_blas1_limits_only_large_inputs() -> None:
+    """blas1 leaves small kernels alone (no get/set cost) and limits large ones to 1 thread."""
+    pytest.importorskip("threadpoolctl")
+    libs = _hv._blas_libs()
+    if not libs or all(c.get_num_threads() == 1 for c in libs):
+        pytest.skip("no multi-threaded BLAS library visible to threadpoolctl")
+    before = [c.get_num_threads() for c in libs]
+
+    @_hv.blas1
+    def probe(*args: object) -> list[int]:
+        return [c.get_num_threads() for c in libs]
+
+    small = np.zeros((_hv.BLAS_SMALL // 2, 2))
+    assert probe(small) == before
+    assert probe(Polytope.box(np.zeros(3), np.ones(3))) == before
+    big = np.zeros((_hv.BLAS_SMALL, 2))
+    assert probe(big) == [1] * len(libs)
+    assert probe(Polytope(np.vstack([np.eye(2)] * _hv.BLAS_SMALL), np.ones(2 * _hv.BLAS_SMALL))
+                 ) == [1] * len(libs)
+    assert [c.get_num_threads() for c in libs] == before
+
+
+@pytest.mark.parametrize("n", [2, 3, 4])
+def test_invertible_image_of_small_set_is_lp_free_and_exact(n: int) -> None:
+    """M P (invertible M, H-only small P) skips the emptiness LP and equals h_P(M'd)."""
+    rng = np.random.default_rng(60 + n)
+    P = _hset(_sphere(rng, n, 10))
+    M = rng.normal(size=(n, n)) + 2.0 * np.eye(n)
+    Y = M @ P
+    D = _dirs(rng, n)
+    h_lp = lp_support(np.asarray(P.A), np.asarray(P.b), D @ M)[0]
+    np.testing.assert_allclose(Polytope(Y.A, Y.b).support(D), h_lp, atol=1e-7)
+    np.testing.assert_allclose(Y.support(D), h_lp, atol=1e-7)  # mapped generators

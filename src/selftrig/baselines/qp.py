@@ -140,6 +140,13 @@ class ParametricQP:
     def solve(self, f: ArrayLike, h: ArrayLike) -> OptResult:
         """Solve with linear term ``f`` (n,) and right-hand side ``h`` (m,).
 
+        Parameters
+        ----------
+        f : array_like, shape (n,)
+            The linear term of the objective ``1/2 z'Hz + f'z`` (the x-dependent part).
+        h : array_like, shape (m,)
+            The right-hand side of ``G z <= h``; ``+inf`` entries are allowed, NaN not.
+
         Returns
         -------
         OptResult
@@ -159,6 +166,18 @@ class ParametricQP:
 
         ``f`` and ``h`` must be float64 vectors of lengths n and m, without NaN; the RSTMPC
         baseline builds them from validated offline matrices and a validated state.
+
+        Parameters
+        ----------
+        f : ndarray, shape (n,)
+            The linear term (float64, finite).
+        h : ndarray, shape (m,)
+            The right-hand side (float64, no NaN).
+
+        Returns
+        -------
+        OptResult
+            As :meth:`solve`.
         """
         fv, hv = f, h
         if self.m == 0:

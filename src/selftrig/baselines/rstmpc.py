@@ -237,8 +237,9 @@ class RobustSelfTriggeredMPC:
     Parameters
     ----------
     A : array_like, shape (nx, nx)
+        System matrix of the plant x+ = A x + B u + w.
     B : array_like, shape (nx, nu)
-        Plant x+ = A x + B u + w.
+        Input matrix of the plant.
     X, U, W : Polytope
         State constraints, input constraints, disturbance set (compact, containing 0).
     terminal : Polytope
@@ -499,11 +500,21 @@ class RobustSelfTriggeredMPC:
     def tightening(self, M: int) -> dict[str, NDArray[np.float64]]:
         """Return the offline tightening of P_M: support values per step and row.
 
+        Parameters
+        ----------
+        M : int
+            The candidate hold, 1 <= M <= M_max.
+
         Returns
         -------
         dict
             ``"state"`` (N+1, rows of X): h_{E_i^M}(H_x rows); ``"input"`` (N+1, rows of
             U): h_{E_i^M}(Kᵀ H_u rows); ``"terminal"`` (N+1, rows of Ω).
+
+        Raises
+        ------
+        InvalidInputError
+            If ``M`` is not a candidate hold.
         """
         if M not in self._cands:
             raise InvalidInputError(f"`M` must be in 1..{self.M_max}; got {M!r}")
@@ -535,6 +546,16 @@ class RobustSelfTriggeredMPC:
     def candidate_costs(self, x: ArrayLike) -> dict[int, tuple[Status, float]]:
         """Solve P_M(x) for every M = 1..M_max; return {M: (status, V_M)} (inf if not optimal).
 
+        Parameters
+        ----------
+        x : array_like, shape (nx,)
+            The measured state.
+
+        Returns
+        -------
+        dict of int to (Status, float)
+            The status and optimal cost V_M(x) of each candidate (``inf`` unless optimal).
+
         Notes
         -----
         Cost: M_max QP solves. For diagnostics and tests (the set 𝓕(x) of §2.5); the
@@ -545,6 +566,20 @@ class RobustSelfTriggeredMPC:
 
     def decide(self, k: int, x: ArrayLike) -> Decision:
         """Return the inputs for steps k..k+M-1 and the next sampling instant k+M.
+
+        Parameters
+        ----------
+        k : int
+            The sampling instant (the MPC is time-invariant; ``k`` only dates the decision).
+        x : array_like, shape (nx,)
+            The measured state.
+
+        Returns
+        -------
+        Decision
+            The input(s) of the chosen P_M for steps k..k+M-1, ``hold`` = M, a
+            :class:`~selftrig.control.Certificate` (the row of least slack) and ``info``
+            with the costs ``"V"`` and statuses of the candidates that were solved.
 
         Raises
         ------

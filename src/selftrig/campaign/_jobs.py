@@ -22,6 +22,22 @@ def execute_job(worker_fn: Callable[[dict[str, Any]], Mapping[str, Any]], job: d
     Runs inside the worker process. Any :class:`Exception` (not ``KeyboardInterrupt``) becomes
     a failed record, so one bad job never stops a campaign; the result is converted to JSON
     types here, so an unserialisable result is that job's failure too.
+
+    Parameters
+    ----------
+    worker_fn : callable
+        ``worker_fn(job) -> dict`` of JSON-serialisable results (it receives a copy of
+        ``job``).
+    job : dict
+        One job of :func:`~selftrig.campaign.expand_grid`, with its ``"job_id"``.
+
+    Returns
+    -------
+    dict
+        The record: ``job_id``, ``params`` (the job without its id), ``failed``, ``cause``
+        (``"Type: message"`` of the exception, or None), ``result`` (``{}`` on failure),
+        ``traceback`` (failures only, its last 4000 characters) and ``elapsed_s``
+        (wall-clock seconds).
     """
     params = {k: v for k, v in job.items() if k != "job_id"}
     t0 = time.perf_counter()

@@ -10,7 +10,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from selftrig import _env
+from selftrig import _env, _json
 
 __all__ = ["meta_path_for", "package_versions", "update_meta", "utc_now"]
 
@@ -60,7 +60,7 @@ def update_meta(path: Path, spec: dict[str, Any], run: dict[str, Any], *, run_in
     else:
         runs[run_index] = run
     tmp = path.with_name(path.name + f".tmp{os.getpid()}")
-    tmp.write_text(json.dumps(doc, indent=1), encoding="utf-8")
+    tmp.write_text(_json.dumps(doc, indent=1), encoding="utf-8")
     with open(tmp, "rb") as fh:
         os.fsync(fh.fileno())
     os.replace(tmp, path)

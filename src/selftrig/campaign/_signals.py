@@ -30,12 +30,10 @@ class CampaignInterrupted(KeyboardInterrupt):
 
     Subclasses :class:`KeyboardInterrupt`, so code that handles Ctrl-C keeps working.
 
-    Attributes
+    Parameters
     ----------
     signum : int
         The signal received.
-    exit_code : int
-        ``128 + signum`` (130 for SIGINT, 143 for SIGTERM), the shell's convention.
     out_path : Path
         The records file.
     n_recorded : int
@@ -45,6 +43,13 @@ class CampaignInterrupted(KeyboardInterrupt):
     n_dropped : int
         Jobs submitted but unfinished when the campaign stopped (no record; a resume reruns
         them).
+    resume_flag : str, default "resume=True"
+        How the caller resumes, quoted in the message (the CLI passes ``--resume``).
+
+    Attributes
+    ----------
+    exit_code : int
+        ``128 + signum`` (130 for SIGINT, 143 for SIGTERM), the shell's convention.
     """
 
     def __init__(self, signum: int, *, out_path: Path, n_recorded: int, n_jobs: int,

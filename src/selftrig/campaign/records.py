@@ -19,6 +19,7 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import IO, Any
 
+from selftrig import _json
 from selftrig.errors import InvalidInputError
 
 __all__ = ["MetricsFn", "RecordWriter", "aggregate_records", "mean_metrics", "read_records"]
@@ -125,8 +126,15 @@ class RecordWriter:
             os.fsync(self._fh.fileno())
 
     def write(self, record: Mapping[str, Any]) -> None:
-        """Encode ``record`` as one line and make it durable before returning."""
-        line = json.dumps(record, separators=(",", ":"), sort_keys=False)
+        """Encode ``record`` as one line and make it durable before returning.
+
+        Parameters
+        ----------
+        record : mapping
+            A JSON-serialisable record (one campaign job), written as one line and flushed
+            to disk (``fsync``) before this returns.
+        """
+        line = _json.dumps(record, separators=(",", ":"), sort_keys=False)
         self._fh.write(line.encode("utf-8") + b"\n")
         self._fh.flush()
         os.fsync(self._fh.fileno())
@@ -160,6 +168,17 @@ def mean_metrics(records: list[dict[str, Any]]) -> dict[str, Any]:
     Only successful records contribute; booleans count as 0/1 (so a flag's mean is a rate).
     A field missing from some records is averaged over the records that have it. Sums use
     ``math.fsum`` (exactly rounded), so the table does not depend on the completion order.
+
+    Parameters
+    ----------
+    records : list of dict
+        Records of one group of a campaign (as read by
+        :func:`~selftrig.campaign.read_records`).
+
+    Returns
+    -------
+    dict
+        ``{"mean_<field>": float}`` sorted by field name.
     """
     values: dict[str, list[float]] = {}
     for rec in records:

@@ -244,6 +244,16 @@ def expand_grid(
 def job_rng(job: Mapping[str, Any]) -> np.random.Generator:
     """Return the numpy Generator a worker should use for ``job`` (the seed policy).
 
+    Parameters
+    ----------
+    job : mapping
+        A job with an integer ``"seed"`` (set by the campaign's seed policy).
+
+    Returns
+    -------
+    numpy.random.Generator
+        ``np.random.default_rng(job["seed"])``.
+
     Raises
     ------
     InvalidInputError

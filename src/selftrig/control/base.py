@@ -80,5 +80,18 @@ class Controller(Protocol):
     name: str
 
     def decide(self, k: int, x: NDArray[np.float64]) -> Decision:
-        """Return the decision at sampling instant ``k`` for measured state ``x``."""
+        """Return the decision at sampling instant ``k`` for measured state ``x``.
+
+        Parameters
+        ----------
+        k : int
+            The sampling instant (time step).
+        x : ndarray, shape (nx,)
+            The measured state x_k.
+
+        Returns
+        -------
+        Decision
+            The input(s), the hold and the next sampling instant.
+        """
         ...

@@ -139,6 +139,29 @@ def schedule_inputs(
     One LP: variables one input per segment and a margin ``r``; maximise ``r`` subject to
     ``A_l u + ||A_l|| r <= b_l`` (``r`` capped). Returns ``(r, inputs (N, nu))`` or ``None``
     when infeasible (``r < 0`` at the optimum or LP infeasible).
+
+    Parameters
+    ----------
+    A : ndarray, shape (L, N nu)
+        The plan's constraint rows on the stacked inputs ``(u_0, ..., u_{N-1})``.
+    b : ndarray, shape (L,)
+        Their right-hand sides (x0 already substituted).
+    N : int
+        The horizon (number of inputs).
+    nu : int
+        The input dimension.
+    instants : tuple of int
+        The sampling instants ``0 = k_0 < k_1 < ...``; the input is held between them.
+
+    Returns
+    -------
+    (float, ndarray of shape (N, nu)) or None
+        The margin ``r`` (capped at ``1e3``) and the inputs, or None when infeasible.
+
+    Raises
+    ------
+    SolverError
+        If the LP ends neither optimal nor infeasible.
     """
     seg = np.searchsorted(np.asarray(instants), np.arange(N), side="right") - 1
     S = len(instants)

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -41,6 +41,10 @@ _LOG = logging.getLogger(__name__)
 
 KIND_STATE = 0
 KIND_INPUT = 1
+
+#: DEBUG line logged after each step pair of :meth:`TriggerTables.ensure_paper`
+#: (arguments: pairs done, pairs in total, k, j).
+PAPER_PAIR_MSG = "LP (10): step pair %d/%d (k=%d, j=%d)"
 
 # Entries of F_j H_[k,j] below this (relative to the row scale) are round-off of exact
 # cancellations; they are set to 0 so that the closed form treats the row as u-independent,
@@ -91,6 +95,21 @@ class StepTable:
     allow : ndarray, shape (R,)
         ``(ε/2) weight``: a point is accepted when its slack on the tightened rows is
         ``>= -allow`` row by row, so that its slack on the raw rows is ``>= allow > 0``.
+    inv_a : ndarray, shape (R,)
+        For a scalar input, ``1 / A_u[:, 0]`` (0 where the coefficient is 0): the closed
+        form's per-row bound on u.
+    pos, neg, zero : ndarray of bool, shape (R,)
+        Rows whose u-coefficient is positive (upper bounds on u), negative (lower bounds)
+        or zero (u-independent rows), for the scalar closed form.
+    b_paper : ndarray of shape (R,) or None
+        The paper's right-hand sides (Theorem 4.1, LP (10)), tightened like ``b_exact`` and
+        never looser than it; None until :meth:`TriggerTables.ensure_paper` computes them.
+    gamma : dict
+        Cache of the big-M constants Γ of (12), keyed ``"variant:factor:offset"``.
+    milp : dict
+        Cache of the MILP constraint matrices of P^3, keyed by Γ.
+    scalar : ScalarRows or None
+        The rows pre-divided by their u-coefficient (scalar input only), else None.
     """
 
     k: int
@@ -123,11 +142,40 @@ class StepTable:
         return int(self.ends.size)
 
     def allowance(self, e: int) -> NDArray[np.float64] | float:
-        """Acceptance allowance of the first ``e`` rows (``0.0`` without a margin)."""
+        """Acceptance allowance of the first ``e`` rows (``0.0`` without a margin).
+
+        Parameters
+        ----------
+        e : int
+            Number of leading rows (``ends[M-1]`` for a hold of M steps).
+
+        Returns
+        -------
+        ndarray of shape (e,) or float
+            ``allow[:e]``, or 0.0 when the table has no margin.
+        """
         return 0.0 if self.allow is None else self.allow[:e]
 
     def rhs(self, x: NDArray[np.float64], variant: str = "exact") -> NDArray[np.float64]:
-        """Return ``b(x)`` for the exact (erratum 3) or the paper's (Theorem 4.1) rows."""
+        """Return ``b(x)`` for the exact (erratum 3) or the paper's (Theorem 4.1) rows.
+
+        Parameters
+        ----------
+        x : ndarray, shape (nx,)
+            The measured state at the table's instant.
+        variant : {"exact", "paper"}
+            ``"exact"``: ``b_exact - G_x x``; any other value: ``b_paper - G_x x``.
+
+        Returns
+        -------
+        ndarray, shape (R,)
+            The right-hand sides of ``A_u u <= b(x)``.
+
+        Raises
+        ------
+        InvalidInputError
+            If the paper's rows were asked for before they were computed.
+        """
         base = self.b_exact if variant == "exact" else self.b_paper
         if base is None:
             raise InvalidInputError(f"the {variant!r} right-hand side has not been computed")
@@ -407,7 +455,18 @@ class TriggerTables:
         return self.sets[j] if j <= self.N else self.tail.T
 
     def member(self, k: int) -> Polytope:
-        """The set an instant's state must lie in: ``X*_k`` (k < N), T (the tail, k >= N)."""
+        """The set an instant's state must lie in: ``X*_k`` (k < N), T (the tail, k >= N).
+
+        Parameters
+        ----------
+        k : int
+            The sampling instant (>= 0; beyond N only with a tail).
+
+        Returns
+        -------
+        Polytope
+            X*_k, or the tail set T for ``k >= N``.
+        """
         return self.sets[k] if k < self.N else self.tail.T
 
     def _dyn(self, m: int) -> tuple[NDArray[np.float64], NDArray[np.float64], Polytope,
@@ -527,8 +586,16 @@ class TriggerTables:
         )
 
     # ------------------------------------------------------------------ paper variant
-    def ensure_paper(self) -> None:
+    def ensure_paper(self, progress: Callable[[int, int], None] | None = None) -> None:
         """Compute ``f_j - S v`` (LP (10)) for every pair (k, j); idempotent.
+
+        Parameters
+        ----------
+        progress : callable, optional
+            Called as ``progress(done, total)`` after each step pair (k, j) of a distinct
+            table (a table shared by several instants counts once). Each pair is also
+            logged at DEBUG on this module's logger (:data:`PAPER_PAIR_MSG`), which the
+            CLI turns into a status line (terminal) or periodic lines (log file).
 
         Notes
         -----
@@ -539,9 +606,11 @@ class TriggerTables:
         """
         if self._paper_done:
             return
-        for tab in self.tables:
-            if tab.b_paper is not None:  # a table shared by several instants: done
-                continue
+        # distinct tables still to do, in instant order (a shared table is one piece of work)
+        todo = list({id(t): t for t in self.tables if t.b_paper is None}.values())
+        total = sum(tab.horizon for tab in todo)
+        done = 0
+        for tab in todo:
             k = tab.k
             b_paper = tab.b_exact.copy()
             Z: Polytope | None = None
@@ -558,6 +627,10 @@ class TriggerTables:
                 if tab.margin > 0.0:  # the exact rows' tightening, with the same weights
                     assert tab.weight is not None
                     b_paper[sl] -= tab.margin * tab.weight[sl]
+                done += 1
+                _LOG.debug(PAPER_PAIR_MSG, done, total, k, j)
+                if progress is not None:
+                    progress(done, total)
             b_paper = np.minimum(b_paper, tab.b_exact)  # never looser than the exact rows
             object.__setattr__(tab, "b_paper", b_paper)
         self._paper_done = True
@@ -572,6 +645,22 @@ class TriggerTables:
         this, a relaxed row (δ_j = 1) can never cut off an input the MILP may pick (its u is
         bounded by box(U_k)). The safety factor and offset absorb a measured state that is
         outside X*_k by the membership tolerance and the MILP's feasibility tolerance.
+
+        Parameters
+        ----------
+        k : int
+            The sampling instant (index of its table).
+        variant : {"exact", "paper"}
+            Which right-hand sides ``b`` enter the bound.
+        factor : float, default 1.5
+            Safety factor on the largest row violation.
+        offset : float, default 1.0
+            Added to the scaled bound (also Γ when no row can be violated).
+
+        Returns
+        -------
+        float
+            Γ, cached per ``(variant, factor, offset)`` on the table.
         """
         tab = self.tables[k]
         key = f"{variant}:{factor}:{offset}"

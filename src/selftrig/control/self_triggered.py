@@ -406,6 +406,26 @@ class SelfTriggeredController:
     def decide(self, k: int, x: ArrayLike) -> Decision:
         """Solve P^1 at sampling instant ``k`` for the measured state ``x``.
 
+        Algorithm 1, steps 2-3: the largest hold M such that one input keeps x_{k+1..k+M}
+        in X*_{k+1..k+M} for every disturbance (Theorem 4.1 with the exact rows of
+        erratum 3 for ``solver="exact"``), and the input chosen by ``input_rule`` in
+        ``U_M(x)``.
+
+        Parameters
+        ----------
+        k : int
+            The sampling instant, 0 <= k <= N - 1 (any k >= 0 with a tail).
+        x : array_like, shape (nx,)
+            The measured state x_k; it must lie in X*_k (T for k >= N with a tail), up to
+            the membership slack ``MEMBER_FEAS (1 + max |b|)`` = 1e-6 (1 + max |b|) of
+            :mod:`selftrig.control.numerics`.
+
+        Returns
+        -------
+        Decision
+            ``u``, ``hold`` = M, ``next_sample`` = k + M, the ``inputs`` to apply, the
+            :class:`Certificate` (binding constraint and its slack) and ``solve_time``.
+
         Raises
         ------
         InvalidInputError
@@ -416,6 +436,26 @@ class SelfTriggeredController:
             input satisfies the exact conditions of even one step.
         SolverError
             If an LP/MILP backend fails.
+
+        Examples
+        --------
+        The scalar integrator of :func:`~selftrig.reachability.compute_tube`'s example
+        (``|u| <= 1``, ``|w| <= 0.1``, target ``|x| <= 1`` at N = 3): from x = 2 one input
+        held for all three steps reaches the target, any ``u`` in [-0.9, -0.433] does.
+
+        >>> from selftrig import Polytope, Problem, SelfTriggeredController, compute_tube
+        >>> box = Polytope.box
+        >>> problem = Problem.time_invariant(
+        ...     A=[[1.0]], B=[[1.0]], U=box([-1.0], [1.0]), W=box([-0.1], [0.1]),
+        ...     X=box([-5.0], [5.0]), terminal=box([-1.0], [1.0]), horizon=3, x0=[2.0])
+        >>> ctrl = SelfTriggeredController(compute_tube(problem))
+        >>> d = ctrl.decide(0, [2.0])
+        >>> d.hold, d.next_sample, d.inputs.shape
+        (3, 3, (3, 1))
+        >>> bool(-0.9 <= d.u[0] <= -0.433)
+        True
+        >>> ctrl.decide(0, [1.0]).hold  # already a robust 3-step reach from x = 1
+        3
         """
         if type(k) is int and 0 <= k <= self._k_max and type(x) is np.ndarray:
             plan = self.plans[k if k < self._N else self._N]
@@ -670,6 +710,29 @@ class SelfTriggeredController:
         """Return ``(A, b)`` with ``U_M(x) = {u : A u <= b}`` (rows of steps k+1..k+M).
 
         The rows are the controller's: tightened by the tube margin ε (``self.margin``).
+
+        Parameters
+        ----------
+        k : int
+            The sampling instant (as in :meth:`decide`).
+        x : array_like, shape (nx,)
+            The state at ``k``.
+        M : int
+            The hold, 1 <= M <= the table's horizon (``N - k``, or ``max_hold``).
+        variant : {"exact", "paper"}
+            The exact rows of erratum 3, or the paper's rows of Theorem 4.1.
+
+        Returns
+        -------
+        A : ndarray, shape (R_M, nu)
+            Coefficients of u.
+        b : ndarray, shape (R_M,)
+            Right-hand sides b(x).
+
+        Raises
+        ------
+        InvalidInputError
+            If ``k``, ``x`` or ``M`` is out of range.
         """
         k, _ = self._state(k, np.zeros(self.problem.nx))
         tab = self.tables.tables[min(k, self._N)]

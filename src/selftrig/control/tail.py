@@ -58,8 +58,10 @@ RPI_ROUNDOFF = 1e-9
 class NotInvariantError(InvalidInputError):
     """A declared tail set is not robustly invariant (or does not fit the tube).
 
-    Attributes
+    Parameters
     ----------
+    message : str
+        What fails, naming the row and the excess.
     kind : str
         ``"state"`` (a row of T is left), ``"input"`` (``K T`` leaves U), ``"entry"``
         (``X*_N`` is not inside T) or ``"constraint"`` (T is not inside the state set).
@@ -96,6 +98,9 @@ class Tail:
         set of the tube (its recursion is the proof; only from :meth:`converged`).
     theta : float
         The inflation applied to the declared set (1: none; see the module notes).
+    info : dict
+        How the tail was built and checked (``"construction"``, ``"converged_step"``, and
+        from :func:`resolve_tail` ``"slack"`` and ``"theta"``); not compared.
     """
 
     A: NDArray[np.float64]
@@ -119,6 +124,21 @@ class Tail:
         """The default tail of a time-invariant problem: its last model and ``T = X_N``.
 
         ``X`` is the last state constraint ``X_{N-1}``. Checked by :func:`resolve_tail`.
+
+        Parameters
+        ----------
+        problem : Problem
+            A problem whose last step's model (A_{N-1}, B_{N-1}, U_{N-1}, W_{N-1}) holds for
+            every ``k >= N``.
+        K : array_like, shape (nu, nx)
+            The gain of ``u = K x`` that keeps T robustly invariant (e.g. the LQR gain).
+        T : Polytope, optional
+            The tail set; X_N of the problem when None.
+
+        Returns
+        -------
+        Tail
+            The unchecked tail (``policy="feedback"``).
         """
         N = problem.N
         return cls(A=np.asarray(problem.A[N - 1], dtype=np.float64),
@@ -136,6 +156,25 @@ class Tail:
         the slack ``slack h_W`` (resp. ``slack |y|``) that the tube margin needs; the set is
         then checked like any other by :func:`resolve_tail`. Longer holds than with a
         minimal RPI T (whose only admissible hold is often 1).
+
+        Parameters
+        ----------
+        problem : Problem
+            A problem whose last step's model holds for every ``k >= N``.
+        K : array_like, shape (nu, nx)
+            The gain of ``u = K x`` (e.g. the LQR gain); ``A + B K`` must be Schur stable.
+        slack : float, default 0.01
+            Relative room, in (0, 0.5), for the tube margin in the invariance check.
+
+        Returns
+        -------
+        Tail
+            The unchecked tail with ``info["construction"] = "maximal-rpi"``.
+
+        Raises
+        ------
+        InvalidInputError
+            If ``slack`` is not in (0, 0.5).
         """
         from selftrig.invariant import admissible_set
         from selftrig.invariant import maximal_rpi as _maximal
@@ -156,6 +195,17 @@ class Tail:
     @classmethod
     def converged(cls, tube: Any) -> Tail:
         """The tail of a tube whose backward sets converged (``X*_k is X*_{k+1}``).
+
+        Parameters
+        ----------
+        tube : TargetTube
+            A tube whose sets converged (the same object for two consecutive steps of a
+            time-invariant stretch).
+
+        Returns
+        -------
+        Tail
+            ``policy="rci"``, T = the converged set, the model of the converged step.
 
         Raises
         ------
@@ -238,9 +288,11 @@ def resolve_tail(tail: Tail, X_N: Polytope, *, nx: int, nu: int, margin: float) 
     Parameters
     ----------
     tail : Tail
+        The declared tail (e.g. from :meth:`Tail.terminal_rpi`).
     X_N : Polytope
         ``X*_N`` of the tube (must lie in T).
     nx, nu : int
+        State and input dimensions the tail's matrices and sets must have.
     margin : float
         The tube margin ε the controller tightens its rows by.
 

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from selftrig import _json
 from selftrig.errors import (
     EmptySetError,
     InfeasibleProblemError,
@@ -25,7 +26,8 @@ from selftrig.experiments.progress import plural
 from selftrig.scenarios import BuiltProblem, build_problem, load, scenario_path
 from selftrig.scenarios.methods import parse_method
 
-__all__ = ["bench", "campaign", "check_problem", "reproduce", "run_problem", "state_space_map"]
+__all__ = ["bench", "campaign", "check_problem", "find_suite", "load_suite", "reproduce",
+           "run_problem", "state_space_map"]
 
 log = logging.getLogger("selftrig")
 
@@ -52,8 +54,42 @@ def _report_comparison(res: ComparisonResult, title: str) -> None:
 
 
 def reproduce(target: str, *, out: Path, runs: int | None, seed: int | None,
-              as_printed: bool = False, progress: bool = False) -> int:
-    """Reproduce one example or all of them (and the HTML report for ``all``)."""
+              as_printed: bool = False, progress: bool = False,
+              example1: Mapping[str, Any] | None = None) -> int:
+    """Reproduce one example or all of them (and the HTML report for ``all``).
+
+    Parameters
+    ----------
+    target : {"example1", "example2", "example3", "all"}
+        Which example of the paper.
+    out : Path
+        Output directory (results JSON, figures, ``report.html`` for ``all``).
+    runs : int or None
+        Monte-Carlo runs per method (``--runs``); None: the scenario file's
+        ``simulation.runs``.
+    seed : int or None
+        Base seed (``--seed``); None: the file's ``simulation.seed``.
+    as_printed : bool, default False
+        Example 2 only: run the data as printed in the paper, which fails with the
+        diagnosis of why (exit code 1).
+    progress : bool, default False
+        Show progress of the long phases (tube, controller set-up, runs).
+    example1 : mapping, optional
+        Extra keyword arguments of :func:`selftrig.experiments.paper.example1`
+        (``pareto_runs``, ``workers``, ``forever_runs``, ``forever_steps``: the
+        ``--pareto-runs``, ``--workers``, ``--forever-runs``, ``--forever-steps`` flags;
+        None values are dropped).
+
+    Returns
+    -------
+    int
+        The exit code: 0 when every run was safe and succeeded, else 1.
+
+    Raises
+    ------
+    ProblemFileError
+        ``as_printed`` with a target other than ``example2``.
+    """
     from selftrig.experiments import paper
 
     if as_printed:
@@ -65,7 +101,8 @@ def reproduce(target: str, *, out: Path, runs: int | None, seed: int | None,
     ok = True
     t0 = time.perf_counter()
     if target in ("example1", "all"):
-        r1 = paper.example1(out, runs=runs, seed=seed, progress=progress)
+        extra = {k: v for k, v in (example1 or {}).items() if v is not None}
+        r1 = paper.example1(out, runs=runs, seed=seed, progress=progress, **extra)
         _report_comparison(r1, "Example 1: Algorithm 1 vs RSTMPC (reconstructed baseline)")
         results["example1"] = r1
         ok &= r1.ok
@@ -126,7 +163,43 @@ def run_problem(problem: str, *, variant: str | None, out: Path, runs: int | Non
                 seed: int | None, progress: bool = False,
                 tube: Mapping[str, Any] | None = None, plane: tuple[int, int] | None = None,
                 report: bool = True) -> int:
-    """Run the comparison of a problem file, print its table and write ``out/report.html``."""
+    """Run the comparison of a problem file, print its table and write ``out/report.html``.
+
+    Parameters
+    ----------
+    problem : str
+        A problem file path or a shipped scenario name (``"example1"``).
+    variant : str or None
+        A ``[variants.NAME]`` of the file to apply (``--variant``), None for the base file.
+    out : Path
+        Output directory.
+    runs : int or None
+        Monte-Carlo runs per method; None: the file's ``simulation.runs``.
+    seed : int or None
+        Base seed; None: the file's ``simulation.seed``.
+    progress : bool, default False
+        Show progress of the long phases (tube, controller set-up, runs).
+    tube : mapping, optional
+        ``[tube]`` overrides from the CLI flags (``--tube-method``, ``--complexity``,
+        ``--budget-seconds``, ``--budget-facets``); None values are ignored.
+    plane : (int, int), optional
+        The two state coordinates (0-based) of the report's projections (``--plane``,
+        1-based on the command line); default (0, 1).
+    report : bool, default True
+        Write ``out/report.html``.
+
+    Returns
+    -------
+    int
+        The exit code: 0 when every run was safe and succeeded, else 1.
+
+    Raises
+    ------
+    ProblemFileError
+        A malformed file, a method that does not apply to the system, or no initial state.
+    InvalidInputError
+        A bad ``plane``.
+    """
     scenario = _load(problem, variant, tube)
     built = build_problem(scenario)
     validate_for_commands(built)
@@ -158,6 +231,30 @@ def check_problem(problem: str, *, variant: str | None, as_json: bool = False,
     Exit code 2 (a ProblemFileError) for anything ``run``, ``campaign`` or ``map`` would
     reject later: a method that does not apply to the system, a missing initial state.
     Exit code 1 when the tube is empty or an initial state is outside X*_0.
+
+    Parameters
+    ----------
+    problem : str
+        A problem file path or a shipped scenario name (``"example1"``).
+    variant : str or None
+        A ``[variants.NAME]`` of the file to apply (``--variant``), None for the base file.
+    as_json : bool, default False
+        Print the report as JSON (``--json``) instead of text.
+    tube : mapping, optional
+        ``[tube]`` overrides from the CLI flags (``--tube-method``, ``--complexity``,
+        ``--budget-seconds``, ``--budget-facets``); None values are ignored.
+    progress : bool, default False
+        Show progress of the long phases (tube, controller set-up, runs).
+
+    Returns
+    -------
+    int
+        The exit code: 0 (valid and feasible) or 1 (not feasible).
+
+    Raises
+    ------
+    ProblemFileError
+        Anything the other commands would reject (exit code 2 in the CLI).
     """
     scenario = _load(problem, variant, tube)
     report: dict[str, Any] = {"scenario": scenario.name, "valid": True}
@@ -170,7 +267,7 @@ def check_problem(problem: str, *, variant: str | None, as_json: bool = False,
     except (EmptySetError, InfeasibleProblemError) as exc:
         report.update({"feasible": False, "reason": " ".join(str(exc).split())})
         if as_json:
-            _emit(json.dumps(report, indent=2))
+            _emit(_json.dumps(report, indent=2))
         else:
             _emit(f"{scenario.name}: valid problem file; NOT feasible: {report['reason']}")
         return 1
@@ -185,7 +282,7 @@ def check_problem(problem: str, *, variant: str | None, as_json: bool = False,
                           "map": "ok" if built.problem.nx == 2 else
                           f"n_x = {built.problem.nx}: pass --plane i,j (a 2-D slice)"}
     if as_json:
-        _emit(json.dumps(report, indent=2, default=float))
+        _emit(_json.dumps(report, indent=2))
         return 0
     pb = built.problem
     _emit(f"{scenario.name}: valid problem file; horizon N = {pb.N}, n_x = {pb.nx}, "
@@ -230,7 +327,53 @@ def campaign(problem: str, *, variant: str | None, out: Path, runs: int, seed: i
              methods: Sequence[str] | None, disturbances: Sequence[str] | None, workers: int,
              scheduler: str | None, resume: bool, progress: bool,
              tube: Mapping[str, Any] | None = None) -> int:
-    """Run a Monte-Carlo campaign (one JSON-lines record per run; resumable)."""
+    """Run a Monte-Carlo campaign (one JSON-lines record per run; resumable).
+
+    Parameters
+    ----------
+    problem : str
+        A problem file path or a shipped scenario name (``"example1"``).
+    variant : str or None
+        A ``[variants.NAME]`` of the file to apply (``--variant``), None for the base file.
+    out : Path
+        Output directory (``runs.jsonl``, manifest, figures).
+    runs : int
+        Runs per method, disturbance model and initial state (seeds
+        ``seed..seed + runs - 1``).
+    seed : int
+        The first seed.
+    methods : sequence of str or None
+        Method names (``--method``); None: the file's ``comparison.methods``.
+    disturbances : sequence of str or None
+        Disturbance model names; None: the file's ``simulation.disturbance``.
+    workers : int
+        Worker processes (1: in-process).
+    scheduler : str or None
+        Address of a dask scheduler, None for local workers.
+    resume : bool
+        Continue the campaign whose records are in ``out`` (``--resume``).
+    progress : bool
+        Show progress with an ETA.
+    tube : mapping, optional
+        ``[tube]`` overrides from the CLI flags (``--tube-method``, ``--complexity``,
+        ``--budget-seconds``, ``--budget-facets``); None values are ignored.
+
+    Returns
+    -------
+    int
+        The exit code: 0 when every run was safe and succeeded, else 1.
+
+    Raises
+    ------
+    InvalidInputError
+        ``out`` already holds records and ``resume`` is False.
+    ProblemFileError
+        A method that does not apply to the system, or no initial state.
+    CampaignMismatchError
+        With ``resume``, if ``out`` holds a campaign of other data.
+    CampaignInterrupted
+        On SIGINT/SIGTERM, after the finished records are written.
+    """
     from selftrig.experiments.campaigns import run_problem_campaign
 
     records = out / "runs.jsonl"
@@ -269,6 +412,37 @@ def state_space_map(problem: str, *, variant: str | None, grid: int, out: Path,
 
     For n_x > 2, over the 2-D slice of X*_0 through ``at`` (default x0) spanned by the
     state coordinates ``plane`` (0-based).
+
+    Parameters
+    ----------
+    problem : str
+        A problem file path or a shipped scenario name (``"example1"``).
+    variant : str or None
+        A ``[variants.NAME]`` of the file to apply (``--variant``), None for the base file.
+    grid : int
+        Grid points per axis (``--grid``).
+    out : Path
+        Output directory (figure and ``state_space_map.json`` under ``out/<name>``).
+    plane : (int, int), optional
+        The two state coordinates (0-based) of the slice; required when n_x > 2.
+    at : sequence of float, optional
+        A full state fixing the other coordinates of the slice (default x0; the origin
+        for n_x = 2).
+    tube : mapping, optional
+        ``[tube]`` overrides from the CLI flags (``--tube-method``, ``--complexity``,
+        ``--budget-seconds``, ``--budget-facets``); None values are ignored.
+    progress : bool, default False
+        Show progress of the long phases (tube, controller set-up, runs).
+
+    Returns
+    -------
+    int
+        The exit code: 0, or 1 when no grid point lies strictly inside X*_0.
+
+    Raises
+    ------
+    InvalidInputError
+        n_x > 2 without ``plane``, a bad ``plane`` or ``at``.
     """
     from selftrig.experiments.statemap import compute_map, figure_map
 
@@ -351,11 +525,116 @@ def toml_text(data: Mapping[str, Any]) -> str:
     return text
 
 
-def bench(*, quick: bool, out: Path) -> int:
-    """Run the benchmark suite (figures and ratios, not assertions)."""
-    from selftrig.experiments.benchmarks import run_suite, summary_table
+#: Environment variable naming the ``benchmarks/`` directory of a source checkout.
+SUITE_ENV = "SELFTRIG_BENCH_DIR"
+#: Where the suite is, for an installation without a source checkout.
+SUITE_SOURCE = "the selftrig source repository (its `benchmarks/` directory, next to `src/`)"
 
-    path = run_suite(quick=quick, out=out)
-    _emit(summary_table(json.loads(Path(path).read_text())))
+
+def find_suite(path: Path | None = None) -> Path:
+    """Locate the ``benchmarks/`` directory that holds the suite package ``bench_suite``.
+
+    The suite is not part of the installed package (it imports the repository's other
+    benchmarks and test helpers); it is found, in this order, at ``path`` (``--suite``),
+    at ``$SELFTRIG_BENCH_DIR``, or next to the package in its source checkout
+    (``src/selftrig/../../benchmarks``, the editable install of the README).
+
+    Parameters
+    ----------
+    path : Path, optional
+        The ``benchmarks/`` directory (or the ``bench_suite`` package directory itself).
+
+    Returns
+    -------
+    Path
+        The directory that contains ``bench_suite/__init__.py``.
+
+    Raises
+    ------
+    InvalidInputError
+        If no such directory is found (exit code 2), naming where to get the suite.
+    """
+    import os
+
+    import selftrig
+
+    if path is not None:
+        candidates, how = [Path(path)], f"--suite {path}"
+    elif os.environ.get(SUITE_ENV):
+        candidates, how = [Path(os.environ[SUITE_ENV])], f"${SUITE_ENV} = {os.environ[SUITE_ENV]}"
+    else:
+        root = Path(selftrig.__file__).resolve().parents[2]
+        candidates, how = [root / "benchmarks"], f"no source checkout around {root}"
+    for c in candidates:
+        if (c / "bench_suite" / "__init__.py").is_file():
+            return c.resolve()
+        if c.name == "bench_suite" and (c / "__init__.py").is_file():
+            return c.parent.resolve()
+    raise InvalidInputError(
+        f"benchmark suite not found ({how}): `selftrig bench` runs the `benchmarks/` directory "
+        f"of a source checkout; get it from {SUITE_SOURCE}, install with `pip install -e .`, "
+        f"or pass --suite PATH/benchmarks")
+
+
+def load_suite(path: Path | None = None) -> Any:
+    """Import the suite package ``bench_suite`` from :func:`find_suite`'s directory.
+
+    The directory is put on ``sys.path`` (first), so the suite's child processes and its
+    pickled records find the same modules.
+
+    Parameters
+    ----------
+    path : Path, optional
+        As for :func:`find_suite`.
+
+    Returns
+    -------
+    module
+        The ``bench_suite`` package (``run_suite``, ``summary_table``, ``SECTIONS``, ...).
+
+    Raises
+    ------
+    InvalidInputError
+        If the suite is not found, or another ``bench_suite`` is already imported.
+    """
+    import importlib
+
+    where = find_suite(path)
+    loaded = sys.modules.get("bench_suite")
+    if loaded is not None:
+        if Path(loaded.__file__ or "").resolve().parent.parent != where:
+            raise InvalidInputError(f"a different bench_suite is already imported "
+                                    f"({loaded.__file__}); cannot load the one in {where}")
+        return loaded
+    if str(where) not in sys.path:
+        sys.path.insert(0, str(where))
+    return importlib.import_module("bench_suite")
+
+
+def bench(*, quick: bool, out: Path, suite: Path | None = None) -> int:
+    """Run the benchmark suite (figures and ratios, not assertions).
+
+    Parameters
+    ----------
+    quick : bool
+        Small sizes (the CI smoke test).
+    out : Path
+        Directory of ``bench.json`` and ``bench.md`` (nothing is written elsewhere).
+    suite : Path, optional
+        The ``benchmarks/`` directory of a source checkout (see :func:`find_suite`).
+
+    Returns
+    -------
+    int
+        The exit code (0; a missing suite raises InvalidInputError, exit code 2).
+
+    Raises
+    ------
+    InvalidInputError
+        If the suite is not found.
+    """
+    mod = load_suite(suite)
+    path = mod.run_suite(quick=quick, out=out)
+    _emit(mod.summary_table(json.loads(Path(path).read_text())))
     _emit(f"benchmarks: {path}")
     return 0

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import contextlib
-import json
+import functools
 import logging
 import time
 from collections.abc import Sequence
@@ -13,9 +13,16 @@ from typing import Any
 
 import numpy as np
 
+from selftrig import _json
 from selftrig.control.base import Controller
 from selftrig.errors import ProblemFileError
-from selftrig.experiments.progress import heartbeat, iterate, plural
+from selftrig.experiments.progress import (
+    heartbeat,
+    is_terminal,
+    iterate,
+    plural,
+    status_lines,
+)
 from selftrig.scenarios.build import BuiltProblem, check_x0
 from selftrig.scenarios.methods import MethodSpec, parse_method
 from selftrig.simulation import RunRecord, aggregate, common_disturbances, simulate
@@ -60,8 +67,30 @@ def compute_offline(built: BuiltProblem, *, progress: bool = False,
     """Compute the target tube (Lemma 4.1) with the file's ``[tube]`` options, check x0.
 
     Progress: the tube logs one line per step (facets, seconds, construction; the CLI
-    shows them, throttled); with ``progress`` a heartbeat line also marks a long step.
-    No bar is drawn: it would interleave with those lines on a terminal.
+    shows them, throttled); with ``progress`` a heartbeat line also marks a long step, and
+    on a terminal the step lines become one status line updated in place
+    (:func:`~selftrig.experiments.progress.status_lines`: step k/N, facets, s/step).
+
+    Parameters
+    ----------
+    built : BuiltProblem
+        The problem built from its file.
+    progress : bool, default False
+        Show progress (a status line on a terminal, heartbeat lines for a long step).
+    check_initial : bool, default True
+        Raise when an initial state of the file is outside X*_0.
+
+    Returns
+    -------
+    Offline
+        The tube, the built problem and the seconds the tube took.
+
+    Raises
+    ------
+    InfeasibleProblemError
+        If ``check_initial`` and an initial state is outside X*_0.
+    EmptySetError
+        If the tube is empty at some step.
     """
     info = built.info
     if "terminal" in info:
@@ -72,7 +101,10 @@ def compute_offline(built: BuiltProblem, *, progress: bool = False,
     log.info("offline: horizon N = %d (%s); computing the target tube X*_%d..X*_0",
              built.problem.N, h.get("search", "given"), built.problem.N)
     t0 = time.perf_counter()
-    with heartbeat("target tube", enabled=progress):
+    N = built.problem.N
+    with heartbeat("target tube", enabled=progress), status_lines(
+            TUBE_LOGGER, match=functools.partial(_tube_step, N), desc="target tube",
+            enabled=progress and is_terminal()):  # off a terminal: the CLI's lines
         tube = built.target_tube()
     seconds = time.perf_counter() - t0
     if check_initial:
@@ -81,6 +113,32 @@ def compute_offline(built: BuiltProblem, *, progress: bool = False,
     facets = ", ".join(f"X*_{s.k}:{s.facets}" for s in tube.stats)
     log.info("offline: target tube in %.3f s; facets %s", seconds, facets)
     return off
+
+
+#: The logger of compute_tube's per-step records (``X*_k: F facets, s, method``).
+TUBE_LOGGER = "selftrig.reachability.tube"
+#: The logger of the paper-milp set-up's per-step-pair records (LP (10)).
+PRECOMPUTE_LOGGER = "selftrig.control.precompute"
+#: Seconds between the plain progress lines of a controller set-up off a terminal.
+SETUP_EVERY = 5.0
+
+
+def _tube_step(N: int, record: logging.LogRecord) -> tuple[int, int, str] | None:
+    """``(steps done, N, "X*_k: F facets")`` for a tube step record, else None."""
+    if record.msg != "X*_%d: %d facets, %.3f s, %s%s" or not isinstance(record.args, tuple):
+        return None
+    k, facets = int(record.args[0]), int(record.args[1])  # type: ignore[call-overload]
+    return N - k, N, f"X*_{k}: {plural(facets, 'facet')}"
+
+
+def _paper_pair(record: logging.LogRecord) -> tuple[int, int, str] | None:
+    """``(pairs done, pairs in total, "k=.., j=..")`` for an LP (10) record, else None."""
+    from selftrig.control.precompute import PAPER_PAIR_MSG
+
+    if record.msg != PAPER_PAIR_MSG or not isinstance(record.args, tuple):
+        return None
+    done, total, k, j = (int(a) for a in record.args)  # type: ignore[call-overload]
+    return done, total, f"k={k}, j={j}"
 
 
 def method_problem(spec: MethodSpec, built: BuiltProblem) -> str | None:
@@ -129,15 +187,21 @@ def make_controller(method: str | MethodSpec, offline: Offline, **overrides: Any
         from selftrig.control import SelfTriggeredController
 
         rule = overrides.pop("input_rule", _input_rule(spec, built))
+        pairs = pb.N * (pb.N + 1) // 2
         if spec.solver == "paper-milp":  # LP (10) for every pair of steps: can take a while
             log.info("%s: setting up (LP (10) for the %s of the paper's rows)", spec.name,
-                     plural(pb.N * (pb.N + 1) // 2, "step pair"))
+                     plural(pairs, "step pair"))
         # the file's hold rule, beta and max_hold apply to every algorithm1 method
         extra = {key: value for key, value in built.controller_options().items()
                  if key in ("hold_rule", "beta", "max_hold", "tail")}
         extra.update(overrides)
         t0 = time.perf_counter()
-        with heartbeat(f"{spec.name} set-up"):
+        paper = spec.solver == "paper-milp"
+        # paper-milp: per step pair (a status line on a terminal, a line every 5 s otherwise);
+        # the other set-ups report nothing themselves: a heartbeat marks a long one
+        with heartbeat(f"{spec.name} set-up", enabled=not paper), status_lines(
+                PRECOMPUTE_LOGGER, match=_paper_pair, desc=f"{spec.name} set-up",
+                unit="step pair", enabled=paper, every=SETUP_EVERY):
             ctrl: Any = SelfTriggeredController(
                 offline.tube, solver=spec.solver, input_rule=rule,
                 reference_gain=built.K, Q=built.scenario.Q, R=built.scenario.R, **extra)
@@ -228,18 +292,25 @@ def summarise(records: Sequence[RunRecord]) -> dict[str, Any]:
 
 
 def write_json(path: Path, obj: Any) -> Path:
-    """Write ``obj`` as indented JSON (creating the directory)."""
+    """Write ``obj`` as indented strict JSON (creating the directory).
+
+    Parameters
+    ----------
+    path : Path
+        The file to write (its parent directories are created).
+    obj : object
+        The value, converted by the package's JSON policy (:mod:`selftrig._json`: numpy
+        values to Python ones, dataclasses to objects, non-finite floats to ``"inf"``,
+        ``"-inf"``, ``"nan"``).
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(obj, indent=2, default=_json_default) + "\n")
+    path.write_text(_json.dumps(obj, indent=2) + "\n")
     return path
-
-
-def _json_default(o: Any) -> Any:
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, np.generic):
-        return o.item()
-    return str(o)
 
 
 def write_records(path: Path, records: Sequence[RunRecord], method: str) -> None:
@@ -249,7 +320,7 @@ def write_records(path: Path, records: Sequence[RunRecord], method: str) -> None
         for r in records:
             d = r.to_dict()
             d["method"] = method
-            fh.write(json.dumps(d, default=_json_default) + "\n")
+            fh.write(_json.dumps(d) + "\n")
 
 
 def save_figure(fig: Any, out_dir: Path, name: str) -> list[Path]:

@@ -50,9 +50,16 @@ class ComparisonResult:
 
     @property
     def ok(self) -> bool:
-        """Whether no method had a violation or a failed run."""
-        return all(m["violations"] == 0 and m["failures"] == 0
-                   for m in self.results["methods"].values())
+        """Whether no method had a violation or a failed run.
+
+        The Pareto sweep's points and the run-for-ever methods count too (Example 1): a
+        point that raised (no metrics) is a failure.
+        """
+        groups = [self.results["methods"].values(),
+                  self.results.get("pareto", []),
+                  self.results.get("forever", {}).get("methods", {}).values()]
+        return all(m.get("violations") == 0 and m.get("failures") == 0
+                   for group in groups for m in group)
 
 
 def run_comparison(scenario: Scenario, *, out: Path, runs: int | None = None,

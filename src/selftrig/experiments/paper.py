@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import logging
 import math
+import time
 from collections import Counter
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from selftrig.errors import EmptySetError
+from selftrig.errors import EmptySetError, InvalidInputError
 from selftrig.experiments.common import (
     compute_offline,
     make_controller,
@@ -34,12 +35,54 @@ TRADEOFF_RULES = ("least-cost", "closest-to-feedback", "max-margin", "solver")
 
 
 def example1(out: Path, *, runs: int | None = None, seed: int | None = None,
-             progress: bool = False, tradeoff_runs: int | None = None) -> ComparisonResult:
-    """Reproduce Example 1: the comparison table, Fig. 1, one realisation, the trade-off.
+             progress: bool = False, tradeoff_runs: int | None = None,
+             pareto_runs: int | None = None, pareto_grid: Any = None, workers: int = 1,
+             forever_runs: int | None = None, forever_steps: int | None = None
+             ) -> ComparisonResult:
+    """Reproduce Example 1: the table, Fig. 1, one realisation, trade-off, Pareto, for ever.
 
-    The trade-off sweep uses ``tradeoff_runs`` runs per point (default min(runs, 100)) on
-    the same common disturbance sequences as the table.
+    Parameters
+    ----------
+    out : Path
+        Output directory (``out/example1/``).
+    runs : int, optional
+        Runs of the main table (default the file's, 500).
+    seed : int, optional
+        Root seed of the common disturbance sequences (default the file's, 0).
+    progress : bool
+        Report progress.
+    tradeoff_runs : int, optional
+        Runs per point of the trade-off sweep and of the horizon study (default
+        ``min(runs, 100)``), on the table's disturbance sequences.
+    pareto_runs : int, optional
+        Runs per configuration of the Pareto sweep (default ``runs``: the table's sequences;
+        :func:`selftrig.experiments.pareto.pareto_sweep`).
+    pareto_grid : ParetoGrid, optional
+        The sweep's configurations (default the issue's grid).
+    workers : int
+        Worker processes of the Pareto sweep (1: in this process).
+    forever_runs, forever_steps : int, optional
+        The run-for-ever variant (default
+        :data:`~selftrig.experiments.pareto.DEFAULT_FOREVER_RUNS` runs of
+        :data:`~selftrig.experiments.pareto.DEFAULT_FOREVER_STEPS` steps; the issue's
+        figure is 100 x 10,000; ``0`` runs skip it).
+
+    Raises
+    ------
+    InvalidInputError
+        If ``pareto_runs``, ``workers`` or ``forever_steps`` is not an integer >= 1, or
+        ``forever_runs`` is negative.
+
+    Returns
+    -------
+    ComparisonResult
+        The comparison, with ``results`` holding ``tradeoff``, ``horizon_study``,
+        ``pareto`` (list of points), ``pareto_summary``, ``pareto_tables``, ``forever`` and
+        ``state_space_map`` (also written to ``results.json``); its ``table`` text ends
+        with the two ordering tables and the fronts.
     """
+    from selftrig.experiments import pareto as pa
+
     scenario = load("example1")
     res = run_comparison(scenario, out=out, runs=runs, seed=seed, progress=progress)
     n_trade = tradeoff_runs or min(res.results["runs"], 100)
@@ -52,6 +95,27 @@ def example1(out: Path, *, runs: int | None = None, seed: int | None = None,
                         "inter_sampling_time": h["mean_inter_sampling_time"]}
                        for h in res.results["horizon_study"]]
     res.figures += figure_tradeoff(res, points)
+    n_pareto = res.results["runs"] if pareto_runs is None else pareto_runs
+    pts = pa.pareto_sweep(res, n_pareto, grid=pareto_grid, workers=workers, progress=progress)
+    res.results["pareto"] = pts
+    res.results["pareto_runs"] = n_pareto
+    res.results["pareto_summary"] = pa.front_summary(pts)
+    res.results["pareto_tables"] = pa.ordering_tables(pts, base_horizon=res.results["horizon"])
+    res.figures += pa.figure_pareto(pts, res.out_dir)
+    n_ever = pa.DEFAULT_FOREVER_RUNS if forever_runs is None else forever_runs
+    if isinstance(n_ever, bool) or not isinstance(n_ever, int) or n_ever < 0:
+        raise InvalidInputError(f"`forever_runs` must be an integer >= 0 (0: skip the "
+                                f"run-for-ever variant); got {forever_runs!r}")
+    if n_ever > 0:
+        t0 = time.perf_counter()
+        fe = pa.forever_study(runs=n_ever, steps=(pa.DEFAULT_FOREVER_STEPS
+                                                  if forever_steps is None else forever_steps),
+                              seed=res.results["seed"], progress=progress)
+        fe["wall_time_s"] = time.perf_counter() - t0
+        res.results["forever"] = fe
+        res.figures += pa.figure_forever(fe, res.out_dir)
+    res.table = res.table + "\n" + pa.summary_text(res.results)
+    write_json(res.out_dir / "results.json", res.results)
     from selftrig.experiments.statemap import compute_map, figure_map
 
     smap = compute_map(res.offline.tube, 61)

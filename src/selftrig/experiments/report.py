@@ -19,6 +19,13 @@ _CAPTIONS = {
     "tradeoff": "Communication/performance trade-off: mean inter-sampling time against mean "
                 "cost J over the RSTMPC parameter beta and input modes and over Algorithm 1's "
                 "input-selection rules.",
+    "pareto": "Pareto comparison: mean inter-sampling time against mean cost J for "
+              "Algorithm 1 (cost-bounded hold rule beta x horizon N x input rule), RSTMPC "
+              "(beta sweep, both input modes) and periodic MPC on the same disturbance "
+              "sequences; ringed points and the black step line are the non-dominated front.",
+    "forever": "Run for ever: the hold lengths decided after the state entered the tail "
+               "set T (Algorithm 1 with its tail; RSTMPC and periodic MPC split at the same "
+               "T).",
     "state_space_map": "State-space map: the inter-sampling time M(x) that Algorithm 1 picks "
                        "at k = 0 over a grid of X*_0 (blank: outside X*_0).",
     "fig2": "Analogue of Fig. 2: (a) the sets X*_k, the target set and one state trajectory "
@@ -73,10 +80,67 @@ def _comparison_section(title: str, res: ComparisonResult, extra: list[str]) -> 
                             caption="Beyond the paper: Algorithm 1 (exact, least-cost) with "
                                     "horizons longer than the minimal one of Remark 3.2 "
                                     "(same disturbance sequences)"))
+    tables += _pareto_tables(res.results)
     # the reconstruction of the baseline is stated once, in the notice box at the top
     notes = [n for n in res.scenario.notes if "reconstruction" not in n.lower()]
     return Section(title, paragraphs=paras, tables=tables, figures=_png_figures(res.figures),
                    notes=notes, logs=[_offline_log(res)])
+
+
+def _pareto_tables(results: dict[str, Any]) -> list[Table]:
+    """The ordering tables, the fronts, every Pareto point and the run-for-ever table."""
+    from selftrig.experiments.pareto import forever_rows
+    from selftrig.experiments.progress import plural
+
+    tables: list[Table] = []
+    runs = results.get("pareto_runs")
+    for tab in results.get("pareto_tables", []):
+        beta = "inf" if tab["beta"] is None else f"{tab['beta']:g}"
+        tables.append(Table(
+            [{"method": r["method"], "mean inter-sampling time": r["mean_inter_sampling_time"],
+              "mean samplings / run": r["mean_samplings"], "mean cost J": r["mean_cost"],
+              "violations": r["violations"], "failed runs": r["failures"]}
+             for r in tab["rows"]],
+            caption=f"Example 1 with RSTMPC ({tab['mode']}) at beta = {beta} ({runs} runs, "
+                    f"the main table's disturbance sequences). {tab['sentence']}"))
+    points = results.get("pareto", [])
+    if points:
+        summ = results.get("pareto_summary", {})
+
+        def row(p: dict[str, Any]) -> dict[str, Any]:
+            params = ", ".join(f"{k} = {'inf' if v is None and k == 'beta' else v}"
+                               for k, v in p["params"].items())
+            return {"method": p["method"], "parameters": params,
+                    "mean inter-sampling time": p["mean_inter_sampling_time"],
+                    "mean cost J": p["mean_cost"], "violations": p.get("violations"),
+                    "failed runs": p.get("failures"),
+                    "dominated": "yes" if p["dominated"] else "no (front)"}
+
+        front = sorted((p for p in points if not p["dominated"]),
+                       key=lambda p: p["mean_cost"])
+        tables.append(Table([row(p) for p in front],
+                            caption=f"Pareto comparison: the non-dominated points ({runs} runs "
+                                    f"per configuration). {summ.get('sentence', '')}"))
+        tables.append(Table([row(p) for p in points],
+                            caption=f"Pareto comparison: all {len(points)} configurations "
+                                    "(dominated: another point has a longer or equal mean "
+                                    "inter-sampling time at a lower or equal mean cost, one "
+                                    "strictly)"))
+    fe = results.get("forever")
+    if fe:
+        tables.append(Table(
+            [{"method": r["method"],
+              "transient inter-sampling time": r["transient_inter_sampling_time"],
+              "steady-state inter-sampling time": r["steady_state_inter_sampling_time"],
+              "steady-state cost / step": r["steady_state_cost_per_step"],
+              "mean entry step into T": r["mean_entry_step"],
+              "violations": r["violations"], "failed runs": r["failures"]}
+             for r in forever_rows(fe)],
+            caption=f"Run for ever: {plural(int(fe['runs']), 'run')} of {fe['steps']:,} steps "
+                    "per method on "
+                    "common disturbance sequences, split at the entry into the tail set T "
+                    "(every constraint checked at every step)"))
+    return tables
 
 
 def write_report(results: dict[str, Any], out: Path, *, seconds: float) -> Path:

@@ -33,7 +33,6 @@ mutable state (reentrant); stack use ``O(RMAX)`` doubles for two inputs, ``O(1)`
 from __future__ import annotations
 
 import hashlib
-import json
 import logging
 import math
 import re
@@ -45,6 +44,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from selftrig import _json
 from selftrig.errors import InvalidInputError
 from selftrig.export import _csource as src
 
@@ -92,13 +92,16 @@ class ExportResult:
     Attributes
     ----------
     directory : Path
+        The output directory.
     prefix : str
+        The prefix of the file names and C identifiers.
     files : dict of str to Path
         ``"header"``, ``"source"``, ``"data"``, ``"main"``.
     problem_hash, options_hash : str
         SHA-256 (hex) of the problem data and of the controller options (also in the
         header comment).
     nx, nu, N : int
+        State and input dimensions and horizon of the exported controller.
     """
 
     directory: Path
@@ -131,7 +134,7 @@ def _c_array(ctype: str, name: str, values: Iterable[Any], *, per_line: int = 4)
 
 
 def _digest(obj: Any) -> str:
-    text = json.dumps(obj, sort_keys=True, separators=(",", ":"))
+    text = _json.dumps(obj, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode("ascii")).hexdigest()
 
 
@@ -316,7 +319,7 @@ def _banner(prefix: str, meta: dict[str, Any], what: str) -> str:
              f"N={meta['N']}",
              f"problem sha256: {meta['problem_hash']}",
              f"options sha256: {meta['options_hash']}",
-             "options: " + json.dumps(meta["options"], sort_keys=True),
+             "options: " + _json.dumps(meta["options"], sort_keys=True),
              "", *_LICENCE.splitlines()]
     body = "\n".join((" * " + ln).rstrip() for ln in lines)
     return f"/*\n{body}\n */"
@@ -563,6 +566,20 @@ def export_problem_file(path: str | Path, out: str | Path,
                         prefix: str = "selftrig") -> ExportResult:
     """Build the controller of a problem file (its ``[controller]`` and ``[cost]``
     options) and export it with :func:`export_c` (the CLI's ``selftrig export-c``).
+
+    Parameters
+    ----------
+    path : str or Path
+        A problem file, or the name of a shipped scenario (``"example1"``).
+    out : str or Path
+        The output directory (created if needed).
+    prefix : str, default "selftrig"
+        Prefix of the generated file names and C identifiers.
+
+    Returns
+    -------
+    ExportResult
+        The files written and the hashes of the problem data and options.
 
     Raises
     ------

@@ -118,6 +118,7 @@ class MinimalRPIResult:
         Parameters
         ----------
         directions : array_like, shape (n,) or (k, n)
+            One direction, or one per row (need not be normalised).
 
         Returns
         -------

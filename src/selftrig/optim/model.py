@@ -162,6 +162,16 @@ class LPModel:
     def minimize(self, c: ArrayLike) -> OptResult:
         """Return the solution of ``min c'x`` over the model's constraints.
 
+        Parameters
+        ----------
+        c : array_like, shape (n,)
+            The cost vector (finite).
+
+        Returns
+        -------
+        OptResult
+            ``x`` and ``fun = c'x`` when optimal; otherwise the status with ``x = None``.
+
         Raises
         ------
         InvalidInputError, DimensionMismatchError
@@ -176,7 +186,23 @@ class LPModel:
         return OptResult(status, None, float("nan"), "highspy", message)
 
     def maximize(self, c: ArrayLike) -> OptResult:
-        """Return the solution of ``max c'x``; ``fun`` is the maximum (not its negative)."""
+        """Return the solution of ``max c'x``; ``fun`` is the maximum (not its negative).
+
+        Parameters
+        ----------
+        c : array_like, shape (n,)
+            The objective vector (finite).
+
+        Returns
+        -------
+        OptResult
+            ``x`` and ``fun = max c'x`` when optimal; otherwise the status with ``x = None``.
+
+        Raises
+        ------
+        InvalidInputError, DimensionMismatchError
+            If ``c`` is not a finite vector of length :attr:`n`.
+        """
         cv = self._cost(c, "c")
         status, message = self._run(-cv)
         if status is Status.OPTIMAL:
@@ -193,6 +219,19 @@ class LPModel:
         ``values[i]`` is the optimum when ``statuses[i]`` is ``OPTIMAL``, ``-inf`` when
         ``UNBOUNDED``, ``+inf`` when ``INFEASIBLE`` (the infimum over an empty set) and
         ``nan`` on ``LIMIT`` or ``NUMERICAL_ERROR``. Each solve starts from the previous basis.
+
+        Parameters
+        ----------
+        C : array_like, shape (m, n)
+            One cost vector per row.
+
+        Returns
+        -------
+        values : ndarray, shape (m,)
+            The optimal values (with the conventions above).
+        statuses : tuple of Status
+            One status per row; after the first ``INFEASIBLE`` every later row is
+            ``INFEASIBLE`` too (the constraints are shared, so no further solve is run).
         """
         return self._many(C, sign=1.0)
 
@@ -203,11 +242,36 @@ class LPModel:
 
         ``+inf`` for ``UNBOUNDED``, ``-inf`` for ``INFEASIBLE``, ``nan`` otherwise when not
         optimal.
+
+        Parameters
+        ----------
+        C : array_like, shape (m, n)
+            One direction per row.
+
+        Returns
+        -------
+        values : ndarray, shape (m,)
+            The maxima ``max c_i'x`` (with the conventions above).
+        statuses : tuple of Status
+            One status per row (all ``INFEASIBLE`` from the first infeasible row on).
         """
         return self._many(C, sign=-1.0)
 
     def solve_many(self, C: ArrayLike, *, maximize: bool = False) -> list[OptResult]:
-        """Return one :class:`OptResult` (with ``x``) per row of ``C``; ``fun`` in C's sense."""
+        """Return one :class:`OptResult` (with ``x``) per row of ``C``; ``fun`` in C's sense.
+
+        Parameters
+        ----------
+        C : array_like, shape (m, n)
+            One cost vector per row.
+        maximize : bool, default False
+            Maximise ``c_i'x`` instead of minimising it (``fun`` is then the maximum).
+
+        Returns
+        -------
+        list of OptResult
+            One result per row of ``C``, in order.
+        """
         Cm = self._costs(C)
         return [self.maximize(c) if maximize else self.minimize(c) for c in Cm]
 

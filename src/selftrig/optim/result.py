@@ -53,7 +53,26 @@ class OptResult:
         return self.status is Status.OPTIMAL
 
     def require_optimal(self, what: str) -> NDArray[np.float64]:
-        """Return ``x`` or raise a typed error that names ``what`` was being solved."""
+        """Return ``x`` or raise a typed error that names ``what`` was being solved.
+
+        Parameters
+        ----------
+        what : str
+            What was being solved (e.g. ``"support of X_3 in direction 2"``); it opens the
+            error message.
+
+        Returns
+        -------
+        ndarray
+            The primal solution ``x``.
+
+        Raises
+        ------
+        InfeasibleProblemError
+            The backend proved the problem infeasible.
+        SolverError
+            Any other non-optimal status (unbounded, limit, numerical error).
+        """
         if self.status is Status.OPTIMAL and self.x is not None:
             return self.x
         msg = f"{what}: {self.backend} returned {self.status.value} ({self.message})"

@@ -205,6 +205,24 @@ def solve_milp(  # noqa: PLR0917 - positional order mirrors scipy.optimize (publ
 ) -> OptResult:
     """Solve a mixed-integer LP; ``integrality`` (length n, bool or 0/1) marks integer variables.
 
+    Parameters
+    ----------
+    c : array_like, shape (n,)
+        Objective; finite.
+    A_ub, b_ub : array_like, shapes (m, n) and (m,), optional
+        Inequality rows ``A_ub x <= b_ub``; finite. Each needs the other.
+    A_eq, b_eq : array_like, shapes (p, n) and (p,), optional
+        Equality rows ``A_eq x = b_eq``; finite.
+    bounds : (lower, upper), optional
+        Scalars or length-``n`` arrays; ``-inf``/``+inf`` allowed, NaN not. Variables are
+        free without it.
+    integrality : array_like of bool or {0, 1}, shape (n,)
+        True (1) for the variables that must take integer values.
+    backend : {"highspy", "scipy"}
+        ``"highspy"`` is the fast path; ``"scipy"`` (``scipy.optimize.milp``) the cross-check.
+    time_limit : float, optional
+        Wall-clock limit of the branch and bound in seconds (finite, > 0); none by default.
+
     Returns
     -------
     OptResult
@@ -216,6 +234,12 @@ def solve_milp(  # noqa: PLR0917 - positional order mirrors scipy.optimize (publ
     Notes
     -----
     Cost: branch and bound in HiGHS (with presolve); exponential in the worst case.
+
+    Raises
+    ------
+    InvalidInputError, DimensionMismatchError
+        On NaN/inf data, wrong shapes, an ``integrality`` that is not bool or 0/1 of length
+        n, a non-positive ``time_limit`` or an unknown backend.
     """
     solver = _backend(backend)
     parts = _assemble(c, A_ub, b_ub, A_eq, b_eq, bounds)
@@ -259,6 +283,29 @@ def solve_qp(  # noqa: PLR0917 - positional order mirrors scipy.optimize (public
     ``-1e-9 * max(1, |H|_2)`` is rejected, since HiGHS's active-set method would otherwise
     return a local point of a non-convex problem.
 
+    Parameters
+    ----------
+    H : array_like, shape (n, n)
+        Hessian of the objective; symmetric positive semidefinite (its symmetric part is used).
+    c : array_like, shape (n,)
+        Linear term of the objective; finite.
+    A_ub, b_ub : array_like, shapes (m, n) and (m,), optional
+        Inequality rows ``A_ub x <= b_ub``; finite. Each needs the other.
+    A_eq, b_eq : array_like, shapes (p, n) and (p,), optional
+        Equality rows ``A_eq x = b_eq``; finite.
+    bounds : (lower, upper), optional
+        Scalars or length-``n`` arrays; ``-inf``/``+inf`` allowed, NaN not.
+
+    Returns
+    -------
+    OptResult
+        ``x`` and ``fun`` only when ``status is Status.OPTIMAL``; ``backend`` is ``"highspy"``.
+
+    Raises
+    ------
+    InvalidInputError, DimensionMismatchError
+        On NaN/inf data, wrong shapes, or an ``H`` with an eigenvalue below the threshold.
+
     Notes
     -----
     Cost: an eigenvalue check (O(n^3)) and one active-set QP solve in HiGHS. Only the
@@ -285,6 +332,25 @@ def feasible_point(A_ub: ArrayLike, b_ub: ArrayLike, *, what: str = "feasibility
 
     ``INFEASIBLE`` means empty; any other non-optimal status raises SolverError naming
     ``what``. With no rows the origin is returned.
+
+    Parameters
+    ----------
+    A_ub : array_like, shape (m, n)
+        Constraint rows; finite.
+    b_ub : array_like, shape (m,)
+        Right-hand sides; finite.
+    what : str, default "feasibility LP"
+        What the LP decides, quoted in the SolverError message.
+
+    Returns
+    -------
+    ndarray of shape (n,) or None
+        A feasible point (within HiGHS's 1e-7), or None when the set is empty.
+
+    Raises
+    ------
+    SolverError
+        The LP ended neither optimal nor infeasible (limit, numerical error).
 
     Notes
     -----

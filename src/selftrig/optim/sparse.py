@@ -47,7 +47,28 @@ class SparseLP:
     def solve(self, c: NDArray[np.float64], A: sp.spmatrix | sp.sparray,  # noqa: PLR0917 - HiGHS order
               rl: NDArray[np.float64], ru: NDArray[np.float64], lb: NDArray[np.float64],
               ub: NDArray[np.float64]) -> tuple[Status, NDArray[np.float64] | None]:
-        """Solve once; return the status and, when optimal, the primal point."""
+        """Solve once; return the status and, when optimal, the primal point.
+
+        Parameters
+        ----------
+        c : ndarray, shape (n,)
+            Objective coefficients.
+        A : scipy.sparse matrix or array, shape (m, n)
+            Constraint matrix (converted to CSC).
+        rl, ru : ndarray, shape (m,)
+            Row bounds ``rl <= A x <= ru`` (``-inf``/``+inf`` for one-sided rows).
+        lb, ub : ndarray, shape (n,)
+            Column bounds ``lb <= x <= ub``.
+
+        Returns
+        -------
+        status : Status
+            The mapped HiGHS model status (``NUMERICAL_ERROR`` if HiGHS rejects the model).
+        x : ndarray of shape (n,) or None
+            The primal point when ``status`` is ``OPTIMAL``. With more than
+            :data:`IPM_COLUMNS` columns the interior-point method runs without crossover, so
+            ``x`` is feasible only to ``feasibility_tolerance``.
+        """
         n, m = c.size, A.shape[0]
         ipm = n > IPM_COLUMNS
         self._session.set("solver", "ipm" if ipm else "simplex")

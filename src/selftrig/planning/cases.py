@@ -70,7 +70,23 @@ _DIST = {"box": Field("table"), "zero": Field("bool"), "hrep": Field("table")}
 
 @dataclass(frozen=True)
 class PlanningCase:
-    """One run of Example 3: the disturbance set and the controller."""
+    """One run of Example 3: the disturbance set and the controller.
+
+    Parameters
+    ----------
+    name : str
+        The case's name (unique within the problem, e.g. ``"case1"``).
+    method : {"algorithm1", "min-sampling"}
+        Algorithm 1 in closed loop, or the P^4 MILP plan (needs W = {0}).
+    W : Polytope
+        The disturbance set of the case (dimension 2).
+    solver : str, default "exact"
+        The solver of :class:`~selftrig.control.SelfTriggeredController` (Algorithm 1 only).
+    seed : int, default 0
+        Seed of the uniform disturbance (Algorithm 1 only).
+    description : str, default ""
+        A label for reports.
+    """
 
     name: str
     method: str
@@ -82,7 +98,33 @@ class PlanningCase:
 
 @dataclass(frozen=True)
 class PlanningProblem:
-    """Everything Example 3 needs, built from a scenario's ``[planning]`` table."""
+    """Everything Example 3 needs, built from a scenario's ``[planning]`` table.
+
+    Parameters
+    ----------
+    name : str
+        The scenario's name.
+    workspace : Workspace
+        The planar workspace with its obstacles and safety margin (the safe region).
+    stages : tuple of Stage
+        The task: :class:`~selftrig.planning.Reach` and :class:`~selftrig.planning.Stay`
+        stages in order.
+    regions : mapping of str to Polytope
+        The named regions the stages refer to.
+    x0 : ndarray, shape (2,)
+        The initial state.
+    A, B : ndarray
+        The time-invariant dynamics ``x+ = A x + B u + w`` (2 states).
+    U : Polytope
+        The input set.
+    cases : tuple of PlanningCase
+        The runs of the example.
+    switch_radius : float, optional
+        Ball radius that must fit in the next cell before the cell rule moves on, passed to
+        :func:`~selftrig.planning.compile_tasks` (None: its default).
+    max_plans : int, default 500
+        Cap on the candidate tubes :func:`~selftrig.planning.compile_tasks` evaluates.
+    """
 
     name: str
     workspace: Workspace
@@ -97,7 +139,23 @@ class PlanningProblem:
     max_plans: int = 500
 
     def case(self, name: str) -> PlanningCase:
-        """Return the case called ``name``."""
+        """Return the case called ``name``.
+
+        Parameters
+        ----------
+        name : str
+            A case name of :attr:`cases`.
+
+        Returns
+        -------
+        PlanningCase
+            The case.
+
+        Raises
+        ------
+        InvalidInputError
+            If there is no such case (the message lists the available ones).
+        """
         for c in self.cases:
             if c.name == name:
                 return c
@@ -105,7 +163,18 @@ class PlanningProblem:
                                 f"{', '.join(c.name for c in self.cases)}")
 
     def compile(self, W: Polytope) -> CompiledTasks:
-        """Compile the stages with disturbance set W (see :func:`compile_tasks`)."""
+        """Compile the stages with disturbance set W (see :func:`compile_tasks`).
+
+        Parameters
+        ----------
+        W : Polytope
+            The disturbance set (a case's ``W``).
+
+        Returns
+        -------
+        CompiledTasks
+            The time-varying problem, its tube and the stage schedule.
+        """
         return compile_tasks(self.workspace, self.stages, self.x0, A=self.A, B=self.B,
                              U=self.U, W=W, switch_radius=self.switch_radius,
                              max_plans=self.max_plans, name=self.name)
@@ -138,6 +207,17 @@ def _set(data: Any, where: str, source: str, dim: int, schema: Mapping[str, Fiel
 
 def load_example(scenario: Scenario) -> PlanningProblem:
     """Turn a Scenario's ``[planning]`` table into a :class:`PlanningProblem`.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A scenario with a ``[planning]`` table, a time-invariant 2-state ``[system]``,
+        ``sets.input`` and one ``initial.x0`` (e.g. ``load("example3")``).
+
+    Returns
+    -------
+    PlanningProblem
+        The validated planning data.
 
     Raises
     ------
@@ -232,7 +312,19 @@ def load_example(scenario: Scenario) -> PlanningProblem:
 # ---------------------------------------------------------------------------- checks
 @dataclass(frozen=True)
 class StageCheck:
-    """Whether a trajectory met one stage, and when."""
+    """Whether a trajectory met one stage, and when.
+
+    Parameters
+    ----------
+    stage : int
+        Index of the stage in the task.
+    description : str
+        The stage's :meth:`describe` text.
+    satisfied : bool
+        Whether the trajectory met it.
+    first, last : int or None
+        First and last instant of the stage's window in the trajectory (None if unmet).
+    """
 
     stage: int
     description: str
@@ -248,6 +340,23 @@ def check_stages(states: NDArray[np.float64], stages: Sequence[Stage]) -> list[S
     (after the previous block ended, ``k <= deadline``) from which the reach and every
     following stay hold; the earliest end is optimal for the later blocks, so greedy
     matching decides satisfiability exactly. A stage after a failed one is unsatisfied.
+
+    Parameters
+    ----------
+    states : ndarray, shape (K + 1, nx)
+        The trajectory.
+    stages : sequence of Stage
+        The task; it must start with a Reach (a Stay follows a Reach or a Stay).
+
+    Returns
+    -------
+    list of StageCheck
+        One check per stage, in order.
+
+    Raises
+    ------
+    InvalidInputError
+        If a Stay does not follow a Reach or a Stay.
     """
     X = np.asarray(states, dtype=np.float64)
     K = X.shape[0] - 1
@@ -325,6 +434,37 @@ class CaseResult:
     ``safe[k]`` is the exact membership of ``x_k`` in the non-convex safe region,
     ``in_tube[k]`` that of ``x_k`` in X*_k (up to 1e-9), ``max_penetration``
     the deepest unsafe excursion (<= 0 when every step is safe).
+
+    Parameters
+    ----------
+    name : str
+        The case's name.
+    method : str
+        ``"algorithm1"`` or ``"min-sampling"``.
+    compiled : CompiledTasks
+        The compiled task the run used.
+    record : RunRecord
+        The simulator's record of the run.
+    n_updates : int
+        Number of sampling instants (control updates, counting k = 0).
+    sampling_instants : list of int
+        The sampling instants.
+    states : ndarray, shape (K + 1, 2)
+        The trajectory.
+    inputs : ndarray, shape (K, nu)
+        The applied inputs.
+    safe : ndarray of bool, shape (K + 1,)
+        Exact membership of each state in the safe region.
+    in_tube : ndarray of bool, shape (K + 1,)
+        Membership of each state in X*_k (up to 1e-9).
+    max_penetration : float
+        The deepest unsafe excursion (<= 0 when every step is safe).
+    stage_checks : list of StageCheck
+        The result of :func:`check_stages`.
+    timings : dict, optional
+        Seconds of ``compile``, ``precompute``, ``online`` and ``offline``.
+    info : dict, optional
+        Extras (``plan_margin`` of the min-sampling plan).
     """
 
     name: str
@@ -367,6 +507,25 @@ def run_case(problem: PlanningProblem, case: PlanningCase | str, *,
     Timings (seconds): ``compile`` (task compilation: tube), ``precompute`` (controller
     tables, Algorithm 1 only), ``online`` (all decisions / the MILP), ``offline`` =
     compile + precompute.
+
+    Parameters
+    ----------
+    problem : PlanningProblem
+        The example (:func:`load_example`).
+    case : PlanningCase or str
+        The case, or its name.
+    compiled : CompiledTasks, optional
+        The case's compiled task when already computed (else ``problem.compile(case.W)``).
+
+    Returns
+    -------
+    CaseResult
+        The run and its checks.
+
+    Raises
+    ------
+    InvalidInputError
+        An unknown case name, or a min-sampling plan whose replay does not reproduce it.
     """
     from selftrig.control import SelfTriggeredController
     from selftrig.control.min_sampling import min_sampling_control

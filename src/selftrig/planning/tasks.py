@@ -89,7 +89,17 @@ logger = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class Reach:
-    """Reach ``region`` no later than the absolute time ``deadline`` (k <= deadline)."""
+    """Reach ``region`` no later than the absolute time ``deadline`` (k <= deadline).
+
+    Parameters
+    ----------
+    region : Polytope
+        The convex target region (dimension 2).
+    deadline : int
+        The latest absolute time step of arrival (>= 1).
+    name : str, default ""
+        The region's name, for messages.
+    """
 
     region: Polytope
     deadline: int
@@ -102,7 +112,17 @@ class Reach:
 
 @dataclass(frozen=True)
 class Stay:
-    """Stay in ``region`` for at least ``steps`` steps after the previous stage ends."""
+    """Stay in ``region`` for at least ``steps`` steps after the previous stage ends.
+
+    Parameters
+    ----------
+    region : Polytope
+        The convex region to stay in (dimension 2).
+    steps : int
+        The number of steps (>= 1); the state is in ``region`` at ``steps + 1`` instants.
+    name : str, default ""
+        The region's name, for messages.
+    """
 
     region: Polytope
     steps: int
@@ -159,6 +179,7 @@ class CompiledTasks:
         Per stage, the instants ``(first, last)`` it constrains: ``(a_i, a_i)`` for a Reach,
         ``(e, e + s)`` for a Stay.
     stages : tuple of Reach or Stay
+        The compiled task's stages, in order.
     paths : tuple of list of int
         The cell path of each travel (start cell first).
     cell_at : tuple of int or None

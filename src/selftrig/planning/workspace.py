@@ -139,6 +139,16 @@ class Workspace:
         The value is the larger of (a) the infinity-norm distance beyond the shrunk walls
         and (b) the depth inside the open interior of a grown obstacle (the smallest
         distance to that box's boundary). Points on a boundary give 0.
+
+        Parameters
+        ----------
+        points : array_like, shape (n,) or (m, n)
+            One point, or one per row.
+
+        Returns
+        -------
+        float or ndarray of shape (m,)
+            The penetration depth of each point (infinity norm).
         """
         X, single = as_points(points, "points", self.dim)
         lo, hi = self._safe_box.lo, self._safe_box.hi
@@ -154,6 +164,16 @@ class Workspace:
         Vectorised: ``points`` of shape (n,) gives a bool, (m, n) a bool array. No
         tolerance: a point is safe iff it is inside the shrunk walls (boundary included)
         and outside the open interior of every grown obstacle.
+
+        Parameters
+        ----------
+        points : array_like, shape (n,) or (m, n)
+            One point, or one per row.
+
+        Returns
+        -------
+        bool or ndarray of bool, shape (m,)
+            ``penetration(points) <= 0``.
         """
         p = self.penetration(points)
         if isinstance(p, float):
@@ -231,7 +251,18 @@ class Workspace:
         return np.array([np.stack([b.lo, b.hi], axis=1) for b in self._boxes()])
 
     def cells_containing(self, points: ArrayLike) -> NDArray[np.bool_]:
-        """Return the (m, n_cells) matrix of closed-cell membership (no tolerance)."""
+        """Return the (m, n_cells) matrix of closed-cell membership (no tolerance).
+
+        Parameters
+        ----------
+        points : array_like, shape (n,) or (m, n)
+            One point, or one per row.
+
+        Returns
+        -------
+        ndarray of bool, shape (m, n_cells)
+            Entry ``[i, c]`` is True when point i lies in free cell c (boundary included).
+        """
         X, _ = as_points(points, "points", self.dim)
         C = self.cell_bounds()
         lo, hi = C[:, :, 0], C[:, :, 1]
@@ -256,6 +287,23 @@ class Workspace:
 
         Breadth-first search over :meth:`cell_graph`; ties go to the lowest indices (the
         search visits neighbours in increasing order), so the result is deterministic.
+
+        Parameters
+        ----------
+        start_cells, goal_cells : sequence of int
+            Non-empty sets of cell indices (of :meth:`free_cells`).
+
+        Returns
+        -------
+        list of int
+            The cells of the path, from a start cell to a goal cell.
+
+        Raises
+        ------
+        InvalidInputError
+            If either set is empty.
+        InfeasibleProblemError
+            If the safe region is disconnected between them.
         """
         start = sorted(set(int(c) for c in start_cells))
         goal = set(int(c) for c in goal_cells)
@@ -282,6 +330,16 @@ class Workspace:
     def shortest_cell_path(self, a_point: ArrayLike, b_point: ArrayLike) -> list[int]:
         """Return a shortest cell path from a cell containing ``a_point`` to one with ``b_point``.
 
+        Parameters
+        ----------
+        a_point, b_point : array_like, shape (n,)
+            The start and goal points (both must be safe).
+
+        Returns
+        -------
+        list of int
+            The cell indices of the path (see :meth:`cell_path`).
+
         Raises
         ------
         InvalidInputError
@@ -299,7 +357,23 @@ class Workspace:
         return self.cell_path(np.flatnonzero(M[0]).tolist(), np.flatnonzero(M[1]).tolist())
 
     def cells_including(self, region: Polytope) -> list[int]:
-        """Return the indices of the cells that contain the whole convex ``region``."""
+        """Return the indices of the cells that contain the whole convex ``region``.
+
+        Parameters
+        ----------
+        region : Polytope
+            A compact convex set of the workspace's dimension (tested by its vertices).
+
+        Returns
+        -------
+        list of int
+            Indices of the free cells containing ``region``, increasing.
+
+        Raises
+        ------
+        InvalidInputError
+            If ``region`` is not a Polytope of the workspace's dimension.
+        """
         if not isinstance(region, Polytope) or region.dim != self.dim:
             raise InvalidInputError(f"`region` must be a Polytope of dimension {self.dim}")
         V = region.vertices()

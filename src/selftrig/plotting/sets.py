@@ -47,7 +47,9 @@ def plot_polytope(P: Polytope, ax: Any, *, facecolor: Any = "C0", edgecolor: Any
     Parameters
     ----------
     P : Polytope of dimension 2
+        The set to draw (may be empty, lower-dimensional or unbounded).
     ax : matplotlib Axes
+        The axes to draw on.
     facecolor, edgecolor, alpha, label
         Passed to the polygon (or line / marker for degenerate sets).
     bbox : array_like, shape (2, 2), optional
@@ -100,6 +102,29 @@ def plot_polytope_3d(P: Polytope, ax: Any, *, facecolor: Any = "C0", edgecolor: 
     Lower-dimensional sets are drawn through their convex hull in their own plane
     (points and segments as a ``Line3D``). Unbounded sets are clipped as in
     :func:`plot_polytope` (``bbox`` of shape (2, 3)).
+
+    Parameters
+    ----------
+    P : Polytope of dimension 3
+        The set to draw.
+    ax : mpl_toolkits.mplot3d.Axes3D
+        A 3-D axes.
+    facecolor, edgecolor, alpha, label
+        Passed to the ``Poly3DCollection`` (``edgecolor`` also colours a point or segment).
+    bbox : array_like, shape (2, 3), optional
+        ``[[xmin, ymin, zmin], [xmax, ymax, zmax]]`` for clipping an unbounded set.
+    **kw
+        Further keyword arguments of ``Poly3DCollection``.
+
+    Returns
+    -------
+    Poly3DCollection, Line3D or None
+        The artist, None for the empty set.
+
+    Raises
+    ------
+    DimensionMismatchError
+        If ``P`` is not 3-D.
     """
     if P.dim != 3:
         raise DimensionMismatchError(f"`P` must have dimension 3; got {P.dim}")
@@ -138,6 +163,29 @@ def plot_polytopes(sets: Sequence[Polytope], ax: Any, *, cmap: Any = "viridis",
     """Draw a sequence of 2-D (or 3-D) polytopes with colours taken from ``cmap``.
 
     Returns the list of artists (``None`` entries for empty sets), in input order.
+
+    Parameters
+    ----------
+    sets : sequence of Polytope
+        Sets of dimension 2 or 3 (each drawn by :func:`plot_polytope` or
+        :func:`plot_polytope_3d`), e.g. a tube X*_0..X*_N.
+    ax : matplotlib Axes
+        The axes (3-D for 3-D sets).
+    cmap : str or matplotlib colormap, default "viridis"
+        Set i gets the colour ``cmap(i / (len(sets) - 1))``.
+    alpha : float, default 0.4
+        Face transparency.
+    labels : sequence of str, optional
+        One legend label per set.
+    bbox : array_like, optional
+        Clipping box of unbounded sets, as in :func:`plot_polytope`.
+    **kw
+        Further keyword arguments of the patches.
+
+    Returns
+    -------
+    list
+        The artists, in input order.
     """
     import matplotlib as mpl
 

@@ -21,10 +21,18 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.spatial import ConvexHull, QhullError
 
-from selftrig.errors import SelfTrigError, SolverError, UnboundedSetError
-from selftrig.optim import LPModel, Status
-from selftrig.sets import Polytope
+from selftrig.errors import EmptySetError, SelfTrigError, SolverError, UnboundedSetError
+from selftrig.optim import LPModel, Status, solve_lp
+from selftrig.sets import Polytope, ProjectionBudgetError
+from selftrig.sets._projection import (
+    _DeclineError,
+    _vertices_full_dim,
+    guard_hull,
+    guard_vertex_hull,
+)
+from selftrig.sets._redundancy import bounding_box
 from selftrig.systems import Problem
 from selftrig.tolerance import Tolerance
 
@@ -116,12 +124,29 @@ def certify_threshold(margin: float, tol: Tolerance) -> float:
     return margin / 4.0 if margin > 0.0 else tol.abs
 
 
+#: float64 elements of one block of a (points x rows) product (32 MB)
+_BLOCK = 4_000_000
+
+
 def _rel_slack(A: NDArray[np.float64], b: NDArray[np.float64], Y: NDArray[np.float64]
                ) -> NDArray[np.float64]:
-    """Row-wise ``min_i (b_i - a_i'y) / (1 + |b_i|)`` for the rows y of Y."""
+    """Row-wise ``min_i (b_i - a_i'y) / (1 + |b_i|)`` for the rows y of Y (in blocks)."""
     if A.shape[0] == 0:
         return np.full(Y.shape[0], np.inf)
-    out: NDArray[np.float64] = ((b[None, :] - Y @ A.T) / (1.0 + np.abs(b))[None, :]).min(axis=1)
+    out = np.empty(Y.shape[0])
+    sc = (1.0 + np.abs(b))[None, :]
+    step = max(1, _BLOCK // A.shape[0])
+    for s0 in range(0, Y.shape[0], step):
+        out[s0:s0 + step] = ((b[None, :] - Y[s0:s0 + step] @ A.T) / sc).min(axis=1)
+    return out
+
+
+def _max_dot(G: NDArray[np.float64], V: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``max_v g_j'v`` for each row g_j of G, in blocks of points (bounded memory)."""
+    out = np.full(G.shape[0], -np.inf)
+    step = max(1, _BLOCK // max(1, G.shape[0]))
+    for s0 in range(0, V.shape[0], step):
+        np.maximum(out, (G @ V[s0:s0 + step].T).max(axis=1), out=out)
     return out
 
 
@@ -159,9 +184,9 @@ def _best_inputs(V: NDArray[np.float64], A: NDArray[np.float64], B: NDArray[np.f
     c = np.zeros(nu + 1)
     c[-1] = 1.0
     out = np.full((V.shape[0], nu), np.nan)
-    FA = V @ (F @ A).T
+    FA = F @ A  # (rows, nx): one product per vertex, not a (vertices x rows) array
     for i in range(V.shape[0]):
-        rhs = np.concatenate([f - FA[i], e])
+        rhs = np.concatenate([f - FA @ V[i], e])
         model.set_rhs(rhs)
         res = model.maximize(c)
         if res.status is Status.OPTIMAL and res.x is not None:
@@ -206,17 +231,351 @@ def _polish(G: NDArray[np.float64], rhs: NDArray[np.float64], y: NDArray[np.floa
     return z if np.all(np.isfinite(z)) and score(z) > score(y) else y
 
 
-def _vertices(S: Polytope) -> NDArray[np.float64]:
-    """Vertices of S, checked to touch every facet (a missed vertex would hide a fault)."""
-    V = np.asarray(S.vertices())
+def _vertices(S: Polytope, tol: Tolerance, *, k: int, deadline: float | None = None
+              ) -> NDArray[np.float64]:
+    """Vertices of S, proven complete; guarded in memory; repaired when the backends fail.
+
+    Raises
+    ------
+    ProjectionTooLargeError
+        Before any hull, when the completeness check of the vertex list is estimated above
+        the memory budget (:func:`selftrig.sets._projection.guard_vertex_hull`).
+    SolverError
+        When no vertex list can be proven complete, even by :func:`repair_vertices`.
+    """
+    A, b = np.asarray(S.A), np.asarray(S.b)
+    guard_vertex_hull(A, b, tol, what=f"the vertex certificate of X*_{k}")
+    _past(deadline, f"the vertex certificate of X*_{k}")
+    try:
+        V = np.asarray(S.vertices())
+    except (SolverError, RuntimeError) as exc:  # cdd raises RuntimeError ("GMP exact")
+        logger.info("X*_%d: no backend gave a complete vertex list (%s); repairing it by "
+                    "LP maximisers", k, exc)
+        _past(deadline, f"the vertex certificate of X*_{k}")
+        return repair_vertices(A, b, tol, deadline=deadline, what=f"X*_{k}")
     if V.shape[0] == 0:
         return V
-    A, b = np.asarray(S.A), np.asarray(S.b)
-    gap = (b - (V @ A.T).max(axis=0)) / (1.0 + np.abs(b))
+    gap = (b - _max_dot(A, V)) / (1.0 + np.abs(b))
     if np.any(gap > 1e-7):
         # some facet is touched by no vertex: the enumeration is incomplete; use cdd
-        V = np.asarray(S.vertices(backend="cdd"))
+        try:
+            V = np.asarray(S.vertices(backend="cdd"))
+        except (SolverError, RuntimeError):
+            return repair_vertices(A, b, tol, start=V, deadline=deadline, what=f"X*_{k}")
     return V
+
+
+def _past(deadline: float | None, what: str) -> None:
+    """Raise ProjectionBudgetError when ``deadline`` (perf_counter) has passed."""
+    if deadline is not None and time.perf_counter() > deadline:
+        raise ProjectionBudgetError(f"{what} passed its time budget",
+                                    seconds=time.perf_counter())
+
+
+#: rounds of :func:`repair_vertices` (each adds every LP maximiser found beyond the hull)
+REPAIR_ROUNDS = 40
+#: support LPs of one :func:`repair_vertices` call before it gives up (a typed error in
+#: minutes rather than an hour of LPs: the 4-D cart-pole's X*_14 needed 8,600 per round,
+#: the 4-D random system's X*_6 14,300 in all)
+REPAIR_MAX_LPS = 20_000
+#: relative excess beyond the hull of the current list above which an LP maximiser is
+#: added to it: below the completeness criterion ``tol.feas`` (1e-6) of the vertex
+#: backends, above the clusters of near-duplicate vertices (1e-9..1e-8 apart) that a
+#: numerically degenerate vertex produces, whose slivers would otherwise add points for
+#: ever
+_ADD_EXCESS = 1e-7
+
+
+def _polish_vertex(A: NDArray[np.float64], b: NDArray[np.float64], x: NDArray[np.float64]
+                   ) -> NDArray[np.float64]:
+    """The basic solution of the rows most active at x when it is feasible, else x.
+
+    An LP maximiser over ``{A x <= b}`` is a vertex up to the solver's tolerances; the n
+    linearly independent rows of smallest scaled slack at x, solved as equalities, give it
+    to machine precision (the result is kept only if it satisfies every row to 1e-12).
+    """
+    n = A.shape[1]
+    scale = 1.0 + np.abs(b)
+    order = np.argsort((b - A @ x) / scale)
+    basis: list[int] = []
+    for i in order[: 8 * n + 8]:
+        trial = [*basis, int(i)]
+        if np.linalg.matrix_rank(A[trial], tol=1e-9) == len(trial):
+            basis = trial
+            if len(basis) == n:
+                break
+    if len(basis) < n:
+        return x
+    try:
+        z = np.asarray(np.linalg.solve(A[basis], b[basis]), dtype=np.float64)
+    except np.linalg.LinAlgError:
+        return x
+    ok = np.all(np.isfinite(z)) and bool(np.all(A @ z - b <= 1e-12 * scale))
+    return z if ok else x
+
+
+def _hull_rows(V: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Supporting half-spaces ``G x <= g`` of conv(V), offsets ``g = max_v G v`` (exact rows).
+
+    qhull on the centred points, joggled (``QJ``) when the exact hull fails; every offset
+    is recomputed from V itself, so each row is a valid supporting half-space of conv(V)
+    whatever qhull rounded. Raises SolverError when conv(V) is not full-dimensional or
+    qhull fails even joggled.
+    """
+    c = V.mean(axis=0)
+    hull = None
+    # joggling (QJ) tilts facets of degenerate point sets by up to ~0.3 in cosine: every
+    # such facet then needs an LP, so the merging options come first
+    for opts in (None, "Qx Q12", "QJ"):
+        try:
+            hull = ConvexHull(V - c, qhull_options=opts)
+            break
+        except (QhullError, ValueError):
+            continue
+    if hull is None:
+        raise SolverError(f"qhull failed on {V.shape[0]} candidate vertices", backend="qhull")
+    G = hull.equations[:, :-1]
+    G = G / np.linalg.norm(G, axis=1, keepdims=True)
+    return G, _max_dot(G, V)
+
+
+def repair_vertices(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance, *,
+                    start: NDArray[np.float64] | None = None,
+                    rounds: int = REPAIR_ROUNDS, deadline: float | None = None,
+                    what: str = "the set", max_lps: int = REPAIR_MAX_LPS
+                    ) -> NDArray[np.float64]:
+    """Complete a vertex list of the compact ``{A x <= b}`` by LP maximisers, with proof.
+
+    Parameters
+    ----------
+    A, b : ndarray
+        A compact, full-dimensional H-polytope (unit rows).
+    tol : Tolerance
+        ``tol.feas`` is the completeness criterion (as in the vertex backends' check).
+    start : ndarray, optional
+        Candidate vertices (e.g. a list a backend returned incomplete); default: the raw
+        qhull halfspace intersection, or none.
+    rounds : int
+        Largest number of rounds.
+    deadline : float, optional
+        A ``time.perf_counter()`` value, checked between LPs: past it
+        :class:`~selftrig.sets.ProjectionBudgetError` (the tube's ``budget_seconds``;
+        unlike a qhull call, the repair can be stopped).
+    what : str
+        Name of the set in the progress log lines (one INFO line per round).
+    max_lps : int
+        Largest number of support LPs in total (default :data:`REPAIR_MAX_LPS`).
+
+    Returns
+    -------
+    ndarray
+        Points of the set (each satisfies every row to ``1e-9 (1 + |b|)``) whose hull
+        contains the set: for every facet ``g'x <= γ`` of the hull, ``max_{A x <= b} g'x
+        <= γ + feas (1 + |γ|)``, proven by a row of A parallel to g (no LP) or by an LP.
+
+    Raises
+    ------
+    SolverError
+        When the list cannot be proven complete within ``rounds`` rounds or ``max_lps``
+        LPs (or an LP fails).
+    ProjectionBudgetError
+        Past ``deadline``.
+    ProjectionTooLargeError
+        When a round's hull is estimated above the memory budget.
+
+    Notes
+    -----
+    The repair of issue #11 for sets on which qhull and cdd both fail (nearly degenerate
+    vertices): each round takes the hull of the list, solves one LP ``max g'x`` per facet
+    not proven by a parallel row, and adds every maximiser (polished to the basic
+    solution of its active rows) that lies beyond the facet by more than ``1e-7 (1 +
+    |γ|)`` (``_ADD_EXCESS``); a maximiser is a vertex of the set, so the list only
+    grows by true vertices and the loop ends when no facet is beaten. Excess is
+    evaluated at the point (not the LP's objective), offsets from the list itself, so
+    solver tolerances can only add vertices. Soundness for the certificate: a complete
+    list (in this sense) has every point of the set within ``feas (1 + |γ|)`` of its hull
+    along each hull facet normal, the same criterion as the backends' own check
+    (``selftrig.sets._hv._verify_complete``). Cost per round: one hull of the list in n
+    dimensions (guarded by :func:`selftrig.sets._projection.guard_hull`), one
+    (facets x rows) product, one warm-started LP per unproven facet.
+    """
+    n = A.shape[1]
+    scale_b = 1.0 + np.abs(b)
+    models: list[LPModel] = []
+
+    def fresh() -> LPModel:
+        mdl = LPModel(A, b)
+        for opt in ("primal_feasibility_tolerance", "dual_feasibility_tolerance"):
+            mdl._session.set(opt, 1e-10)
+        models[:] = [mdl]
+        return mdl
+
+    fresh()
+    n_lps = [0]
+
+    def maximiser(g: NDArray[np.float64]) -> NDArray[np.float64]:
+        n_lps[0] += 1
+        if n_lps[0] > max_lps:
+            raise SolverError(f"the vertex repair of {what} needed more than {max_lps} "
+                              f"support LPs", backend="highspy")
+        res = models[0].maximize(g)
+        if res.status is Status.OPTIMAL and res.x is not None:
+            return _polish_vertex(A, b, res.x)
+        # a numerical failure of the warm model: cold HiGHS, then SciPy, then a new model
+        for backend in ("highspy", "scipy"):
+            r2 = solve_lp(-g, A, b, backend=backend)
+            if r2.status is Status.OPTIMAL and r2.x is not None:
+                fresh()
+                return _polish_vertex(A, b, np.asarray(r2.x, dtype=np.float64))
+        raise SolverError(f"vertex repair: support LP failed ({res.status.value}, also cold "
+                          f"and with SciPy)", status=res.status, backend=res.backend)
+
+    if start is None:
+        start = _candidates(A, b, tol)
+        _past(deadline, f"the vertex repair of {what}")
+    V = np.asarray(start, dtype=np.float64).reshape(-1, n)
+    if V.shape[0]:
+        V = V[((V @ A.T - b) / scale_b).max(axis=1) <= 1e-9]
+    # box and seeded random directions make the list full-dimensional for the first hull
+    D = np.random.default_rng(0).normal(size=(2 * n, n))
+    D = np.vstack([np.eye(n), -np.eye(n), D / np.linalg.norm(D, axis=1, keepdims=True)])
+    V = _add_new(_unique_rows(V), np.asarray([maximiser(d) for d in D]))
+    box = bounding_box(A, b)
+    if box is None or not np.all(np.isfinite(box[0])) or not np.all(np.isfinite(box[1])):
+        raise SolverError("vertex repair: the set is empty or unbounded", backend="highspy")
+    # a bound on |x|_2 over the set (not over the list, which may be incomplete)
+    radius = float(np.linalg.norm(np.maximum(np.abs(box[0]), np.abs(box[1])))) + 1e-9
+    for r in range(rounds):
+        guard_hull(V.shape[0], n, "the vertex repair's hull")
+        _past(deadline, f"the vertex repair of {what}")
+        G, g = _hull_rows(V)
+        todo = np.flatnonzero(~_matched(G, g, A, b, tol, radius=radius))
+        new: list[NDArray[np.float64]] = []
+        worst = -np.inf
+        for i, j in enumerate(todo):
+            if deadline is not None and i % 16 == 0 and time.perf_counter() > deadline:
+                raise ProjectionBudgetError(f"the vertex repair of {what} passed its time "
+                                            f"budget", seconds=time.perf_counter())
+            x = maximiser(G[j])
+            excess = (float(G[j] @ x) - g[j]) / (1.0 + abs(g[j]))
+            worst = max(worst, excess)
+            if excess > _ADD_EXCESS:
+                new.append(x)
+        logger.info("%s: vertex repair round %d: %d points, %d hull facets, %d LPs, %d "
+                    "beyond the hull (largest excess %.3g)", what, r, V.shape[0], G.shape[0],
+                    todo.size, len(new), worst)
+        if not new:
+            if worst <= tol.feas:
+                return V
+            raise SolverError(f"vertex repair: the set reaches {worst:.3g} beyond the hull "
+                              f"but no new vertex was found", backend="highspy")
+        V = _add_new(V, np.asarray(new))
+    raise SolverError(f"vertex repair did not close in {rounds} rounds ({V.shape[0]} "
+                      f"vertices so far)", backend="highspy")
+
+
+def _candidates(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance
+                ) -> NDArray[np.float64]:
+    """Candidate vertices: qhull's halfspace intersection, joggled if it fails, polished.
+
+    Joggled intersections (``QJ``) are vertices of slightly moved halfspaces; each is
+    re-solved on its active rows (:func:`_polish_vertex`) and kept only if it then
+    satisfies every row to ``1e-9 (1 + |b|)``. Only a start for :func:`repair_vertices`,
+    which proves (or completes) the list; empty when qhull fails altogether.
+    """
+    n = A.shape[1]
+    try:
+        return _vertices_full_dim(A, b, tol)
+    except (_DeclineError, EmptySetError):
+        pass
+    from scipy.spatial import HalfspaceIntersection
+
+    from selftrig.sets._lp import lp_chebyshev
+
+    try:
+        c, r = lp_chebyshev(A, b)
+        if not (np.isfinite(r) and r > 0.0):
+            return np.zeros((0, n))
+        hs = HalfspaceIntersection(np.hstack([A, -b[:, None]]), c, qhull_options="QJ")
+    except (QhullError, ValueError, EmptySetError):
+        return np.zeros((0, n))
+    P = np.asarray(hs.intersections, dtype=np.float64)
+    P = _unique_rows(P[np.all(np.isfinite(P), axis=1)])
+    if P.shape[0] == 0:
+        return P
+    # batched polish: the n rows of smallest scaled slack at each point, solved exactly
+    sc = 1.0 + np.abs(b)
+    out = []
+    step = max(1, _BLOCK // A.shape[0])
+    for s0 in range(0, P.shape[0], step):
+        Pb = P[s0:s0 + step]
+        idx = np.argpartition((b[None, :] - Pb @ A.T) / sc[None, :], n - 1, axis=1)[:, :n]
+        M = A[idx]
+        good = np.abs(np.linalg.det(M)) > 1e-9
+        out.append(np.linalg.solve(M[good], b[idx[good]][:, :, None])[:, :, 0])
+        # degenerate vertices: the n smallest slacks may be dependent rows; re-solve a few
+        # with the rank-revealing polish (the repair finds whatever is still missing)
+        for x in Pb[~good][:500]:
+            out.append(_polish_vertex(A, b, x)[None, :])
+    Z = np.vstack(out) if out else np.zeros((0, n))
+    ok = ((Z @ A.T - b[None, :]) / sc[None, :]).max(axis=1) <= 1e-9 if Z.shape[0] else []
+    return _unique_rows(Z[ok])
+
+
+def _unique_rows(V: NDArray[np.float64]) -> NDArray[np.float64]:
+    if V.shape[0] <= 1:
+        return V
+    key = np.round(V / (1e-11 * (1.0 + float(np.abs(V).max()))))
+    _, idx = np.unique(key, axis=0, return_index=True)
+    return V[np.sort(idx)]
+
+
+def _add_new(V: NDArray[np.float64], new: NDArray[np.float64]) -> NDArray[np.float64]:
+    """V with the points of ``new`` farther than 1e-9 (relative) from V and from each other.
+
+    A point that close to a listed one is the same vertex found twice (LP maximisers carry
+    ~1e-12 of rounding); keeping both would only break qhull ("dupridge"). Dropping it
+    is harmless: a maximiser that mattered lies beyond the hull by more than
+    ``_ADD_EXCESS``, hence farther than that from every listed point.
+    """
+    from scipy.spatial import cKDTree
+
+    if new.shape[0] == 0:
+        return V
+    scale = 1.0 + float(np.abs(np.vstack([V, new]) if V.size else new).max())
+    r = 1e-9 * scale
+    keep: list[int] = []
+    tree = cKDTree(V) if V.shape[0] else None
+    for i in range(new.shape[0]):
+        if tree is not None and tree.query(new[i])[0] <= r:
+            continue
+        if any(np.linalg.norm(new[i] - new[j]) <= r for j in keep):
+            continue
+        keep.append(i)
+    return np.vstack([V, new[keep]]) if keep else V
+
+
+def _matched(G: NDArray[np.float64], g: NDArray[np.float64], A: NDArray[np.float64],
+             b: NDArray[np.float64], tol: Tolerance, *, radius: float) -> NDArray[np.bool_]:
+    """Facets ``g_j'x <= γ_j`` proven by a nearly parallel row, without an LP.
+
+    For x in the set, ``g_j'x = a_i'x + (g_j - a_i)'x <= b_i + |g_j - a_i| R`` with R a
+    bound on ``|x|_2`` over the set (``radius``, from its bounding box: rigorous, not
+    first order), so ``b_i + |g_j - a_i| R <= γ_j + feas (1 + |γ_j|)`` proves the facet
+    to the same tolerance as its LP would (joggled hulls tilt normals by ~1e-9, so the
+    redundancy tolerance ``abs`` would send most facets to an LP). Cost: one
+    (facets x rows) product in blocks.
+    """
+    out = np.zeros(G.shape[0], dtype=bool)
+    step = max(1, _BLOCK // max(1, A.shape[0]))
+    for s0 in range(0, G.shape[0], step):
+        Gs, gs = G[s0:s0 + step], g[s0:s0 + step]
+        lim = gs + tol.feas * (1.0 + np.abs(gs))
+        jj, ii = np.nonzero((Gs @ A.T >= 1.0 - 1e-9) & (b[None, :] <= lim[:, None]))
+        if jj.size:
+            gap = b[ii] + np.linalg.norm(Gs[jj] - A[ii], axis=1) * radius
+            out[s0 + jj[gap <= lim[jj]]] = True
+    return out
 
 
 def certify_set(  # noqa: PLR0917 - the step's data in the order of Lemma 4.1
@@ -225,7 +584,7 @@ def certify_set(  # noqa: PLR0917 - the step's data in the order of Lemma 4.1
                 lifted_vertices: NDArray[np.float64] | None = None,
                 witness: Callable[[NDArray[np.float64], NDArray[np.float64]],
                                   NDArray[np.float64]] | None = None,
-                method: str = "") -> ExactCertificate:
+                method: str = "", deadline: float | None = None) -> ExactCertificate:
     """Certify the safety direction of one backward step at the vertices of S.
 
     Parameters
@@ -269,7 +628,7 @@ def certify_set(  # noqa: PLR0917 - the step's data in the order of Lemma 4.1
     thr = certify_threshold(margin, tol)
     nx, nu = B.shape
     try:
-        V = _vertices(S)
+        V = _vertices(S, tol, k=k, deadline=deadline)
     except UnboundedSetError as exc:
         raise CertificationError(f"X*_{k} cannot be certified: {exc}", step=k,
                                  slack=-np.inf) from exc
@@ -333,7 +692,13 @@ def same_rows(P: Polytope, R: Polytope) -> bool:
 
 
 def _same_array(a: NDArray[np.float64], b: NDArray[np.float64]) -> bool:
-    return a is b or (a.shape == b.shape and bool(np.array_equal(a, b)))
+    if a is b:
+        return True
+    if a.shape != b.shape:
+        return False
+    # equal bytes are equal values (the common case on a long time-invariant stretch, at
+    # ~1 us instead of array_equal's ~50 us); differing bytes can still be equal (-0.0)
+    return (a.dtype == b.dtype and a.tobytes() == b.tobytes()) or bool(np.array_equal(a, b))
 
 
 def _same_set(P: Polytope, R: Polytope) -> bool:
@@ -342,7 +707,21 @@ def _same_set(P: Polytope, R: Polytope) -> bool:
 
 
 def same_step_data(problem: Problem, k: int, j: int) -> bool:
-    """Whether steps k and j have identical data (A, B, U, W, X), exactly (no tolerance)."""
+    """Whether steps k and j have identical data (A, B, U, W, X), exactly (no tolerance).
+
+    Parameters
+    ----------
+    problem : Problem
+        The problem whose steps are compared.
+    k, j : int
+        Two steps in 0..N-1.
+
+    Returns
+    -------
+    bool
+        True when A_k, B_k equal A_j, B_j element-wise and U, W, X of both steps are the
+        same objects or have identical H-representations (so X*_k may reuse X*_j's work).
+    """
     return (_same_array(problem.A[k], problem.A[j]) and _same_array(problem.B[k], problem.B[j])
             and _same_set(problem.U[k], problem.U[j]) and _same_set(problem.W[k], problem.W[j])
             and _same_set(problem.X[k], problem.X[j]))

@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 from scipy.spatial import ConvexHull, QhullError
 
 from selftrig.errors import EmptySetError
-from selftrig.sets import DEFAULT_ROW_LIMIT, Polytope, eliminate_auto
+from selftrig.sets import DEFAULT_ROW_LIMIT, Polytope, ProjectionTooLargeError, eliminate_auto
 from selftrig.tolerance import Tolerance
 
 logger = logging.getLogger(__name__)
@@ -150,7 +150,10 @@ def minkowski_predecessor(  # noqa: PLR0917 - the step's data in the order of Le
     """P_k ∩ within through the Minkowski sum M = Q ⊕ (-B U), all in n_x dimensions.
 
     Returns ``(P, witness)`` (see :class:`SumWitness`), or ``None`` when the route
-    declines (a vertex enumeration fails, too many points).
+    declines (a vertex enumeration fails, too many points). Raises
+    :class:`selftrig.sets.ProjectionTooLargeError` *before* any large qhull call when the
+    estimated hull of the sums (or Q's vertex check) exceeds the memory budget
+    (``guard_vertex_hull`` and ``guard_hull`` of :mod:`selftrig.sets._projection`).
 
     Notes
     -----
@@ -170,19 +173,28 @@ def minkowski_predecessor(  # noqa: PLR0917 - the step's data in the order of Le
     """
     from selftrig.errors import SolverError, UnboundedSetError
     from selftrig.sets import hrep_of_points
+    from selftrig.sets._projection import guard_hull, guard_vertex_hull
 
     nx = A.shape[0]
     if nx > MINKOWSKI_MAX_DIM:
         return None
     try:
-        VQ = np.asarray(Q.vertices())
         VU = np.asarray(U.vertices())
-    except (SolverError, UnboundedSetError):
+        if nx >= 2 and Q.is_bounded():
+            # before Q's own (uninterruptible) vertex check and the hull of the sums:
+            # raises ProjectionTooLargeError when the sum's hull would not fit in memory
+            guard_vertex_hull(np.asarray(Q.A), np.asarray(Q.b), tol,
+                              multiplier=max(1, VU.shape[0]),
+                              what="the Minkowski sum Q ⊕ (-B U)")
+        VQ = np.asarray(Q.vertices())
+    except (SolverError, UnboundedSetError, RuntimeError):  # cdd: RuntimeError ("GMP")
         return None
     if VQ.shape[0] == 0 or VU.shape[0] == 0:
         return Polytope.empty(nx), None
     if VQ.shape[0] * VU.shape[0] > MINKOWSKI_MAX_POINTS:
         return None
+    if nx >= 2:
+        guard_hull(VQ.shape[0] * VU.shape[0], nx, "the Minkowski sum Q ⊕ (-B U)")
     pts = (VQ[:, None, :] - (VU @ B.T)[None, :, :]).reshape(-1, nx)
     uidx = np.tile(np.arange(VU.shape[0]), VQ.shape[0])
     witness: SumWitness | None = None
@@ -349,15 +361,32 @@ def predecessor_info(Q: Polytope, A: NDArray[np.float64], B: NDArray[np.float64]
     order = [m for m in order if m not in exclude]
     if not order:
         raise ValueError(f"every projection method is excluded: {exclude}")
+    too_large: ProjectionTooLargeError | None = None
     for method in order:
         if method == "minkowski":
             if not (bounded and within is not None and Q.is_bounded()):
                 continue
-            res = minkowski_predecessor(Q, A, B, Ut, within, tol)
+            try:
+                res = minkowski_predecessor(Q, A, B, Ut, within, tol)
+            except ProjectionTooLargeError as exc:
+                logger.info("Minkowski route refused by the memory guard: %s", exc)
+                too_large = exc
+                continue
             if res is None:
                 logger.debug("Minkowski route declined; trying the next method")
                 continue
             return Predecessor(res[0], "minkowski", None, L.n_constraints, res[1])
+        if too_large is not None:
+            # the lifted set is affinely Q x U (z -> A z + B u), so the vertex route's
+            # hull has the same |V(Q)| |V(U)| points; FM only when its rows fit
+            if method == "vertices":
+                continue
+            est = fm_row_estimate(L, nx, nu, tol)
+            if est > row_limit:
+                raise ProjectionTooLargeError(
+                    f"{too_large}; Fourier-Motzkin would build about {est:.3g} rows > "
+                    f"row limit {row_limit}", rows=too_large.rows, limit=too_large.limit,
+                    nbytes=too_large.nbytes) from too_large
         if method == "fourier-motzkin" or (method == "vertices" and bounded):
             red, used, V = eliminate_auto(np.array(L.A), np.array(L.b), range(nx, nx + nu),
                                           tol, bounded=bounded, deadline=deadline,
@@ -368,7 +397,43 @@ def predecessor_info(Q: Polytope, A: NDArray[np.float64], B: NDArray[np.float64]
                 return Predecessor(Polytope.empty(nx), used, None, L.n_constraints)
             P = Polytope._raw(*red).minimal(tol)
             return Predecessor(P, used, V, L.n_constraints)
+    if too_large is not None:
+        raise too_large
     raise ValueError(f"no projection method applies (tried {order})")
+
+
+def fm_row_estimate(L: Polytope, nx: int, nu: int, tol: Tolerance) -> float:
+    """Estimate the largest Fourier-Motzkin system when eliminating the nu inputs of L.
+
+    Parameters
+    ----------
+    L : Polytope
+        The lifted set in (z, u), u the last ``nu`` coordinates.
+    nx, nu : int
+        State and input dimensions.
+    tol : Tolerance
+        ``tol.zero`` decides the sign of a coefficient.
+
+    Returns
+    -------
+    float
+        ``r_1 = p q + z`` for the last input (p, q, z: rows with a positive, negative, zero
+        coefficient), then ``r_{j+1} = (r_j / 2)^2`` for each further input (the pairs of
+        a system split evenly by sign, before redundancy removal).
+
+    Notes
+    -----
+    A heuristic of the growth, used only to skip Fourier-Motzkin after the memory guard
+    refused the vertex routes (the issue #14 reproducer built 3.3M rows at its second
+    elimination). Cost: one pass over one column.
+    """
+    col = np.asarray(L.A)[:, nx + nu - 1]
+    p = int(np.count_nonzero(col > tol.zero))
+    q = int(np.count_nonzero(col < -tol.zero))
+    r = float(p * q + (col.size - p - q))
+    for _ in range(nu - 1):
+        r = (r / 2.0) ** 2
+    return r
 
 
 def predecessor(Q: Polytope, A: NDArray[np.float64], B: NDArray[np.float64], U: Polytope,

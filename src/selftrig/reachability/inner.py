@@ -90,7 +90,20 @@ class InnerApproximation:
             object.__setattr__(self, "path", path)
 
     def check(self, N: int, nx: int) -> None:
-        """Raise if the cells do not fit a problem with horizon N and state dimension nx."""
+        """Raise if the cells do not fit a problem with horizon N and state dimension nx.
+
+        Parameters
+        ----------
+        N : int
+            The problem's horizon (``cells`` must have N entries, steps 0..N-1).
+        nx : int
+            The problem's state dimension (every cell must have it).
+
+        Raises
+        ------
+        DimensionMismatchError
+            If the number of entries or a cell's dimension does not fit.
+        """
         if len(self.cells) != N:
             raise DimensionMismatchError(
                 f"`cells` must have N = {N} entries (steps 0..N-1); got {len(self.cells)}")
@@ -105,6 +118,25 @@ class InnerApproximation:
         """Return ``(X*_k, chosen cell index)`` for step k given the predecessor set P_k.
 
         ``X`` is the problem's X_k. The index is ``None`` when ``cells[k]`` is ``None``.
+
+        Parameters
+        ----------
+        k : int
+            The step, 0 <= k <= N - 1.
+        P : Polytope
+            The predecessor set P_k of X*_{k+1} (eq. (6b)).
+        X : Polytope
+            The problem's state constraint X_k.
+        tol : Tolerance
+            Tolerance policy of the emptiness tests and of the final ``minimal``; a cell
+            must beat the best Chebyshev radius by more than ``tol.abs`` to replace it.
+
+        Returns
+        -------
+        set : Polytope
+            X*_k = P_k ∩ X_k ∩ C for the chosen cell C, in minimal form.
+        cell : int or None
+            The index of C in ``cells[k]``, None when ``cells[k]`` is None.
 
         Raises
         ------

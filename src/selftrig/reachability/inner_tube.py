@@ -1,8 +1,10 @@
 """Certified inner tubes of bounded complexity (issue #11): affine images of a template.
 
-Every set of the tube is ``Y_k = c_k + E_k P0`` with the fixed template
-``P0 = {z : T z <= 1}`` (``m = complexity`` rows: ``±e_i`` plus seeded directions), so
-``Y_k = {x : T E_k^{-1} (x - c_k) <= 1}`` has exactly ``m`` rows whatever the step. One
+Every set of the tube is ``Y_k = c_k + E_k P0`` with a compact template
+``P0 = {z : T z <= 1}`` of at most ``m = complexity`` rows (the fixed ``±e_i`` plus seeded
+directions, or for ``n_x <= 4`` by default a data-driven one: at most ``m`` facet normals of
+the step's own policy set, see :func:`inner_step`), so ``Y_k = {x : T E_k^{-1} (x - c_k) <= 1}``
+has at most ``m`` rows whatever the step. One
 backward step (eq. (2), Lemma 4.1 with erratum 2, inner version) finds ``c, E`` and an
 affine input ``u = v + K z`` such that every point of ``Y_k`` is steered robustly into
 ``Y_{k+1}``: for each row ``(a_x, a_u, b)`` of the lifted polytope
@@ -27,6 +29,7 @@ shrunk about its centre or refused. See ``docs/inner-tubes.md`` for the argument
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import threading
 import time
@@ -54,7 +57,9 @@ __all__ = [
     "InnerCertificate",
     "InnerStep",
     "check_certificate",
+    "check_template",
     "default_complexity",
+    "default_data_rounds",
     "inner_chain",
     "inner_step",
     "inner_terminal",
@@ -92,6 +97,21 @@ _ROOM_ROUNDS = 3
 _TERMINAL_LOSS = 0.25
 #: A point the set must contain (``contain=``) is held at this level of P0 (or deeper).
 _POINT_LEVEL = 0.99
+#: Data-driven templates (_data_refine): hit-and-run chains x steps kept per chain (the
+#: samples only rank rows and compare volumes; they never enter a proof).
+_DATA_CHAINS = 32
+_DATA_STEPS = 100
+_DATA_BURN = 30
+#: Rows are ranked on samples of the policy set enlarged by this factor about the centre.
+_DATA_ENLARGE = 1.5
+#: A data-driven fit replaces the current set only if its estimated volume is larger by this.
+_DATA_GAIN = 0.02
+#: LPs of the sequential scheme per data-driven fit (its template already has the step's
+#: normals, so the identity is close to the optimum; measured: more LPs add < 1 % volume).
+_DATA_ITERS = 3
+#: LPs of the default-template fit when data-driven rounds follow (it only supplies the
+#: policy and the centre of the first round) and the start is warm.
+_DATA_BASE_ITERS = 3
 
 
 def _gamma(k: int) -> float:
@@ -100,8 +120,72 @@ def _gamma(k: int) -> float:
 
 
 def default_complexity(n_x: int) -> int:
-    """Return the default number of rows per set, ``4 n_x``."""
+    """Return the default number of rows per set, ``4 n_x``.
+
+    Parameters
+    ----------
+    n_x : int
+        State dimension.
+
+    Returns
+    -------
+    int
+        ``4 n_x`` (the row bound of every set but possibly ``Y_N``, see docs/inner-tubes.md).
+    """
     return 4 * int(n_x)
+
+
+def default_data_rounds(n_x: int) -> int:
+    """Return the default number of data-driven template rounds per step (``_data_refine``).
+
+    Parameters
+    ----------
+    n_x : int
+        State dimension.
+
+    Returns
+    -------
+    int
+        2 for ``n_x <= 4`` (where the exact tube finishes and the volume gain is measured:
+        median vol(Y_0)/vol(X*_0) 0.636 -> 0.864 on the benchmark's random systems), 0
+        above: at n_x = 10 one round doubled the CPU time of a step and was accepted on 1
+        step of 8, so larger systems keep the default template unless ``data`` is given.
+    """
+    return 2 if int(n_x) <= 4 else 0
+
+
+def check_template(T: ArrayLike) -> Array:
+    """Return ``T`` as a float array if ``P0 = {z : T z <= 1}`` is compact, else raise.
+
+    Parameters
+    ----------
+    T : array_like, shape (m, n)
+        Template rows.
+
+    Returns
+    -------
+    ndarray
+        The rows, unchanged.
+
+    Raises
+    ------
+    InvalidInputError
+        If a row is not finite or ``P0`` is unbounded (rank ``T < n`` or no ``y > 0`` with
+        ``T' y = 0``): an unbounded template cannot be an image inside a compact X_k, and
+        the radius bound of the certificate would not exist.
+
+    Notes
+    -----
+    Cost: one SVD and one LP (:meth:`Polytope.is_bounded`).
+    """
+    Tm = np.asarray(T, dtype=np.float64)
+    if Tm.ndim != 2 or Tm.shape[0] == 0 or not np.all(np.isfinite(Tm)):
+        raise InvalidInputError(f"`T` must be a finite (m, n) array; got shape {Tm.shape}")
+    if not Polytope(Tm, np.ones(Tm.shape[0])).is_bounded():
+        raise InvalidInputError(
+            f"`T`: the template {{z : T z <= 1}} ({Tm.shape[0]} rows in dimension "
+            f"{Tm.shape[1]}) is unbounded; a template must be compact")
+    return Tm
 
 
 def template(n_x: int, complexity: int) -> Array:
@@ -112,6 +196,23 @@ def template(n_x: int, complexity: int) -> Array:
     seeded random directions, each ``d`` scaled so that the cut ``|d z| <= 1`` removes the
     corners of the box at 3/4 of its extent along ``d`` (``d / (0.75 |d|_1)``).
     Deterministic in ``(n_x, complexity)``.
+
+    Parameters
+    ----------
+    n_x : int
+        State dimension (>= 1).
+    complexity : int
+        Number of rows ``m >= 2 n_x``.
+
+    Returns
+    -------
+    ndarray, shape (complexity, n_x)
+        The rows ``T``.
+
+    Raises
+    ------
+    InvalidInputError
+        If ``n_x < 1`` or ``complexity < 2 n_x``.
     """
     n, m = int(n_x), int(complexity)
     if n < 1:
@@ -156,6 +257,7 @@ class InnerCertificate:
     k : int
         The step.
     kind : {"step", "terminal"}
+        ``"step"`` (Y_k ⊆ X_k ∩ Pre(Y_{k+1} ⊖ W_k)) or ``"terminal"`` (Y_N ⊆ X_N).
     H, h : ndarray
         The certified H-representation (identical to ``set.A``, ``set.b``).
     a_x, a_u, b : ndarray
@@ -182,6 +284,13 @@ class InnerCertificate:
         Relative shrink applied about the centre to pass the check (0 if none).
     volume_log : float
         ``log |det E|`` (the set's volume is ``|det E| vol(P0)``, up to rounding).
+    template : ndarray or None
+        The rows ``T`` of the template ``P0`` the set is an image of (``None``: the default
+        :func:`template`; else a data-driven template, see :func:`inner_step`). Not part
+        of the proof.
+    warm_shape : ndarray or None
+        ``E`` of the default-template fit at this step (warm start of the next step when
+        ``template`` is data-driven; ``None``: ``shape``). Not part of the proof.
     """
 
     k: int
@@ -203,6 +312,8 @@ class InnerCertificate:
     shape: Array
     shrink: float
     volume_log: float
+    template: Array | None = None
+    warm_shape: Array | None = None
 
     @property
     def min_relative_slack(self) -> float:
@@ -214,7 +325,17 @@ class InnerCertificate:
 
 @dataclass(frozen=True)
 class InnerStep:
-    """One set of an inner tube with its certificate and the wall-clock time it took."""
+    """One set of an inner tube with its certificate and the wall-clock time it took.
+
+    Attributes
+    ----------
+    set : Polytope
+        The certified set Y_k (H-representation).
+    certificate : InnerCertificate
+        The proof of its step's inclusion (:func:`check_certificate` re-checks it).
+    seconds : float
+        Wall-clock seconds of the step.
+    """
 
     set: Polytope
     certificate: InnerCertificate
@@ -254,11 +375,18 @@ def row_bound(H: Array, h: Array, g: Array, *, lam: Array, radius: float,
     H, h : ndarray
         The set (non-empty, ``|x|_inf <= radius`` on it).
     g : ndarray
-        The direction as computed; ``g_err`` bounds ``|g_true - g|`` element-wise.
+        The direction as computed.
     lam : ndarray
         Candidate multipliers (clipped to >= 0 here).
     radius : float
         Certified bound of ``|x|_inf`` over the set.
+    g_err : ndarray or float
+        Element-wise bound of ``|g_true - g|`` (rounding of the computed direction).
+
+    Returns
+    -------
+    float
+        An upper bound of ``max {g_true x : H x <= h}`` valid for the exact reals.
 
     Notes
     -----
@@ -813,6 +941,7 @@ def check_certificate(  # noqa: PLR0917 - same positional order as inner_step
     Parameters
     ----------
     cert : InnerCertificate
+        The certificate to re-check (from :func:`inner_step` or :func:`inner_terminal`).
     target, A, B, U, W : Polytope / array_like or None
         The step data (``None`` for a terminal certificate).
     X : Polytope
@@ -902,6 +1031,180 @@ def _box_shape(P: Polytope) -> tuple[Array, Array]:
     hi, lo = h[:n], -h[n:]
     half = np.maximum(0.5 * (hi - lo), 1e-6 * (1.0 + np.abs(hi) + np.abs(lo)))
     return 0.5 * (hi + lo), np.diag(half)
+
+
+# --------------------------------------------------------------------------- data templates
+def _hit_and_run(A: Array, b: Array, x0: Array, rng: np.random.Generator) -> Array:
+    """Seeded hit-and-run samples of ``{A x <= b}`` (compact) from the interior point x0.
+
+    ``_DATA_CHAINS`` chains of ``_DATA_STEPS`` steps, the first ``_DATA_BURN`` dropped;
+    about uniform. Heuristic only (ranking rows, comparing volumes): never part of a proof.
+    Cost O(chains x steps x rows x n).
+    """
+    n = x0.size
+    X = np.repeat(x0[None, :], _DATA_CHAINS, axis=0)
+    out = []
+    for it in range(_DATA_STEPS):
+        D = rng.normal(size=(_DATA_CHAINS, n))
+        D /= np.linalg.norm(D, axis=1, keepdims=True)
+        AD = D @ A.T
+        S = np.maximum(b[None, :] - X @ A.T, 0.0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            tp = np.where(AD > 1e-15, S / AD, np.inf).min(axis=1)
+            tm = np.where(AD < -1e-15, S / AD, -np.inf).max(axis=1)
+        ok = np.isfinite(tp) & np.isfinite(tm)
+        t = np.where(ok, rng.uniform(size=_DATA_CHAINS) * (tp - tm) + tm, 0.0)
+        X = X + np.where(ok, t, 0.0)[:, None] * D
+        if it >= _DATA_BURN:
+            out.append(X.copy())
+    return np.vstack(out)
+
+
+def _policy_rows(rows: _Rows, fit: _Fit) -> tuple[Array, Array, Array]:
+    """Rows ``g x <= o`` of the policy set {x : every lifted row holds with u = u0 + K x}.
+
+    The policy set contains every set certified with this policy (it is the largest one),
+    so it is the natural shape of the next fit. Returns unit rows, offsets, the policy K.
+    """
+    n = fit.E.shape[0]
+    nu = rows.a_u.shape[1]
+    K = fit.Kz @ np.linalg.inv(fit.E) if nu else np.zeros((0, n))
+    u0 = fit.v - K @ fit.c if nu else np.zeros(0)
+    g = rows.a_x + rows.a_u @ K if nu else rows.a_x.copy()
+    o = rows.b - rows.a_u @ u0 if nu else rows.b.copy()
+    nrm = np.linalg.norm(g, axis=1)
+    keep = nrm > 1e-12 * max(1.0, float(nrm.max(initial=0.0)))
+    return g[keep] / nrm[keep, None], o[keep] / nrm[keep], K
+
+
+def _irredundant(g: Array, o: Array) -> NDArray[np.bool_]:
+    """Mask of the rows of ``{g x <= o}`` (unit rows) kept by :meth:`Polytope.minimal`.
+
+    Heuristic use only (ranking rows): a row is matched to the minimal representation by
+    its normal and offset; rows that match nothing are treated as redundant.
+    """
+    Pm = Polytope(g, o).minimal()
+    A, b = np.asarray(Pm.A), np.asarray(Pm.b)
+    nrm = np.linalg.norm(A, axis=1)
+    A, b = A / nrm[:, None], b / nrm
+    keep = np.zeros(g.shape[0], dtype=bool)
+    for a, bb in zip(A, b, strict=True):
+        d = np.abs(g - a).sum(axis=1) + np.abs(o - bb) / (1.0 + abs(bb))
+        j = int(np.argmin(d))
+        if d[j] <= 1e-6:
+            keep[j] = True
+    return keep
+
+
+def _select_rows(g: Array, o: Array, c: Array, m: int,
+                 rng: np.random.Generator) -> tuple[NDArray[np.intp], Array] | None:
+    """At most ``m`` rows of ``{g x <= o}`` (c strictly inside), greedy by the volume lost.
+
+    Samples of the set enlarged by ``_DATA_ENLARGE`` about c; a row's cost is the number of
+    samples that only it cuts off (the volume its removal adds, within the enlargement).
+    Rows are dropped cheapest first (redundant rows cost 0); the kept rows must be compact
+    (:func:`check_template`), else removed rows are put back, most costly first.
+    Returns the kept rows and the samples of the enlargement (None if no compact choice).
+    """
+    off = o - g @ c
+    # enlarge only the irredundant rows: a redundant row would cut the enlargement and hide
+    # the volume that the rows beyond it guard
+    irr = _irredundant(g, o)
+    big = np.where(irr, g @ c + _DATA_ENLARGE * off, np.inf)
+    S = _hit_and_run(g[irr], big[irr], c, rng)
+    V = (S @ g.T - o[None, :]) > 0.0
+    alive = np.ones(g.shape[0], dtype=bool)
+    dropped: list[int] = []
+    while alive.sum() > m:
+        nv = V[:, alive].sum(axis=1)
+        sole = (V & (nv == 1)[:, None]).sum(axis=0).astype(np.float64)
+        sole[~alive] = np.inf
+        # ties (typically redundant rows): drop the farthest row first
+        j = int(np.lexsort((-off, sole))[0])
+        alive[j] = False
+        dropped.append(j)
+    while True:
+        try:
+            check_template(g[alive] / off[alive, None])
+            return np.flatnonzero(alive), S
+        except InvalidInputError:
+            if not dropped:
+                return None
+            alive[dropped.pop()] = True
+            if alive.sum() > m:  # put back one more, drop nothing: over budget
+                return None
+
+
+def _data_refine(rows: _Rows, fit: _Fit, T: Array, *, m: int, k: int,
+                 rounds: int, iters: int, margin: float, W_next: Polytope | None,
+                 contain: Array | None) -> tuple[Polytope, InnerCertificate, Array]:
+    """Certify ``fit`` (template ``T``) or, if larger, a data-driven one; also its template.
+
+    Round: the policy set ``{x : x in X_k, u0 + K x in U_k, F (A x + B (u0 + K x)) <= f~}``
+    of the current fit (an H-polytope, no projection) has the step's own facet normals;
+    ``_select_rows`` keeps at most ``m`` of them (compact), they become the template
+    ``P_d`` about the current centre and shape, and the usual LP fits ``c + E P_d`` (with
+    a new policy) into the lifted rows; the result is certified like any other. It
+    replaces the current set when its volume, estimated from samples of the selected
+    rows' polytope S (which contains the current set: ratio ``|det M| / frac(S in Y)``),
+    is larger by ``_DATA_GAIN``, keeps room for ``W_next`` and contains ``contain``.
+    Only the chosen set is certified (if its check fails, the default fit is certified
+    instead). Soundness does not depend on any of these choices.
+    """
+    best_fit, best_T = fit, T
+    best_Y = _hrep(fit.c, fit.E, T, k)[0]
+    rng = np.random.default_rng([int(k) & 0xFFFFFFFF, m, 11])
+    for rnd in range(rounds):
+        g, o, _ = _policy_rows(rows, best_fit)
+        c_ref, E_ref = best_fit.c, best_fit.E
+        if np.any(o - g @ c_ref <= 0.0):
+            break  # the centre is not strictly inside the policy set (should not happen)
+        try:
+            sel = _select_rows(g, o, c_ref, m, rng)
+        except (EmptySetError, SolverError) as exc:  # a heuristic: never fail the step
+            logger.debug("inner step %d: data-driven round %d: selection failed: %s", k, rnd,
+                         exc)
+            break
+        if sel is None:
+            break
+        idx, _ = sel
+        if idx.size > m:  # the row bound must not depend on the selection heuristic
+            break
+        gs, os_ = g[idx], o[idx]
+        Td = (gs @ E_ref) / (os_ - gs @ c_ref)[:, None]
+        try:
+            check_template(Td)  # _select_rows ensures it; a non-compact template is refused
+        except InvalidInputError as exc:
+            logger.debug("inner step %d: data-driven round %d: %s", k, rnd, exc)
+            break
+        try:
+            fd = _fit(rows, Td, E_ref, iters=min(iters, _DATA_ITERS), k=k,
+                      what="with a data-driven template")
+            Yd = _hrep(fd.c, fd.E, Td, k)[0]
+        except (EmptySetError, SolverError) as exc:
+            logger.debug("inner step %d: data-driven round %d failed: %s", k, rnd, exc)
+            break
+        # vol(Yd) = |det M| vol(S) with S = c_ref + E_ref P_d ⊇ best_Y; vol(best_Y) = f vol(S)
+        pts = _hit_and_run(gs, os_, c_ref, rng)
+        f = float(np.mean(np.all(pts @ np.asarray(best_Y.A).T <= np.asarray(best_Y.b), axis=1)))
+        logdet_m = float(np.linalg.slogdet(np.linalg.solve(E_ref, fd.E))[1])
+        gain = logdet_m - np.log(max(f, 1.0 / pts.shape[0]))
+        room = W_next is None or _has_room(Yd, W_next, margin, 0.0)
+        inside = contain is None or bool(np.all(
+            contain @ np.asarray(Yd.A).T <= np.asarray(Yd.b)[None, :]))
+        logger.debug("inner step %d: data-driven round %d, %d rows, log-volume gain %.3g "
+                     "(room %s, contains %s)", k, rnd, Td.shape[0], gain, room, inside)
+        if gain <= np.log1p(_DATA_GAIN) or not room or not inside:
+            break
+        best_fit, best_Y, best_T = fd, Yd, Td
+    if best_fit is not fit:
+        try:
+            Yd, cd = _certify(rows, best_T, best_fit, k=k, kind="step", margin=margin)
+            return Yd, cd, best_T
+        except SolverError as exc:
+            logger.info("inner step %d: the data-driven set failed its check (%s); keeping "
+                        "the first fit", k, exc)
+    return (*_certify(rows, T, fit, k=k, kind="step", margin=margin), T)
 
 
 # --------------------------------------------------------------------------- public API
@@ -998,7 +1301,8 @@ def inner_step(  # noqa: PLR0917 - positional order fixed by the session contrac
                X: Polytope, *, k: int, complexity: int, margin: float,
                tol: Tolerance | None = None, warm: InnerCertificate | None = None,
                iters: int = 10, next_W: Polytope | None = None,
-               room: bool = True, contain: ArrayLike | None = None) -> InnerStep:
+               room: bool = True, contain: ArrayLike | None = None,
+               data: int | None = None) -> InnerStep:
     """Return a certified Y_k ⊆ X_k ∩ Pre_k(Y_{k+1} ⊖ W_k) with ``complexity`` rows.
 
     Parameters
@@ -1012,7 +1316,8 @@ def inner_step(  # noqa: PLR0917 - positional order fixed by the session contrac
     k : int
         The step (for messages and the certificate).
     complexity : int
-        Rows of the returned set (``m >= 2 n_x``); the bound holds for every step.
+        Row bound ``m >= 2 n_x`` of the returned set (``m`` rows with the default
+        template, ``<= m`` with a data-driven one); the bound holds for every step.
     margin : float
         Tube margin ε: the target rows are ``F x <= f - h_W(F) - ε (1 + |f - h_W(F)|)``
         and the input rows ``e - ε (1 + |e|)`` (contract #14.1); ``h_W`` is an upper bound.
@@ -1037,6 +1342,14 @@ def inner_step(  # noqa: PLR0917 - positional order fixed by the session contrac
         one, it is redone with linear point rows (``p = c + E z_p``, ``z_p`` fixed in
         ``0.99 P0``); if that LP is infeasible the volume fit is kept (logged). Best effort,
         not a guarantee; the certificate is unaffected.
+    data : int, optional
+        Rounds of the data-driven template (default :func:`default_data_rounds`; 0: only
+        the default template). A round takes the facet normals of the current fit's
+        *policy set* (the states where ``u = u0 + K x`` satisfies every lifted row: rows
+        of X_k, of U_k through K and of the target through ``A_k + B_k K``), keeps at most
+        ``complexity`` of them (compact), refits with them as the template and keeps the
+        result if its (sampled) volume is larger. Soundness is unchanged: every candidate
+        is certified the same way.
 
     Returns
     -------
@@ -1073,40 +1386,65 @@ def inner_step(  # noqa: PLR0917 - positional order fixed by the session contrac
     m = _check_common(complexity, margin, n)
     if int(iters) < 1:
         raise InvalidInputError(f"`iters` must be >= 1; got {iters!r}")
+    rounds = default_data_rounds(n) if data is None else int(data)
+    if data is not None and (int(data) != data or rounds < 0):
+        raise InvalidInputError(f"`data` must be an integer >= 0; got {data!r}")
     t0 = time.perf_counter()
     rows = _lifted_rows(target, Am, Bm, U, W, X, margin)
     nt = target.n_constraints
     if Polytope(target.A, rows.b[:nt]).is_empty():
         raise EmptySetError(f"inner step {k}: Y_{k + 1} ⊖ W_{k} (tightened by the margin) is "
                             "empty", step=k)
-    T = template(n, m)
     ref = warm if warm is not None else _recall(target)
-    if ref is not None and ref.shape.shape == (n, n):
-        E_ref = ref.shape
-    else:
-        _, E_ref = _box_shape(X)
-        iters = max(int(iters), 8)
     if next_W is not None and (not isinstance(next_W, Polytope) or next_W.dim != n):
         raise InvalidInputError(f"`next_W` must be a Polytope of dimension {n}")
     W_next = (next_W if next_W is not None else (W if int(k) >= 1 else None)) if room else None
-    fit = _fit_with_room(rows, T, E_ref, iters=int(iters), k=k,
-                         what=f"in X_{k} ∩ Pre(Y_{k + 1} ⊖ W_{k})", W_next=W_next,
+    what = f"in X_{k} ∩ Pre(Y_{k + 1} ⊖ W_{k})"
+    # Measured: starting from the previous step's data-driven template instead costs more
+    # (its dense rows make each LP slower) and gives no larger sets; the default template
+    # is the start, the data-driven rounds follow. With data rounds the start has at most
+    # default_complexity rows: a larger fixed template is rounder and its fit a worse start
+    # (2-D, m = 16: 0.44 of X*_0 against 0.80 at m = 8; capped: 0.80)
+    T = template(n, min(m, default_complexity(n)) if rounds else m)
+    if ref is not None and ref.shape.shape == (n, n) and (
+            ref.template is None or ref.warm_shape is not None):
+        # a data-driven set's own shape belongs to its template: use the default one's
+        E_ref = ref.shape if ref.template is None or ref.warm_shape is None else ref.warm_shape
+        first = min(int(iters), _DATA_BASE_ITERS) if rounds else int(iters)
+    else:
+        _, E_ref = _box_shape(X)
+        iters = first = max(int(iters), 8)
+    fit = _fit_with_room(rows, T, E_ref, iters=first, k=k, what=what, W_next=W_next,
                          margin=float(margin))
     if contain is not None:
         fit = _fit_containing(rows, T, fit, as_matrix(contain, "contain", cols=n),
                               iters=int(iters), k=k)
-    Y, cert = _certify(rows, T, fit, k=k, kind="step", margin=margin)
+    if rounds:
+        pts = None if contain is None else as_matrix(contain, "contain", cols=n)
+        Y, cert, T_used = _data_refine(rows, fit, T, m=m, k=int(k), rounds=rounds,
+                                       iters=int(iters), margin=float(margin), W_next=W_next,
+                                       contain=pts)
+        if T_used is not T:
+            cert = dataclasses.replace(cert, template=T_used, warm_shape=fit.E.copy())
+    else:
+        Y, cert = _certify(rows, T, fit, k=k, kind="step", margin=margin)
     _remember(Y, cert)
     return InnerStep(Y, cert, time.perf_counter() - t0)
 
 
 def inner_chain(problem: Problem, *, complexity: int | None = None, margin: float = 1e-8,
-                iters: int = 10, progress: bool = False) -> tuple[InnerStep, ...]:
+                iters: int = 10, progress: bool = False,
+                data: int | None = None) -> tuple[InnerStep, ...]:
     """Return the inner tube Y_0..Y_N of ``problem`` (index k), warm-started step to step.
+
+    Each step gets ``next_W = W_{k-1}`` (room for the step that targets it, see
+    :func:`inner_step`), the terminal ``next_W = W_{N-1}`` (X_N is kept when its m-row
+    fit would starve step N-1) and step 0 ``contain = problem.x0`` (best effort).
 
     Parameters
     ----------
     problem : Problem
+        The problem (any horizon, time-varying data allowed).
     complexity : int, optional
         Rows per set (default :func:`default_complexity`, ``4 n_x``).
     margin : float
@@ -1115,10 +1453,14 @@ def inner_chain(problem: Problem, *, complexity: int | None = None, margin: floa
         Maximum LPs per step.
     progress : bool
         tqdm bar on stderr.
+    data : int, optional
+        Data-driven template rounds per step (see :func:`inner_step`; default
+        :func:`default_data_rounds`).
 
-    Each step gets ``next_W = W_{k-1}`` (room for the step that targets it, see
-    :func:`inner_step`), the terminal ``next_W = W_{N-1}`` (X_N is kept when its m-row
-    fit would starve step N-1) and step 0 ``contain = problem.x0`` (best effort).
+    Returns
+    -------
+    tuple of InnerStep
+        ``Y_0 .. Y_N`` with their certificates.
 
     Raises
     ------
@@ -1146,6 +1488,7 @@ def inner_chain(problem: Problem, *, complexity: int | None = None, margin: floa
                                 warm=out[k + 1].certificate, iters=iters,
                                 next_W=problem.W[k - 1] if k >= 1 else None,
                                 contain=(None if k > 0 or problem.x0 is None
-                                         else np.asarray(problem.x0)[None, :]))
+                                         else np.asarray(problem.x0)[None, :]),
+                                data=data)
             bar.update(1)
     return tuple(out)

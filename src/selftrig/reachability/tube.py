@@ -178,19 +178,73 @@ class TargetTube:
         return int(k)
 
     def robust_target(self, k: int) -> Polytope:
-        """Return Q_{k+1} = X*_{k+1} ⊖ W_k (tightened by the margin) for k in 0..N-1."""
+        """Return Q_{k+1} = X*_{k+1} ⊖ W_k (tightened by the margin) for k in 0..N-1.
+
+        Parameters
+        ----------
+        k : int
+            The step, 0 <= k <= N - 1.
+
+        Returns
+        -------
+        Polytope
+            ``self.Q[k]``, the set A_k x + B_k u must reach (eq. (6a)).
+
+        Raises
+        ------
+        InvalidInputError
+            If ``k`` is not an integer in [0, N - 1].
+        """
         if int(k) != k or not 0 <= k < self.N:
             raise InvalidInputError(f"`k` must be an integer in [0, {self.N - 1}]; got {k!r}")
         return self.Q[int(k)]
 
     def contains(self, k: int, x: ArrayLike,
                  tol: Tolerance | None = None) -> bool | NDArray[np.bool_]:
-        """Return whether x (shape (nx,) or (m, nx)) lies in X*_k (lenient by ``tol.feas``)."""
+        """Return whether x (shape (nx,) or (m, nx)) lies in X*_k (lenient by ``tol.feas``).
+
+        Parameters
+        ----------
+        k : int
+            The step, 0 <= k <= N.
+        x : array_like, shape (nx,) or (m, nx)
+            One state, or one per row.
+        tol : Tolerance, optional
+            Its ``feas`` is the slack allowed per row; :data:`selftrig.tolerance.DEFAULT_TOL`
+            when None. For the exact test ``A x <= b`` (as :func:`check_initial_state`) use
+            :meth:`state_margin` >= 0.
+
+        Returns
+        -------
+        bool or ndarray of bool, shape (m,)
+            Membership of each state.
+
+        Raises
+        ------
+        InvalidInputError
+            If ``k`` is not an integer in [0, N].
+        """
         out: bool | NDArray[np.bool_] = self.sets[self._k(k)].contains(x, tol)
         return out
 
     def input_set(self, k: int) -> Polytope:
-        """Return U_k tightened by the tube margin (the input set the tube used at step k)."""
+        """Return U_k tightened by the tube margin (the input set the tube used at step k).
+
+        Parameters
+        ----------
+        k : int
+            The step, 0 <= k <= N - 1.
+
+        Returns
+        -------
+        Polytope
+            U_k with every row tightened by ``margin (1 + |b|)`` (U_k itself for margin 0).
+
+        Raises
+        ------
+        InvalidInputError
+            If ``k`` is not an integer in [0, N - 1].
+        """
         if int(k) != k or not 0 <= k < self.N:
             raise InvalidInputError(f"`k` must be an integer in [0, {self.N - 1}]; got {k!r}")
         return _step.tighten(self.problem.U[int(k)], float(self.margin))
@@ -201,6 +255,23 @@ class TargetTube:
         Positive inside (the distance to the nearest facet hyperplane), negative outside
         (then ``-margin`` is the largest constraint violation, a lower bound on the
         Euclidean distance to X*_k).
+
+        Parameters
+        ----------
+        k : int
+            The step, 0 <= k <= N.
+        x : array_like, shape (nx,) or (m, nx)
+            One state, or one per row.
+
+        Returns
+        -------
+        float or ndarray of shape (m,)
+            The margin of each state (exact: no tolerance slack).
+
+        Raises
+        ------
+        InvalidInputError
+            If ``k`` is not an integer in [0, N].
         """
         P = self.sets[self._k(k)]
         X, single = as_points(x, "x", P.dim)
@@ -287,8 +358,11 @@ def compute_tube(problem: Problem, *, method: TubeMethod = "exact",
         intersection P_k ∩ X_k (or the chosen cell).
 
     ProjectionTooLargeError
-        When an exact step's Fourier-Motzkin fallback passes its row limit (the message
-        says how to switch to ``method="auto"``).
+        When an exact step's Fourier-Motzkin fallback passes its row limit, or the memory
+        guard refuses a hull or a vertex check of the step before it runs (estimate above
+        :func:`selftrig.sets._projection.memory_budget`, 1 GiB by default); one line
+        ``"X*_k: <what> would need about <rows> x <cols> items (<GiB>) > ..."`` that says
+        how to switch to ``method="auto"`` (``"auto"`` switches to inner sets instead).
     CertificationError
         When an exact set fails its vertex certificate with every exact method
         (``method="exact"``; ``"auto"`` switches to inner sets instead).
@@ -318,6 +392,17 @@ def compute_tube(problem: Problem, *, method: TubeMethod = "exact",
     = F(X*_{k+2}) = X*_{k+1}). A horizon of 10^5 steps then costs the steps until
     convergence plus microseconds per step.
 
+    Budgets and memory: ``budget_seconds`` is checked between Fourier-Motzkin blocks,
+    before each vertex certificate and between the LPs of a vertex repair, never inside
+    a qhull call (qhull cannot be interrupted), so one step can overrun it by one qhull
+    call; each qhull call of the exact path is therefore sized first (upper-bound
+    theorem, then a raw vertex count; :func:`selftrig.sets._projection.guard_hull`) and
+    refused, with :class:`ProjectionTooLargeError` (``"exact"``) or a switch to inner
+    steps (``"auto"``), when its output would exceed the memory budget. A vertex list no
+    backend can prove complete is completed by LP maximisers
+    (:func:`selftrig.reachability._exact.repair_vertices`) before the certificate; a list
+    that cannot be proven complete is never used (``CertificationError``).
+
     Direction: with the margin ε the sets are those of the tightened problem, subsets of
     the exact ones; redundancy removal can enlarge a set by at most ``tol.abs (1 +
     |b_i|)`` per row (1e-9), which the margin (1e-8) dominates, and the certificate
@@ -325,6 +410,26 @@ def compute_tube(problem: Problem, *, method: TubeMethod = "exact",
     ("X*_k: F facets, s seconds, method"), a WARNING when the facet count grows more
     than x3 for 3 consecutive steps; ``progress`` may be a callable receiving each
     :class:`StepStats`.
+
+    Examples
+    --------
+    A scalar integrator ``x+ = x + u + w`` with ``|u| <= 1``, ``|w| <= 0.1``, ``|x| <= 5``
+    and the target ``|x| <= 1`` after N = 3 steps: each backward step shrinks the target
+    by the disturbance (0.1) and grows it by the input (1), so X*_k = [-r_k, r_k] with
+    r = 3.7, 2.8, 1.9, 1.
+
+    >>> from selftrig import Polytope, Problem, compute_tube
+    >>> box = Polytope.box
+    >>> problem = Problem.time_invariant(
+    ...     A=[[1.0]], B=[[1.0]], U=box([-1.0], [1.0]), W=box([-0.1], [0.1]),
+    ...     X=box([-5.0], [5.0]), terminal=box([-1.0], [1.0]), horizon=3, x0=[2.0])
+    >>> tube = compute_tube(problem)
+    >>> len(tube.sets), tube.method, tube.is_exact
+    (4, 'exact', True)
+    >>> [round(float(S.support([1.0])), 3) for S in tube.sets]
+    [3.7, 2.8, 1.9, 1.0]
+    >>> tube.contains(0, [2.0]), tube.contains(0, [3.8])
+    (True, False)
     """
     if not isinstance(problem, Problem):
         raise InvalidInputError(f"`problem` must be a Problem; got {type(problem).__name__}")
@@ -384,6 +489,11 @@ def _inner_module() -> Any:
 #: consecutive steps with facet growth above _GROWTH_RATIO that trigger the warning
 _GROWTH_STEPS = 3
 _GROWTH_RATIO = 3.0
+
+
+#: a failed certificate (for the convergence checks whose vertex check was refused)
+_NOT_CERTIFIED = ExactCertificate(k=-1, vertices=0, worst_slack=-np.inf, threshold=0.0,
+                                  lp_solves=0, seconds=0.0, method="")
 
 
 class _BudgetExceededError(Exception):
@@ -524,7 +634,8 @@ class _TubeRun:
             if auto:
                 raise _BudgetExceededError(f"X*_{k}: {exc}") from exc
             raise ProjectionTooLargeError(f"X*_{k}: {exc}; {TOO_LARGE_ADVICE}",
-                                          rows=exc.rows, limit=exc.limit) from exc
+                                          rows=exc.rows, limit=exc.limit,
+                                          nbytes=exc.nbytes) from exc
         cell: int | None = None
         if self.cells is not None:
             S, cell = self.cells.select(k, S, X, t)
@@ -539,9 +650,23 @@ class _TubeRun:
         method = info.method
         cert = None
         if self.certify:
-            cert = _exact.certify_set(S, Q, A, B, Ut, X, k=k, margin=eps, tol=t,
-                                      lifted_vertices=info.lifted_vertices,
-                                      witness=info.witness, method=method)
+            try:
+                cert = _exact.certify_set(S, Q, A, B, Ut, X, k=k, margin=eps, tol=t,
+                                          lifted_vertices=info.lifted_vertices,
+                                          witness=info.witness, method=method,
+                                          deadline=deadline)
+            except ProjectionBudgetError as exc:
+                raise _BudgetExceededError(f"X*_{k} passed budget_seconds = "
+                                           f"{self.budget_seconds} during its certificate"
+                                           ) from exc
+            except ProjectionTooLargeError as exc:
+                # the memory guard refused the certificate's vertex check (before it ran)
+                if auto:
+                    raise _BudgetExceededError(f"X*_{k}: {exc}") from exc
+                raise ProjectionTooLargeError(
+                    f"X*_{k} ({S.n_constraints} facets, {method}) cannot be certified: "
+                    f"{exc}; {TOO_LARGE_ADVICE}", rows=exc.rows, limit=exc.limit,
+                    nbytes=exc.nbytes) from exc
             if not cert.ok:
                 S, method, cert = self._recompute(k, Q, cert)
         if (self.cells is None and k + 1 < p.N and _exact.same_step_data(p, k, k + 1)
@@ -549,8 +674,14 @@ class _TubeRun:
             # X*_k equals X*_{k+1}: keep the *same* object (shared by every earlier step
             # of the stretch) if it passes this step's certificate itself
             prev = self.sets[k + 1]
-            pcert = (_exact.certify_set(prev, Q, A, B, Ut, X, k=k, margin=eps, tol=t,
-                                        method=method) if self.certify else None)
+            try:
+                pcert = (_exact.certify_set(prev, Q, A, B, Ut, X, k=k, margin=eps, tol=t,
+                                            method=method) if self.certify else None)
+            except (ProjectionTooLargeError, CertificationError) as exc:
+                # no reuse (the fresh set is certified already): only convergence is lost
+                logger.info("X*_%d: X*_%d could not be certified for reuse (%s)", k, k + 1,
+                            exc)
+                pcert = _NOT_CERTIFIED
             if pcert is None or pcert.ok:
                 S, cert = prev, pcert
                 self.converged = True
@@ -597,9 +728,14 @@ class _TubeRun:
             tried.add(info.method)
             if info.method in ("adjacency", "vertices"):
                 tried.add("vertices")
-            c2 = _exact.certify_set(S2, Q, A, B, Ut, X, k=k, margin=eps, tol=t,
-                                    lifted_vertices=info.lifted_vertices,
-                                    witness=info.witness, method=info.method)
+            try:
+                c2 = _exact.certify_set(S2, Q, A, B, Ut, X, k=k, margin=eps, tol=t,
+                                        lifted_vertices=info.lifted_vertices,
+                                        witness=info.witness, method=info.method)
+            except ProjectionTooLargeError as exc:
+                logger.warning("X*_%d: the certificate of the %s recomputation is too large "
+                               "(%s)", k, info.method, exc)
+                continue
             if c2.ok:
                 return S2, info.method, c2
             failed.append(c2)
@@ -647,6 +783,8 @@ class _TubeRun:
             kw["warm"] = warm
         if k >= 1:  # Y_k must leave room for the disturbance of step k-1 (time-varying W)
             kw["next_W"] = p.W[k - 1]
+        elif p.x0 is not None:  # best effort: keep the user's start inside Y_0 (not a guarantee)
+            kw["contain"] = np.asarray(p.x0, dtype=float)[None, :]
         res = self._inner().inner_step(target, p.A[k], p.B[k], p.U[k], p.W[k], p.X[k], k=k,
                                        complexity=self._complexity(), margin=eps, tol=t,
                                        **kw)
@@ -655,8 +793,13 @@ class _TubeRun:
                 and _exact.same_rows(S, target)):
             # converged: the same object, if it passes this step's check itself
             Ut = _step.tighten(p.U[k], eps)
-            pc = _exact.certify_set(target, Q, p.A[k], p.B[k], Ut, p.X[k], k=k,
-                                    margin=eps, tol=t, method="inner")
+            try:
+                pc = _exact.certify_set(target, Q, p.A[k], p.B[k], Ut, p.X[k], k=k,
+                                        margin=eps, tol=t, method="inner")
+            except (ProjectionTooLargeError, CertificationError) as exc:
+                # the fresh inner set has its own certificate: only the reuse is lost
+                logger.info("Y_%d: Y_%d could not be certified for reuse (%s)", k, k + 1, exc)
+                pc = _NOT_CERTIFIED
             if pc.ok:
                 S = target
                 self.converged = True
@@ -720,6 +863,7 @@ def check_initial_state(tube: TargetTube, x0: ArrayLike | None = None,
     Parameters
     ----------
     tube : TargetTube
+        The tube from :func:`compute_tube`; X*_0 = ``tube.sets[0]`` is tested.
     x0 : array_like, optional
         Default: ``tube.problem.x0``.
     tol : Tolerance, optional
@@ -752,5 +896,5 @@ def check_initial_state(tube: TargetTube, x0: ArrayLike | None = None,
             f"x0 = {_step._fmt(x)} is not in X*_0: it violates the constraint "
             f"{_step._fmt(tube.sets[0].A[i])}' x <= {tube.sets[0].b[i]:.6g} by "
             f"{violation:.6g} (largest violation, unit rows), so the target tube is not "
-            f"robustly reachable from x0 (Proposition 3.1)", step=0, margin=violation)
+            f"robustly reachable from x0 (Proposition 3.1)", step=0, margin=-violation)
     return -violation

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import base64
-import json
 import math
 import os
 import platform
@@ -14,6 +13,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from selftrig import _json
 from selftrig._env import package_versions
 from selftrig.errors import InvalidInputError
 from selftrig.report.model import Figure, Section, Table
@@ -65,7 +65,7 @@ def _cell(value: Any, float_format: str) -> tuple[str, bool]:
     if isinstance(value, int):
         return str(value), True
     if isinstance(value, Mapping | list | tuple):
-        return json.dumps(value, default=str), False
+        return _json.dumps(value), False
     return str(value), False
 
 
@@ -110,7 +110,7 @@ def _section_html(section: Section, anchor: str) -> str:
 
 def _value_html(value: Any) -> str:
     if isinstance(value, Mapping | list | tuple):
-        return _t(json.dumps(value, indent=None, default=str, ensure_ascii=False))
+        return _t(_json.dumps(value, indent=None, ensure_ascii=False))
     return _t(value)
 
 

@@ -28,7 +28,25 @@ log = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class BuiltProblem:
-    """A scenario with its problem and the offline ingredients that were computed."""
+    """A scenario with its problem and the offline ingredients that were computed.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The parsed problem file.
+    problem : Problem
+        The built problem (horizon resolved, terminal set computed).
+    K : ndarray of shape (nu, nx) or None
+        The LQR gain (u = K x) from the file's ``[cost]``; None without ``[cost]`` or for a
+        time-varying system.
+    P : ndarray of shape (nx, nx) or None
+        The Riccati solution that goes with ``K``.
+    terminal : Polytope
+        The terminal set X_N (given, or the mRPI / maximal RPI set the file asks for).
+    info : dict, optional
+        How the offline ingredients were obtained (``"lqr"``, ``"terminal"``, ``"horizon"``:
+        kind, sizes, seconds), for reports.
+    """
 
     scenario: Scenario
     problem: Problem
@@ -58,6 +76,17 @@ class BuiltProblem:
 
         This (with :meth:`controller_options`) is what lets
         ``SelfTriggeredController(built)`` use the same data as ``selftrig run``.
+
+        Parameters
+        ----------
+        progress : bool, default False
+            Show the per-step progress of :func:`~selftrig.reachability.compute_tube`
+            (only when the tube is computed, not when it comes from the cache).
+
+        Returns
+        -------
+        TargetTube
+            The tube, computed on the first call and cached on this object.
         """
         if "tube" not in self._cache:
             from selftrig.reachability import compute_tube
@@ -176,6 +205,18 @@ def _terminal(scenario: Scenario, X: Polytope, U: Polytope, W: Polytope, *,
 
 def build_problem(scenario: Scenario, *, x0_index: int = 0) -> BuiltProblem:
     """Compute the terminal set and horizon, and return the :class:`Problem`.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A parsed problem file (:func:`~selftrig.scenarios.load`).
+    x0_index : int, default 0
+        Which of the file's initial states (``initial.x0``) becomes ``problem.x0``.
+
+    Returns
+    -------
+    BuiltProblem
+        The problem with its terminal set, LQR gain (if ``[cost]``) and build information.
 
     Raises
     ------

@@ -197,7 +197,52 @@ class Segment:
 
 @dataclass(frozen=True)
 class Scenario:
-    """A parsed, validated problem file (plain data; the builder makes the Problem)."""
+    """A parsed, validated problem file (plain data; the builder makes the Problem).
+
+    Parameters
+    ----------
+    name : str
+        The file's ``name``.
+    source : str
+        Where the data came from (a path, or a label for in-memory data); error messages
+        start with it.
+    description : str
+        The file's ``description`` ("" if absent).
+    notes : tuple of str
+        The file's ``notes`` (errata, reconstruction notes) shown in reports.
+    horizon : int or "minimal"
+        ``problem.horizon``: N, or ``"minimal"`` for the search of Remark 3.2.
+    max_horizon : int
+        ``problem.max_horizon``: the largest N the minimal-horizon search tries (default 200).
+    segments : tuple of Segment
+        The system ``[system]`` (one segment) or ``[[segments]]`` (time-varying), each with
+        its steps ``first..last``, ``A``, ``B`` and optional per-segment sets.
+    sets : mapping of str to SetSpec
+        ``[sets]``: ``state``, ``input``, ``disturbance``, ``terminal`` and optionally
+        ``initial`` (X_0), as specifications built on demand.
+    x0 : tuple of ndarray
+        The initial states (``initial.x0`` or the rows of ``initial.states``; may be empty).
+    Q, R : ndarray or None
+        ``[cost]`` weights of ``||x||_Q^2 + ||u||_R^2`` (None when absent).
+    controller : mapping
+        ``[controller]`` options (``solver``, ``input_rule``, ``hold_rule``, ``beta``,
+        ``max_hold``, ``tail``).
+    simulation : mapping
+        ``[simulation]`` options (``runs``, ``seed``, ``disturbance``, ``stop``, ...).
+    methods : tuple of str
+        ``comparison.methods`` (default: Algorithm 1 with the file's solver and input rule).
+    rstmpc : mapping
+        ``[rstmpc]`` options of the RSTMPC baseline (e.g. ``M_max``).
+    planning : mapping or None
+        ``[planning]`` (the motion-planning example), None when absent.
+    variants : mapping, optional
+        ``[variants.NAME]`` overrides, applied by :meth:`with_variant`.
+    raw : mapping, optional
+        The parsed TOML document itself.
+    tube : mapping, optional
+        ``[tube]`` options of :func:`~selftrig.reachability.compute_tube` (``method``,
+        ``complexity``, budgets).
+    """
 
     name: str
     source: str
@@ -246,7 +291,18 @@ class Scenario:
         return self.built.problem
 
     def target_tube(self, *, progress: bool = False) -> Any:
-        """The target tube with the file's ``[tube]`` options (computed once, cached)."""
+        """The target tube with the file's ``[tube]`` options (computed once, cached).
+
+        Parameters
+        ----------
+        progress : bool, default False
+            Show the per-step progress of :func:`~selftrig.reachability.compute_tube`.
+
+        Returns
+        -------
+        TargetTube
+            The tube of :attr:`problem` (built on first use).
+        """
         return self.built.target_tube(progress=progress)
 
     def controller_options(self) -> dict[str, Any]:
@@ -274,6 +330,22 @@ class Scenario:
 
         The CLI flags ``--tube-method``, ``--complexity``, ``--budget-seconds`` and
         ``--budget-facets`` go through here; they override the file's keys.
+
+        Parameters
+        ----------
+        **options
+            ``[tube]`` keys (``method``, ``complexity``, ``budget_seconds``,
+            ``budget_facets``, ...) and their values; None means "not given".
+
+        Returns
+        -------
+        Scenario
+            ``self`` when nothing is given, else a copy with the merged ``[tube]`` table.
+
+        Raises
+        ------
+        ProblemFileError
+            An unknown key or an invalid value.
         """
         given = {k: v for k, v in options.items() if v is not None}
         if not given:
@@ -285,7 +357,24 @@ class Scenario:
         return dataclasses.replace(self, tube=tube, raw=raw)
 
     def with_variant(self, variant: str) -> Scenario:
-        """Return the scenario with the ``[variants.NAME]`` set overrides applied."""
+        """Return the scenario with the ``[variants.NAME]`` set overrides applied.
+
+        Parameters
+        ----------
+        variant : str
+            The name of a ``[variants.NAME]`` table of the file.
+
+        Returns
+        -------
+        Scenario
+            A new scenario with the variant's ``sets``, ``controller`` and ``simulation``
+            overrides (and its notes) applied, re-validated, named ``"{name}-{variant}"``.
+
+        Raises
+        ------
+        ProblemFileError
+            If the file has no such variant.
+        """
         if variant not in self.variants:
             raise ProblemFileError(f"{self.source}: unknown variant {variant!r}; available: "
                                    f"{', '.join(self.variants) or 'none'}")
@@ -364,7 +453,25 @@ def _segments(system: Mapping[str, Any], source: str) -> tuple[Segment, ...]:
 
 
 def parse_scenario(data: Mapping[str, Any], source: str) -> Scenario:
-    """Validate a parsed TOML document and return the Scenario (no set is computed)."""
+    """Validate a parsed TOML document and return the Scenario (no set is computed).
+
+    Parameters
+    ----------
+    data : mapping
+        The parsed document (e.g. ``tomllib.load``), with the problem-file schema.
+    source : str
+        Where it came from; every error message starts with it.
+
+    Returns
+    -------
+    Scenario
+        The validated scenario (explicit sets are built once to check them).
+
+    Raises
+    ------
+    ProblemFileError
+        Unknown keys, wrong types, missing required keys or inconsistent data.
+    """
     check_table(data, _ROOT, "", source)
     segments = _segments(data["system"], source)
     nx = int(segments[0].A.shape[0])

@@ -16,6 +16,7 @@ from __future__ import annotations
 import contextlib
 import functools
 import itertools
+import math
 import threading
 from collections.abc import Callable, Iterator
 from typing import Any, TypeVar
@@ -80,10 +81,31 @@ def single_blas() -> Iterator[None]:
                 c.set_num_threads(k)
 
 
+#: inputs of at most this many numbers run without the thread limit: their products stay
+#: below OpenBLAS's own threading threshold (m n k >= 2^18), so the limit's get/set calls
+#: (about 10 us per call, a fifth of a 2-D vertex enumeration) would buy nothing
+BLAS_SMALL = 256
+
+
+def _input_size(args: tuple[Any, ...]) -> int:
+    """Largest number of entries among the array and polytope arguments (rows of A)."""
+    size = 0
+    for a in args:
+        if isinstance(a, np.ndarray):
+            size = max(size, a.size)
+        else:
+            A = getattr(a, "_A", None)  # a Polytope (duck-typed: no import cycle)
+            if isinstance(A, np.ndarray):
+                size = max(size, A.size)
+    return size
+
+
 def blas1(fn: _F) -> _F:
-    """Decorator form of :func:`single_blas`."""
+    """Decorator form of :func:`single_blas`, skipped for small inputs (``BLAS_SMALL``)."""
     @functools.wraps(fn)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
+        if getattr(_BLAS, "depth", 0) or _input_size(args) <= BLAS_SMALL:
+            return fn(*args, **kwargs)
         with single_blas():
             return fn(*args, **kwargs)
     return wrapper  # type: ignore[return-value]
@@ -417,7 +439,9 @@ def vertices_small(A: NDArray[np.float64], b: NDArray[np.float64], tol: Toleranc
 
     Notes
     -----
-    For the fixed costs of small sets (n <= 6): candidates come from cdd's double
+    For the fixed costs of small sets (n <= 6). In 2-D: :func:`polygon_of_halfplanes`
+    (an angular sweep with its own proof, thin polygons included). Otherwise candidates
+    come from cdd's double
     description when it is installed (m <= 16 n; 0.06 ms for 12 rows in 2-D), otherwise
     from the solutions of every well-conditioned n x n row subsystem (all C(m, n) of them,
     batched, when at most ``SMALL_BASES``); the feasible ones
@@ -434,6 +458,11 @@ def vertices_small(A: NDArray[np.float64], b: NDArray[np.float64], tol: Toleranc
     m, n = A.shape
     if n < 2 or n > 6 or m <= n:
         return None
+    if n == 2:
+        # the angular sweep proves its own result (thin polygons included); what it
+        # declines (empty, unbounded, flat, numerically hard) goes to the LP route
+        poly = polygon_of_halfplanes(A, b)
+        return None if poly is None else poly[0]
     from math import comb
 
     V: NDArray[np.float64] | None = None
@@ -484,8 +513,212 @@ def vertices_small(A: NDArray[np.float64], b: NDArray[np.float64], tol: Toleranc
     radius = 1.0 + float(np.abs(V).max())
     if V.shape[0] <= n or not np.all(_facets_matched(G, g, A, b, tol, radius=radius)):
         return None
-    _verify(V, A, b, tol, "vertices")
+    # no _verify here: every point left passed _polish's filter (1e-10 (1 + |b|)), which
+    # is tighter than _verify's
     return V
+
+
+#: smallest sine of the turn between consecutive edges of the LP-free polygon route (a
+#: vertex of two lines at angle θ carries rounding ~eps |b| / sin θ; below it: decline)
+POLYGON_SIN_MIN = 1e-7
+
+
+def polygon_of_halfplanes(A: NDArray[np.float64], b: NDArray[np.float64]
+                          ) -> tuple[NDArray[np.float64], NDArray[np.int64]] | None:
+    """Vertices (counter-clockwise) and irredundant rows of a compact 2-D {A x <= b}, or None.
+
+    Parameters
+    ----------
+    A : ndarray, shape (m, 2)
+        Unit rows.
+    b : ndarray, shape (m,)
+        Right-hand sides.
+
+    Returns
+    -------
+    (V, rows) or None
+        ``V[i]`` is the intersection of the lines of ``rows[i]`` and ``rows[i + 1]``
+        (cyclically); ``None`` when the set is empty, unbounded, a segment or a point, or
+        when a numerical check fails (the caller then takes the LP route).
+
+    Notes
+    -----
+    The half-plane intersection by angular sweep, no LP: sort the normals by angle, keep
+    the tightest of parallel rows, and walk them with a deque, dropping a line whose
+    vertex with its predecessor is not strictly inside the next half-plane.
+    O(m log m). The result is returned only with a proof that it is the whole set:
+    every vertex satisfies every row of ``A x <= b`` within ``1e-10 (1 + |b|)`` (so
+    conv(V) is in the set), every kept row carries an edge of positive length and
+    consecutive kept normals turn by an angle in (0, π) whose sine is at least
+    ``POLYGON_SIN_MIN``, with a total turn of 2π (so conv(V) is the intersection of the
+    kept half-planes, which contains the set). Direction: the dropped rows are implied
+    up to ``1e-10 (1 + |b_i|)`` (below ``tol.abs``), the vertices carry the rounding of
+    2x2 solves (at most ``1e-16 |b| / POLYGON_SIN_MIN`` = 1e-9 relative).
+    """
+    m = A.shape[0]
+    if m < 3:
+        return None
+    ax_all = A[:, 0].tolist()
+    ay_all = A[:, 1].tolist()
+    b_all = b.tolist()
+    scale = 1.0 + max(abs(v) for v in b_all)
+    # pure-Python floats: numpy's per-call overhead dominates on the 4-50 rows of a set
+    ang = [math.atan2(y, x) for x, y in zip(ax_all, ay_all, strict=True)]
+    srt = sorted(range(m), key=lambda i: (ang[i], b_all[i]))
+    order: list[int] = []
+    for i in srt:  # parallel rows with the same direction: the tightest (first) binds
+        if not order or ang[i] - ang[order[-1]] > 1e-12:
+            order.append(i)
+    k_rows = len(order)
+    if k_rows < 3:
+        return None
+    gap = max(ang[order[j + 1]] - ang[order[j]] for j in range(k_rows - 1))
+    if max(gap, ang[order[0]] + 2.0 * math.pi - ang[order[-1]]) >= math.pi - 1e-9:
+        return None  # a gap of pi or more between normals: unbounded (or a strip)
+    if k_rows <= 64:
+        # optimistic: no row redundant (facets of a hull, edges of two summands); the
+        # proof decides, the sweep below handles the rest
+        V0 = _polygon_certify(A, b, order, (ax_all, ay_all, b_all))
+        if V0 is not None:
+            return V0, np.asarray(order, dtype=np.int64)
+    ax = [ax_all[i] for i in order]
+    ay = [ay_all[i] for i in order]
+    bb = [b_all[i] for i in order]
+    eps_in = 1e-13 * scale
+
+    def meet(i: int, j: int) -> tuple[float, float] | None:
+        det = ax[i] * ay[j] - ay[i] * ax[j]
+        if abs(det) < 1e-14:
+            return None
+        return ((bb[i] * ay[j] - bb[j] * ay[i]) / det, (ax[i] * bb[j] - ax[j] * bb[i]) / det)
+
+    def out(k: int, p: tuple[float, float]) -> bool:
+        # not strictly inside line k: the last line adds no edge (redundant or degenerate)
+        return ax[k] * p[0] + ay[k] * p[1] >= bb[k] - eps_in
+
+    dq: list[int] = []
+    for k in range(k_rows):
+        while len(dq) >= 2:
+            p = meet(dq[-2], dq[-1])
+            if p is None:
+                return None
+            if not out(k, p):
+                break
+            dq.pop()
+        while len(dq) >= 2:
+            p = meet(dq[0], dq[1])
+            if p is None:
+                return None
+            if not out(k, p):
+                break
+            dq.pop(0)
+        dq.append(k)
+    while len(dq) >= 3:
+        p = meet(dq[-2], dq[-1])
+        if p is None:
+            return None
+        if not out(dq[0], p):
+            break
+        dq.pop()
+    while len(dq) >= 3:
+        p = meet(dq[0], dq[1])
+        if p is None:
+            return None
+        if not out(dq[-1], p):
+            break
+        dq.pop(0)
+    if len(dq) < 3:
+        return None
+    rows = [order[i] for i in dq]
+    V = _polygon_certify(A, b, rows, (ax_all, ay_all, b_all))
+    return None if V is None else (V, np.asarray(rows, dtype=np.int64))
+
+
+def _polygon_certify(A: NDArray[np.float64], b: NDArray[np.float64], rows: list[int],
+                     lists: tuple[list[float], list[float], list[float]]
+                     ) -> NDArray[np.float64] | None:
+    """Vertices of the polygon cut by ``rows`` (counter-clockwise), if it is provably the set.
+
+    The proof of :func:`polygon_of_halfplanes`: consecutive normals turn by an angle in
+    (0, π) with sine >= ``POLYGON_SIN_MIN`` and a total of 2π, each row carries an edge of
+    positive length (so the polygon is the intersection of the kept half-planes, which
+    contains the set; edges shorter than ``1e-12 (1 + |b|)`` are refused), and every
+    vertex satisfies every row of ``A x <= b`` within ``1e-10 (1 + |b|)`` (so the polygon
+    is in the set). Python floats for the O(k) walk
+    (numpy's per-call cost dominates at k <= 64), one product for the O(k m) check.
+    """
+    k = len(rows)
+    ax_all, ay_all, b_all = lists  # A[:, 0], A[:, 1] and b as Python lists
+    ax = [ax_all[i] for i in rows]
+    ay = [ay_all[i] for i in rows]
+    bb = [b_all[i] for i in rows]
+    verts: list[tuple[float, float]] = []
+    turn = 0.0
+    for j in range(k):
+        j2 = (j + 1) % k
+        sn = ax[j] * ay[j2] - ay[j] * ax[j2]
+        if sn < POLYGON_SIN_MIN:
+            return None  # a turn of pi or more, or nearly parallel neighbours
+        turn += math.atan2(sn, ax[j] * ax[j2] + ay[j] * ay[j2])
+        verts.append(((bb[j] * ay[j2] - bb[j2] * ay[j]) / sn,
+                      (ax[j] * bb[j2] - ax[j2] * bb[j]) / sn))
+    if abs(turn - 2.0 * math.pi) > 1e-6:
+        return None  # the kept normals wind more than once
+    # the edge of row j runs from verts[j-1] to verts[j] along (-a_y, a_x); an edge
+    # shorter than 1e-12 (1 + |b|) is a tangent row or a flat set: decline
+    min_len = 1e-12 * (1.0 + max(abs(v) for v in bb))
+    for j in range(k):
+        (x0, y0), (x1, y1) = verts[j - 1], verts[j]
+        if not (y1 - y0) * ax[j] - (x1 - x0) * ay[j] > min_len:
+            return None
+    V = np.array(verts)
+    if bool(((V @ A.T - b) > 1e-10 * (1.0 + np.abs(b))).any()):
+        return None
+    return V
+
+
+def polygon_sum(A1: NDArray[np.float64], V1: NDArray[np.float64], A2: NDArray[np.float64],
+                V2: NDArray[np.float64]
+                ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None:
+    """Rows, right-hand sides and vertices of conv(V1) ⊕ conv(V2) in 2-D, or ``None``.
+
+    Parameters
+    ----------
+    A1, A2 : ndarray, shapes (m1, 2) and (m2, 2)
+        Unit rows of any H-representation of each operand.
+    V1, V2 : ndarray, shapes (k1, 2) and (k2, 2)
+        The complete vertex lists of the operands.
+
+    Returns
+    -------
+    (G, g, W) or None
+        The irredundant rows ``G x <= g`` of the sum and its vertices ``W``
+        (counter-clockwise); ``None`` when a check fails or the sum is flat (the caller
+        then takes the hull route).
+
+    Notes
+    -----
+    No hull of the k1 k2 pairwise sums: every edge of a sum of polygons is parallel to
+    an edge of an operand, and every H-representation of an operand has a row along
+    each of its edge normals, so the stacked rows with ``g = h_1 + h_2`` (exact supports
+    from the vertices) describe the sum; :func:`polygon_of_halfplanes` then drops the
+    redundant ones and proves its vertices. The result is accepted only when every
+    vertex is within ``1e-9 (1 + |x|)`` of a pairwise sum ``v_i + w_j`` (so the rows
+    cut nothing off and add nothing: the set is the sum up to that distance, outward).
+    Cost: O((m1 + m2)(k1 + k2)) for the supports, O(m log m) for the sweep,
+    O(k k1 k2) for the final check.
+    """
+    G = np.vstack([A1, A2])
+    g = (G @ V1.T).max(axis=1) + (G @ V2.T).max(axis=1)
+    res = polygon_of_halfplanes(G, g)
+    if res is None:
+        return None
+    W, rows = res
+    S = (V1[:, None, :] + V2[None, :, :]).reshape(-1, 2)
+    gap = np.abs(W[:, None, :] - S[None, :, :]).max(axis=2).min(axis=1)
+    if np.any(gap > 1e-9 * (1.0 + np.abs(W).max(axis=1))):
+        return None
+    return G[rows], g[rows], W
 
 
 def _joggled_hull_rows(V: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -503,7 +736,7 @@ def _joggled_hull_rows(V: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDA
                           backend="qhull") from exc
     G = hull.equations[:, :-1]
     G = G / np.linalg.norm(G, axis=1, keepdims=True)
-    return G, (G @ V.T).max(axis=1)
+    return G, _max_dot(G, V)  # chunked: (829500 x 4981) was 30.8 GiB (issue #11)
 
 
 def _unique_points(P: NDArray[np.float64], tol: float) -> NDArray[np.float64]:
@@ -669,8 +902,36 @@ def hrep_of_points(V: NDArray[np.float64], tol: Tolerance
     Degenerate point sets get equality rows (as pairs of inequalities) for their affine hull.
     Cost: one SVD (economy size: only the n x n factor is formed) and one qhull call in the
     intrinsic dimension, whose vertices are the extreme points (no second hull).
+
+    Parameters
+    ----------
+    V : ndarray, shape (k, n)
+        The points (k >= 1, finite).
+    tol : Tolerance
+        Tolerance policy of the row normalisation of lower-dimensional hulls (directions
+        flat to within ``1e-10`` of the points' scale become slabs [min, max]).
+
+    Returns
+    -------
+    A : ndarray, shape (m, n)
+        Unit-norm constraint rows of conv(V).
+    b : ndarray, shape (m,)
+        Right-hand sides, recomputed from the extreme points and rounded outward, so that
+        conv(V) is contained in the result.
+    extreme : ndarray, shape (p, n)
+        The extreme points of conv(V) (a subset of the rows of V).
     """
     k, n = V.shape
+    if n == 2 and 3 <= k <= 32:
+        # a few planar points: the monotone chain beats qhull's fixed cost (11 vs 28 us on
+        # 12 points); offsets from every point, so conv(V) is contained (outward)
+        idx = _polygon_hull(V)
+        if idx.size >= 3:
+            ext = V[idx]
+            edges = _polygon_rows(ext)
+            if edges is not None:
+                A2, _ = edges
+                return A2, _max_dot(A2, V), ext
     c = V.mean(axis=0)
     scale = max(1.0, float(np.abs(V).max()))
     # a well-rounded cloud (the n x n Gram matrix's eigenvalues, s^2, far from 0) needs no

@@ -30,9 +30,10 @@ vertices -> adjacency -> FM. ``deadline`` arguments stop FM with
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -51,14 +52,21 @@ from selftrig.sets._redundancy import (
 from selftrig.tolerance import Tolerance
 
 __all__ = [
+    "DEFAULT_MEMORY_BUDGET",
     "DEFAULT_ROW_LIMIT",
     "ProjectionBudgetError",
     "ProjectionTooLargeError",
     "adjacency_eliminate",
     "choose_elimination",
     "eliminate_auto",
+    "estimate_hull_facets",
     "fm_eliminate",
     "fm_step",
+    "guard_allocation",
+    "guard_hull",
+    "guard_vertex_hull",
+    "memory_budget",
+    "set_memory_budget",
     "vertex_eliminate",
 ]
 
@@ -91,12 +99,242 @@ class ProjectionTooLargeError(SelfTrigError, RuntimeError):
         The number of rows reached (or about to be built).
     limit : int
         The configured limit.
+    nbytes : int, optional
+        For a refusal by the memory guard (:func:`guard_allocation`): the estimated
+        bytes of the refused array or qhull output.
     """
 
-    def __init__(self, message: str, *, rows: int, limit: int) -> None:
+    def __init__(self, message: str, *, rows: int, limit: int,
+                 nbytes: int | None = None) -> None:
         super().__init__(message)
         self.rows = rows
         self.limit = limit
+        self.nbytes = nbytes
+
+
+#: default memory budget (bytes) of one array or one qhull output of the exact path; an
+#: estimate above it raises ProjectionTooLargeError *before* the allocation (issue #11:
+#: the 6-state scaling system asked for 30.8 GiB in a vertex check)
+DEFAULT_MEMORY_BUDGET = 2**30
+_MEMORY_BUDGET = [DEFAULT_MEMORY_BUDGET]
+#: simplicial facets of qhull's (always triangulated) hull per input point, by dimension;
+#: measured on points in general position on a sphere (3,000 points: 2.0, 6.7, 29, 149 in
+#: 3-6 D) and on vertex lists of backward sets (6-D, 4,981 vertices: 166 per point);
+#: dimensions above 7 extrapolate by x5 per dimension
+HULL_FACETS_PER_POINT = {1: 1.0, 2: 1.0, 3: 2.0, 4: 7.0, 5: 30.0, 6: 160.0, 7: 800.0}
+#: bytes per stored float of a qhull facet (its equation plus the facet record, vertex
+#: set and ridges qhull keeps alongside; measured ~ 100-150 bytes per 6-D facet)
+QHULL_BYTES_PER_FACET_COORD = 16 * 8
+
+
+def memory_budget() -> int:
+    """Return the current memory budget (bytes) of the exact path's large allocations.
+
+    Returns
+    -------
+    int
+        The budget used by :func:`guard_allocation` (default
+        :data:`DEFAULT_MEMORY_BUDGET` = 1 GiB; change it with :func:`set_memory_budget`).
+    """
+    return _MEMORY_BUDGET[0]
+
+
+@contextlib.contextmanager
+def set_memory_budget(nbytes: int) -> Iterator[int]:
+    """Context manager: use ``nbytes`` as the memory budget inside the block, then restore.
+
+    Parameters
+    ----------
+    nbytes : int
+        The budget in bytes (>= 1); every guarded allocation of the exact path (vertex
+        checks, Minkowski hulls, certificates) whose estimate exceeds it raises
+        :class:`ProjectionTooLargeError` instead of allocating.
+
+    Yields
+    ------
+    int
+        The previous budget.
+
+    Raises
+    ------
+    InvalidInputError
+        When ``nbytes`` is not a positive integer.
+
+    Notes
+    -----
+    Process-wide (a module-level setting, not thread-local): meant for tests (a planted
+    small budget) and for a process that knows its address-space limit.
+    """
+    from selftrig.errors import InvalidInputError
+
+    if isinstance(nbytes, bool) or not isinstance(nbytes, (int, np.integer)) or nbytes < 1:
+        raise InvalidInputError(f"`nbytes` must be a positive integer; got {nbytes!r}")
+    old = _MEMORY_BUDGET[0]
+    _MEMORY_BUDGET[0] = int(nbytes)
+    try:
+        yield old
+    finally:
+        _MEMORY_BUDGET[0] = old
+
+
+def _gib(nbytes: float) -> str:
+    return f"{nbytes / 2**30:.3g} GiB"
+
+
+def guard_allocation(rows: int, cols: int, what: str, *, bytes_per_item: int = 8) -> None:
+    """Refuse an allocation of ``rows x cols`` items estimated above the memory budget.
+
+    Parameters
+    ----------
+    rows, cols : int
+        The estimated shape (e.g. facets x (dimension + 1) of a hull).
+    what : str
+        What would be allocated (part of the error message).
+    bytes_per_item : int
+        Bytes per item (8 for a float64 array; :data:`QHULL_BYTES_PER_FACET_COORD` for
+        qhull's output, whose bookkeeping is far larger than the equations).
+
+    Raises
+    ------
+    ProjectionTooLargeError
+        When ``rows * cols * bytes_per_item`` exceeds :func:`memory_budget`; ``rows`` and
+        ``nbytes`` carry the estimate, ``limit`` the largest ``rows`` that would fit.
+
+    Notes
+    -----
+    An a-priori check: nothing is allocated. Cost O(1).
+    """
+    nbytes = int(rows) * int(cols) * int(bytes_per_item)
+    budget = memory_budget()
+    if nbytes > budget:
+        raise ProjectionTooLargeError(
+            f"{what} would need about {int(rows):,} x {int(cols)} items ({_gib(nbytes)}) > "
+            f"the memory budget {_gib(budget)}", rows=int(rows),
+            limit=budget // max(1, int(cols) * int(bytes_per_item)), nbytes=nbytes)
+
+
+def estimate_hull_facets(points: int, dim: int) -> int:
+    """Estimate the simplicial facets of qhull's hull of ``points`` points in ``dim`` D.
+
+    Parameters
+    ----------
+    points : int
+        Number of input points.
+    dim : int
+        Their dimension.
+
+    Returns
+    -------
+    int
+        ``points * HULL_FACETS_PER_POINT[dim]`` (x5 per dimension above 7), at least 1.
+
+    Notes
+    -----
+    An empirical estimate, not a bound (the upper bound theorem allows
+    ``O(points^(dim/2))``, far above what backward sets show); it decides before a qhull
+    call, which cannot be interrupted, whether its output would fit the memory budget.
+    """
+    d = max(1, int(dim))
+    per = HULL_FACETS_PER_POINT.get(d, HULL_FACETS_PER_POINT[7] * 5.0 ** max(0, d - 7))
+    return max(1, int(points * per))
+
+
+def guard_hull(points: int, dim: int, what: str) -> int:
+    """Refuse a convex hull whose estimated output exceeds the memory budget.
+
+    Parameters
+    ----------
+    points, dim : int
+        Input size of the hull.
+    what : str
+        What the hull is for (part of the error message).
+
+    Returns
+    -------
+    int
+        The estimated number of facets (:func:`estimate_hull_facets`).
+
+    Raises
+    ------
+    ProjectionTooLargeError
+        When ``facets x (dim + 1) x`` :data:`QHULL_BYTES_PER_FACET_COORD` exceeds
+        :func:`memory_budget`.
+    """
+    est = estimate_hull_facets(points, dim)
+    guard_allocation(est, dim + 1,
+                     f"{what} (a hull of {int(points):,} points in {int(dim)}-D, about "
+                     f"{est:,} facets)", bytes_per_item=QHULL_BYTES_PER_FACET_COORD)
+    return est
+
+
+def max_vertices(m: int, d: int) -> int:
+    """McMullen's upper bound on the vertices of a d-polytope with m facets.
+
+    Parameters
+    ----------
+    m, d : int
+        Facets and dimension.
+
+    Returns
+    -------
+    int
+        ``C(m - floor((d+1)/2), m - d) + C(m - floor((d+2)/2), m - d)`` (``m`` for d <= 2).
+    """
+    from math import comb
+
+    if d <= 2 or m <= d:
+        return max(int(m), 1)
+    return comb(m - (d + 1) // 2, m - d) + comb(m - (d + 2) // 2, m - d)
+
+
+def guard_vertex_hull(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance, *,
+                      multiplier: int = 1, what: str) -> int | None:
+    """Refuse, before it runs, a hull of (a multiple of) the vertices of ``{A x <= b}``.
+
+    Parameters
+    ----------
+    A, b : ndarray
+        A compact H-polytope (unit rows).
+    tol : Tolerance
+        Tolerances of the raw vertex enumeration.
+    multiplier : int
+        The hull is of ``multiplier`` points per vertex (``|V(U)|`` for a Minkowski sum
+        with ``-B U``; 1 for a vertex-list completeness check).
+    what : str
+        What the hull is for (part of the error message).
+
+    Returns
+    -------
+    int or None
+        The vertex count found by the raw enumeration, or None when none was needed (the
+        upper bound :func:`max_vertices` already fits) or possible (a thin set: qhull
+        declines; the caller proceeds as without the guard).
+
+    Raises
+    ------
+    ProjectionTooLargeError
+        When the estimated hull (:func:`guard_hull`) exceeds the memory budget.
+
+    Notes
+    -----
+    Two stages, so that small sets pay nothing: the upper bound theorem (no work); when
+    it does not fit, one raw qhull halfspace intersection (output-sensitive; no
+    completeness check, the count only sizes the estimate) and :func:`guard_hull` on
+    ``count x multiplier`` points. The qhull halfspace intersection of the raw count is
+    itself output-sensitive (its size is about the vertex count times ``d``), far below
+    the hull of the vertices (``HULL_FACETS_PER_POINT[d]`` facets per point).
+    """
+    m, d = A.shape
+    ub = max_vertices(m, d)
+    need = estimate_hull_facets(ub * multiplier, d) * (d + 1) * QHULL_BYTES_PER_FACET_COORD
+    if need <= memory_budget():
+        return None
+    try:
+        V = _vertices_full_dim(A, b, tol)
+    except (_DeclineError, EmptySetError):
+        return None
+    guard_hull(V.shape[0] * multiplier, d, what)
+    return int(V.shape[0])
 
 
 #: advice appended to every ProjectionTooLargeError raised while building a tube; the
@@ -505,6 +743,12 @@ def vertex_eliminate(A: NDArray[np.float64], b: NDArray[np.float64], drop: Seque
     empty (never for a non-empty input); ``None`` when the route declines (thin,
     unbounded, qhull failure, too many vertices): the caller then uses another method.
 
+    Raises
+    ------
+    ProjectionTooLargeError
+        When the hull of the projected vertices is estimated above the memory budget
+        (:func:`guard_hull`), before it runs.
+
     Notes
     -----
     Theory: the projection of conv(V) is conv(V[:, keep]), so one halfspace intersection
@@ -535,6 +779,8 @@ def vertex_eliminate(A: NDArray[np.float64], b: NDArray[np.float64], drop: Seque
     if V.shape[0] > max_vertices:
         logger.debug("vertex projection declined: %d lifted vertices", V.shape[0])
         return None
+    if len(keep) >= 2:
+        guard_hull(V.shape[0], len(keep), "the hull of the projected lifted vertices")
     from selftrig.sets._hv import hrep_of_points  # _hv imports _redundancy, not this
 
     Vp = V[:, keep]
@@ -585,11 +831,35 @@ def eliminate_auto(A: NDArray[np.float64], b: NDArray[np.float64], drop: Sequenc
                               NDArray[np.float64] | None]:
     """Project ``{A x <= b}`` (unit rows) with the cheapest exact method that works.
 
+    Parameters
+    ----------
+    A : ndarray, shape (m, d)
+        Constraint rows of the lifted set, normalised to unit 2-norm.
+    b : ndarray, shape (m,)
+        Right-hand sides.
+    drop : sequence of int
+        Coordinates to eliminate (e.g. the input coordinates of eq. (6b)).
+    tol : Tolerance
+        Tolerance policy of the duplicate-row and redundancy tests.
+    bounded : bool
+        Whether the lifted set is compact (the vertex and adjacency routes need it).
+    row_limit : int, default DEFAULT_ROW_LIMIT
+        Largest Fourier-Motzkin intermediate system before :class:`ProjectionTooLargeError`.
+    deadline : float, optional
+        ``time.perf_counter()`` value after which Fourier-Motzkin stops with
+        :class:`ProjectionBudgetError`; no deadline when None.
+    prefer : {"fourier-motzkin", "vertices"}, optional
+        Overrides :func:`choose_elimination`.
+
     Returns
     -------
-    ``(red, method, V)``: the minimal H-form of the projection (``None`` if empty), the
-    method that produced it (``"fourier-motzkin"``, ``"vertices"``, ``"adjacency"``) and,
-    for the vertex route, the lifted vertices (else ``None``).
+    red : (ndarray, ndarray) or None
+        The minimal H-form ``(A, b)`` of the projection, ``None`` if it is empty.
+    method : str
+        The method that produced it (``"fourier-motzkin"``, ``"vertices"``, ``"adjacency"``,
+        or ``"none"`` when nothing was eliminated or the set is empty).
+    V : ndarray or None
+        The lifted vertices for the vertex route, else ``None``.
 
     Notes
     -----
@@ -599,7 +869,10 @@ def eliminate_auto(A: NDArray[np.float64], b: NDArray[np.float64], drop: Sequenc
     does not care (qhull skips redundant halfspaces), and the FM routes remove the
     redundant rows first (one LP per row, which is why the vertex route skips it). Every
     method is exact; see each for the rounding direction. ``deadline`` stops FM
-    (:class:`ProjectionBudgetError`); qhull calls are not interruptible.
+    (:class:`ProjectionBudgetError`); qhull calls are not interruptible, so they are sized
+    before they run: a vertex route whose hull is estimated above the memory budget
+    (:func:`guard_hull`) passes to FM only when FM's estimated rows fit ``row_limit``,
+    else :class:`ProjectionTooLargeError` is raised at once.
     """
     drop = sorted({int(j) for j in drop})
     A, b = dedupe_rows(A, b, tol)
@@ -610,8 +883,20 @@ def eliminate_auto(A: NDArray[np.float64], b: NDArray[np.float64], drop: Sequenc
     col = A[:, j]
     pairs = int(np.count_nonzero(col > tol.zero)) * int(np.count_nonzero(col < -tol.zero))
     choice = prefer or choose_elimination(A.shape[0], d, len(drop), pairs, bounded)
+    too_large: ProjectionTooLargeError | None = None
     if choice == "vertices" and bounded:
-        out = vertex_eliminate(A, b, drop, tol)
+        try:
+            out = vertex_eliminate(A, b, drop, tol)
+        except ProjectionTooLargeError as exc:
+            # adjacency enumerates the same lifted vertices; FM only if its rows fit
+            too_large, out = exc, None
+            est = float(pairs + A.shape[0])
+            for _ in range(len(drop) - 1):
+                est = (est / 2.0) ** 2
+            if est > row_limit:
+                raise ProjectionTooLargeError(
+                    f"{exc}; Fourier-Motzkin would build about {est:.3g} rows > row limit "
+                    f"{row_limit}", rows=exc.rows, limit=exc.limit, nbytes=exc.nbytes) from exc
         if out is not None:
             return out[0], "vertices", out[1]
         _check_deadline(deadline, "vertex projection")
@@ -619,7 +904,7 @@ def eliminate_auto(A: NDArray[np.float64], b: NDArray[np.float64], drop: Sequenc
     if red0 is None:
         return None, "none", None
     A, b = red0
-    if choice == "vertices" and bounded and d <= 10:
+    if choice == "vertices" and bounded and d <= 10 and too_large is None:
         red = adjacency_eliminate(A, b, drop, tol)
         if red is not None:
             return remove_redundant(*red, tol), "adjacency", None

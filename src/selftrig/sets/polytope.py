@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import logging
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, fields, replace
 from typing import Any, Literal
 
 import numpy as np
@@ -34,6 +35,18 @@ ProjectionMethod = Literal["auto", "adjacency", "fourier-motzkin", "vertices"]
 def support_of_vertices(V: ArrayLike, directions: ArrayLike) -> NDArray[np.float64]:
     """Return ``max_i d'v_i`` for each direction (support function of conv(V)).
 
+    Parameters
+    ----------
+    V : array_like, shape (k, n)
+        The points (k >= 1).
+    directions : array_like, shape (n,) or (m, n)
+        One direction or one per row (need not be normalised).
+
+    Returns
+    -------
+    ndarray, shape (m,)
+        ``h_conv(V)(d)`` for each direction (a length-1 array for a single direction).
+
     Notes
     -----
     Exact; cost O(k n) per direction for k points.
@@ -52,6 +65,86 @@ SUPPORT_VERTEX_ROWS = 8
 
 #: ``eliminate(method="auto")`` projects *known* vertices (one hull) up to this many
 VERTEX_PROJECTION_MAX = 5_000
+
+
+#: :meth:`Polytope.prepare` enumerates the vertices of compact sets up to this dimension
+#: (beyond it the vertex count can explode and support queries stay on warm-started LPs)
+PREPARE_VERTEX_MAX_DIM = 4
+
+#: ... and with at most this many rows per dimension
+PREPARE_VERTEX_ROWS = 64
+
+
+@dataclass(frozen=True, slots=True)
+class _Facts:
+    """The facts derived about one polytope's *set*, beyond its rows (a frozen record).
+
+    ``None`` (``False`` for the flags) means "not decided yet". Each field is a property of
+    the set, not of a computation, so it only ever goes from undecided to decided: a
+    :class:`Polytope` replaces its record as a whole in :meth:`Polytope._learn` (the one
+    write after construction), which keeps the first decided value of every field.
+
+    Attributes
+    ----------
+    empty, bounded : bool or None
+        Emptiness and boundedness (the empty set is bounded).
+    minimal : bool
+        True when the rows are known to be irredundant.
+    vertices : ndarray (k, n) or None
+        The complete, verified vertex list (read-only).
+    generators : ndarray or None
+        Points whose convex hull is the set (may include non-extreme points; read-only).
+    box : (lower, upper) or None
+        Bounds when the set was built as an axis-aligned box (closed-form support).
+    cheap_tried : bool
+        The LP-free vertex route declined this set once (not retried on every support call).
+    prepared : bool
+        :meth:`Polytope.prepare` ran: the support route is fixed.
+    """
+
+    empty: bool | None = None
+    bounded: bool | None = None
+    minimal: bool = False
+    vertices: NDArray[np.float64] | None = None
+    generators: NDArray[np.float64] | None = None
+    box: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+    cheap_tried: bool = False
+    prepared: bool = False
+
+    def mapped(self, pts: Callable[[NDArray[np.float64]], NDArray[np.float64]],
+               box: tuple[NDArray[np.float64], NDArray[np.float64]] | None) -> _Facts:
+        """The facts of the image under an affine bijection that maps points by ``pts``.
+
+        Emptiness, boundedness, minimality and extreme points are invariant under affine
+        bijections; the box (if any) is given by the caller. ``cheap_tried`` is not carried
+        (a verdict on one row set, cheap to redo).
+        """
+        return _Facts(empty=self.empty, bounded=self.bounded, minimal=self.minimal,
+                      vertices=None if self.vertices is None else freeze(pts(self.vertices)),
+                      generators=(None if self.generators is None
+                                  else freeze(pts(self.generators))),
+                      box=box, prepared=self.prepared)
+
+    def frozen(self) -> _Facts:
+        """This record with every array marked read-only (after unpickling)."""
+        box = None if self.box is None else (freeze(self.box[0]), freeze(self.box[1]))
+        return replace(self,
+                       vertices=None if self.vertices is None else freeze(self.vertices),
+                       generators=None if self.generators is None else freeze(self.generators),
+                       box=box)
+
+
+#: the undecided value of every fact (``None`` or ``False``; compared by identity)
+_UNDECIDED = {f.name: f.default for f in fields(_Facts)}
+
+
+def _canonical_empty(n: int) -> tuple[NDArray[np.float64], NDArray[np.float64], _Facts]:
+    """Rows ``x_0 <= -1, -x_0 <= -1`` and the facts of the empty set of R^n."""
+    A = np.zeros((2, n))
+    A[0, 0], A[1, 0] = 1.0, -1.0
+    return A, np.array([-1.0, -1.0]), _Facts(empty=True, bounded=True, minimal=True,
+                                             vertices=freeze(np.zeros((0, n))),
+                                             prepared=True)
 
 
 def _projection_probe_ok(lifted: Polytope, keep: list[int], A: NDArray[np.float64],
@@ -82,7 +175,11 @@ class Polytope:
     A : array_like, shape (m, n)
         Constraint normals; rows are normalised to unit 2-norm on construction.
     b : array_like, shape (m,)
-        Right-hand sides.
+        Right-hand sides (scaled with their rows, so the set is unchanged).
+    tol : Tolerance, optional
+        Tolerance policy used to normalise the rows (rows of norm below ``tol.zero`` are
+        dropped when trivially satisfied and make the set empty otherwise);
+        :data:`selftrig.tolerance.DEFAULT_TOL` when None.
 
     Notes
     -----
@@ -92,10 +189,49 @@ class Polytope:
     empty, unbounded (pre-images under singular maps) or lower-dimensional (points,
     segments): every operation handles those cases or raises a typed error.
     Properties are cheap; anything that solves an LP is a method.
+
+    What is immutable and what is a cache: the *set* -- the rows ``A`` and ``b``
+    (read-only arrays, set once at construction) -- never changes, and neither does any
+    public answer about it (``is_empty()``, ``is_bounded()``, ``vertices()``, ``support``
+    up to solver tolerance). Facts derived from the rows (emptiness, boundedness,
+    minimality, the vertex list, box bounds) live in one frozen record that is replaced as
+    a whole when a new fact is learned; a fact is never revised once decided. Attribute
+    assignment raises ``AttributeError``.
+
+    "Prepared" is the named state in which support queries need no further set-level
+    work (as shapely's ``prepare``): :meth:`prepare` decides emptiness and boundedness
+    and, for small compact sets, enumerates the vertices so that every later
+    :meth:`support` is a matrix product instead of an LP. Boxes, point sets
+    (:meth:`from_vertices`) and the empty set are born prepared; see :attr:`is_prepared`.
+    Operations return new polytopes and carry over the facts that still hold (a
+    translate of a prepared set is prepared).
+
+    Examples
+    --------
+    >>> from selftrig.sets import Polytope
+    >>> P = Polytope.box([-1.0, -1.0], [1.0, 1.0])
+    >>> P.dim, P.n_constraints
+    (2, 4)
+    >>> sorted(map(tuple, P.vertices().tolist()))
+    [(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)]
+    >>> P.support([1.0, 2.0])  # h_P(d) = max over P of d'x
+    3.0
+    >>> P.contains([0.5, 0.5]), P.contains([[0.0, 0.0], [2.0, 0.0]]).tolist()
+    (True, [True, False])
+    >>> W = Polytope.box([-0.5, -0.5], [0.5, 0.5])
+    >>> S = P + W  # Minkowski sum P ⊕ W
+    >>> S.support([1.0, 0.0]), len(S.vertices())
+    (1.5, 4)
+    >>> S.pontryagin_difference(W).is_equivalent(P)  # (P ⊕ W) ⊖ W = P
+    True
     """
 
-    __slots__ = ("_A", "_b", "_bounded", "_box", "_cheap_tried", "_empty", "_generators",
-                 "_minimal", "_vertices")
+    # _A, _b: the set (written once, in _init); _facts: the derived-facts record (replaced
+    # as a whole, in _learn). __setattr__ refuses every other write.
+    __slots__ = ("_A", "_b", "_facts")
+    _A: NDArray[np.float64]
+    _b: NDArray[np.float64]
+    _facts: _Facts
     __array_ufunc__ = None  # so that ``M @ P`` with an ndarray M calls __rmatmul__
 
     def __init__(self, A: ArrayLike, b: ArrayLike, *, tol: Tolerance | None = None) -> None:
@@ -107,54 +243,92 @@ class Polytope:
         Am = as_matrix(Am, "A")
         bv = as_vector(b, "b", size=Am.shape[0]) if Am.shape[0] else np.zeros(0)
         An, bn, trivially_empty = normalise_rows(Am, bv, t)
-        self._A = freeze(An)
-        self._b = freeze(bn)
-        self._empty: bool | None = True if trivially_empty else (False if An.shape[0] == 0
-                                                                  else None)
-        self._bounded: bool | None = None
-        self._minimal = False
-        self._vertices: NDArray[np.float64] | None = None
-        self._generators: NDArray[np.float64] | None = None
-        self._box: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
         if trivially_empty:
-            self._set_canonical_empty(Am.shape[1])
+            self._init(*_canonical_empty(Am.shape[1]))
+        else:
+            self._init(An, bn, _Facts(empty=False if An.shape[0] == 0 else None))
+
+    # ------------------------------------------------------------------ the two writes
+    def _init(self, A: NDArray[np.float64], b: NDArray[np.float64], facts: _Facts) -> None:
+        """Set the rows and the first facts record: the only write of ``_A`` and ``_b``."""
+        if hasattr(self, "_A"):  # a fresh object only: the set is written once
+            raise AttributeError("Polytope is immutable: its rows are already set")
+        object.__setattr__(self, "_A", freeze(np.ascontiguousarray(A)))
+        object.__setattr__(self, "_b", freeze(np.ascontiguousarray(b)))
+        object.__setattr__(self, "_facts", facts)
+
+    def _learn(self, **known: Any) -> None:
+        """Record newly derived facts by replacing the record (the only write after _init).
+
+        A field already decided keeps its value: a second derivation could differ only by
+        solver tolerance, and every caller must see the one answer given first. Two threads
+        learning at once may lose one of the two facts (harmless: it is derived again).
+        """
+        f = self._facts
+        new = {k: v for k, v in known.items()
+               if v is not _UNDECIDED[k] and getattr(f, k) is _UNDECIDED[k]}
+        if new:
+            object.__setattr__(self, "_facts", replace(f, **new))
+
+    def __setattr__(self, name: str, value: object) -> None:
+        raise AttributeError(f"Polytope is immutable: cannot set {name!r}")
+
+    def __delattr__(self, name: str) -> None:
+        raise AttributeError(f"Polytope is immutable: cannot delete {name!r}")
+
+    def __getstate__(self) -> tuple[NDArray[np.float64], NDArray[np.float64], _Facts]:
+        return self._A, self._b, self._facts
+
+    def __setstate__(self, state: tuple[NDArray[np.float64], NDArray[np.float64], _Facts]
+                     ) -> None:
+        # unpickled arrays come back writeable: freeze them again
+        A, b, facts = state
+        self._init(A, b, facts.frozen())
 
     # ------------------------------------------------------------------ constructors
-    def _set_canonical_empty(self, n: int) -> None:
-        A = np.zeros((2, n))
-        A[0, 0], A[1, 0] = 1.0, -1.0
-        self._A = freeze(A)
-        self._b = freeze(np.array([-1.0, -1.0]))
-        self._empty = True
-        self._bounded = True
-        self._minimal = True
-        self._vertices = freeze(np.zeros((0, n)))
-
     @classmethod
     def _raw(cls, A: NDArray[np.float64], b: NDArray[np.float64], *,
-             unit_rows: bool = False) -> Polytope:
-        """Build from already validated arrays (internal; normalises rows unless unit_rows)."""
+             unit_rows: bool = False, **facts: Any) -> Polytope:
+        """Build from already validated arrays with the known ``facts`` (fields of _Facts).
+
+        Rows are normalised unless ``unit_rows`` (rows known to be unit and non-zero: hull
+        facets, or the rows of an existing polytope). A trivially empty row set gives the
+        canonical empty set whatever ``facts`` say.
+        """
         P = cls.__new__(cls)
-        if unit_rows:  # rows known to be unit and non-zero (hull facets)
+        if unit_rows:
             An, bn, trivially_empty = A, b, False
         else:
             An, bn, trivially_empty = normalise_rows(A, b, resolve(None))
-        P._A = freeze(np.ascontiguousarray(An))
-        P._b = freeze(np.ascontiguousarray(bn))
-        P._empty = True if trivially_empty else (False if An.shape[0] == 0 else None)
-        P._bounded = None
-        P._minimal = False
-        P._vertices = None
-        P._generators = None
-        P._box = None
         if trivially_empty:
-            P._set_canonical_empty(A.shape[1])
+            P._init(*_canonical_empty(A.shape[1]))
+            return P
+        if An.shape[0] == 0:
+            facts["empty"] = False
+        P._init(An, bn, _Facts(**facts))
         return P
 
     @classmethod
     @_hv.blas1
     def from_vertices(cls, V: ArrayLike, *, tol: Tolerance | None = None) -> Polytope:
         """Return conv(V) for points V of shape (k, n).
+
+        Parameters
+        ----------
+        V : array_like, shape (k, n)
+            The points (k >= 1, finite); duplicates and interior points are allowed.
+        tol : Tolerance, optional
+            Tolerance policy; :data:`selftrig.tolerance.DEFAULT_TOL` when None.
+
+        Returns
+        -------
+        Polytope
+            conv(V), minimal, with its extreme points as cached vertices.
+
+        Raises
+        ------
+        InvalidInputError
+            If ``V`` is empty or not finite.
 
         Notes
         -----
@@ -167,60 +341,102 @@ class Polytope:
         if Vm.shape[0] == 0:
             raise InvalidInputError("`V` must contain at least one point; use Polytope.empty")
         A, b, ext = _hv.hrep_of_points(Vm, resolve(tol))
-        P = cls._raw(A, b, unit_rows=True)
-        P._empty = False
-        P._bounded = True
-        P._minimal = True
-        P._vertices = freeze(ext.copy())
-        P._generators = freeze(ext.copy())
-        return P
+        # ext is a fresh array (fancy-indexed from V): no copy needed before freezing
+        return cls._raw(A, b, unit_rows=True, empty=False, bounded=True, minimal=True,
+                        vertices=freeze(ext))
 
     @classmethod
     def box(cls, lower: ArrayLike, upper: ArrayLike) -> Polytope:
-        """Return the box {x : lower <= x <= upper} (degenerate when lower_i = upper_i)."""
+        """Return the box {x : lower <= x <= upper} (degenerate when lower_i = upper_i).
+
+        Parameters
+        ----------
+        lower, upper : array_like, shape (n,)
+            Finite bounds with ``lower <= upper`` element-wise.
+
+        Returns
+        -------
+        Polytope
+            The box (2n rows), with its bounds kept for closed-form support and vertices.
+
+        Raises
+        ------
+        InvalidInputError
+            If a bound is not finite or ``lower_i > upper_i``.
+        """
         lo = as_vector(lower, "lower")
         hi = as_vector(upper, "upper", size=lo.size)
         if np.any(lo > hi):
             i = int(np.argmax(lo > hi))
             raise InvalidInputError(
                 f"`lower` must be <= `upper`; got lower[{i}] = {lo[i]} > upper[{i}] = {hi[i]}")
+        return cls._box_of(lo, hi)
+
+    @classmethod
+    def _box_of(cls, lo: NDArray[np.float64], hi: NDArray[np.float64], **facts: Any
+                ) -> Polytope:
+        """The box [lo, hi] from validated bounds (rows +-e_i are unit already)."""
         n = lo.size
-        P = cls._raw(np.vstack([np.eye(n), -np.eye(n)]), np.concatenate([hi, -lo]))
-        P._empty = False
-        P._bounded = True
-        P._minimal = bool(np.all(hi > lo))
-        P._box = (freeze(lo.copy()), freeze(hi.copy()))
-        return P
+        return cls._raw(np.vstack([np.eye(n), -np.eye(n)]), np.concatenate([hi, -lo]),
+                        unit_rows=True, empty=False, bounded=True,
+                        minimal=bool(np.all(hi > lo)),
+                        box=(freeze(lo.copy()), freeze(hi.copy())), **facts)
 
     @classmethod
     def point(cls, x: ArrayLike) -> Polytope:
-        """Return the singleton {x} (a degenerate, zero-volume polytope)."""
+        """Return the singleton {x} (a degenerate, zero-volume polytope).
+
+        Parameters
+        ----------
+        x : array_like, shape (n,)
+            The point (finite).
+
+        Returns
+        -------
+        Polytope
+            The degenerate box [x, x] with vertex ``x``.
+        """
         xv = as_vector(x, "x")
-        P = cls.box(xv, xv)
-        P._vertices = freeze(xv[None, :].copy())
-        P._generators = P._vertices
-        return P
+        return cls._box_of(xv, xv, vertices=freeze(xv[None, :].copy()))
 
     @classmethod
     def empty(cls, dim: int) -> Polytope:
-        """Return the empty set of dimension ``dim``."""
+        """Return the empty set of dimension ``dim``.
+
+        Parameters
+        ----------
+        dim : int
+            Ambient dimension n (>= 1).
+
+        Returns
+        -------
+        Polytope
+            A canonical empty set of R^dim.
+        """
         if int(dim) != dim or dim < 1:
             raise InvalidInputError(f"`dim` must be an integer >= 1; got {dim!r}")
         P = cls.__new__(cls)
-        P._generators = None
-        P._box = None
-        P._set_canonical_empty(int(dim))
+        P._init(*_canonical_empty(int(dim)))
         return P
 
     @classmethod
     def universe(cls, dim: int) -> Polytope:
-        """Return R^dim (no constraints; unbounded)."""
+        """Return R^dim (no constraints; unbounded).
+
+        Parameters
+        ----------
+        dim : int
+            Ambient dimension n (>= 1).
+
+        Returns
+        -------
+        Polytope
+            R^dim, with zero rows.
+        """
         if int(dim) != dim or dim < 1:
             raise InvalidInputError(f"`dim` must be an integer >= 1; got {dim!r}")
-        P = cls._raw(np.zeros((0, int(dim))), np.zeros(0))
-        P._bounded = dim == 0
-        P._minimal = True
-        return P
+        return cls._raw(np.zeros((0, int(dim))), np.zeros(0), bounded=False, minimal=True,
+                        prepared=True)
 
     # ------------------------------------------------------------------ cheap properties
     @property
@@ -246,15 +462,67 @@ class Polytope:
     @property
     def has_vrep(self) -> bool:
         """Whether the vertices are already computed (no LP is run)."""
-        return self._vertices is not None
+        return self._facts.vertices is not None
 
     @property
     def is_box(self) -> bool:
         """Whether the set was built as an axis-aligned box (closed-form support)."""
-        return self._box is not None
+        return self._facts.box is not None
+
+    @property
+    def is_prepared(self) -> bool:
+        """Whether support queries need no further set-level work (no LP to decide facts).
+
+        True for the empty set, boxes, sets whose vertices or generators are known, and
+        after :meth:`prepare`. Cheap: reads the facts record.
+        """
+        f = self._facts
+        return bool(f.prepared or f.empty is True or f.box is not None
+                    or f.vertices is not None or f.generators is not None)
+
+    def prepare(self) -> Polytope:
+        """Make the set ready for repeated support queries; return ``self`` (idempotent).
+
+        Returns
+        -------
+        Polytope
+            ``self`` (the same object, now :attr:`is_prepared`); the set is unchanged.
+
+        Raises
+        ------
+        SolverError
+            If an emptiness or boundedness LP fails (a failed vertex enumeration is not
+            an error: the set then stays on the LP route).
+
+        Notes
+        -----
+        Decides emptiness and boundedness once, then picks the support route: closed
+        form for boxes; the LP-free vertex list (:func:`selftrig.sets._hv.vertices_small`)
+        when it is provable; for compact sets of dimension <= ``PREPARE_VERTEX_MAX_DIM``
+        with at most ``PREPARE_VERTEX_ROWS`` rows per dimension, one verified vertex
+        enumeration (:meth:`vertices`), after which :meth:`support` is an exact max over
+        the vertices (no LP; more exact than an LP, which carries HiGHS's 1e-7). Other
+        sets keep one warm-started LP batch per :meth:`support` call (no HiGHS model is
+        kept: it is not thread-safe and a prepared set may be shared). Cost: at most
+        two LPs plus one vertex enumeration, paid once; a second call costs nothing.
+        Use it for a set queried many times (a disturbance set W_k in eq. (6a), a
+        target set tested by containment).
+        """
+        if self.is_prepared:
+            return self
+        if self._small_vertices() is None and not self.is_empty() and self.is_bounded():
+            n, m = self.dim, self.n_constraints
+            if n <= PREPARE_VERTEX_MAX_DIM and m <= PREPARE_VERTEX_ROWS * n:
+                try:
+                    self.vertices()
+                except SolverError as exc:  # verified enumeration failed: LPs stay exact
+                    _LOG.debug("prepare(): vertex enumeration failed (%s); LP support", exc)
+        self._learn(prepared=True)
+        return self
 
     def __repr__(self) -> str:
-        v = "<not computed>" if self._vertices is None else f"{self._vertices.shape[0]} vertices"
+        V = self._facts.vertices
+        v = "<not computed>" if V is None else f"{V.shape[0]} vertices"
         return f"Polytope(dim={self.dim}, hrep={self.n_constraints} rows, vrep={v})"
 
     # ------------------------------------------------------------------ LP-based queries
@@ -266,9 +534,9 @@ class Polytope:
         A set is non-empty when HiGHS finds a point within its primal feasibility
         tolerance (1e-7); sets thinner than that may be reported non-empty.
         """
-        if self._empty is None:
-            self._empty = lp_feasible_point(self._A, self._b) is None
-        return self._empty
+        if self._facts.empty is None:
+            self._learn(empty=lp_feasible_point(self._A, self._b) is None)
+        return bool(self._facts.empty)
 
     def is_bounded(self) -> bool:
         """Return whether the set is bounded (the empty set is bounded).
@@ -278,14 +546,14 @@ class Polytope:
         Bounded iff the recession cone {d : A d <= 0} is {0}, i.e. rank A = n and some
         y > 0 has A'y = 0. Cost: one SVD and one LP.
         """
-        if self._bounded is None:
+        if self._facts.bounded is None:
             if self.is_empty():
-                self._bounded = True
+                self._learn(bounded=True)
             elif self.n_constraints < self.dim + 1 or np.linalg.matrix_rank(self._A) < self.dim:
-                self._bounded = False
+                self._learn(bounded=False)
             else:
-                self._bounded = lp_has_positive_dual(self._A)
-        return self._bounded
+                self._learn(bounded=lp_has_positive_dual(self._A))
+        return bool(self._facts.bounded)
 
     def _require_compact(self, what: str) -> None:
         if self.is_empty():
@@ -299,11 +567,12 @@ class Polytope:
         Parameters
         ----------
         directions : array_like, shape (n,) or (k, n)
+            One direction, or one per row (need not be normalised).
 
         Returns
         -------
         float or ndarray of shape (k,)
-            ``+inf`` where the set is unbounded in that direction.
+            A float for one direction; ``+inf`` where the set is unbounded in that direction.
 
         Raises
         ------
@@ -323,19 +592,20 @@ class Polytope:
         return float(h[0]) if single else h
 
     def _support(self, D: NDArray[np.float64]) -> NDArray[np.float64]:
-        if self._empty is True:
+        f = self._facts
+        if f.empty is True:
             raise EmptySetError("support function of an empty polytope is undefined")
-        if self._box is not None:
-            lo, hi = self._box
+        if f.box is not None:
+            lo, hi = f.box
             return np.asarray(np.where(D > 0, D * hi, D * lo).sum(axis=1), dtype=np.float64)
-        gens = self._generators if self._generators is not None else self._vertices
+        gens = f.generators if f.generators is not None else f.vertices
         if gens is None:
             # small sets: an LP-free vertex list (proven complete) costs less than one LP
             gens = self._small_vertices()
         if gens is not None and gens.shape[0] > 0:
             return support_of_vertices(gens, D)
         h, _ = lp_support(self._A, self._b, D)
-        self._empty = False
+        self._learn(empty=False)
         return h
 
     def contains(self, points: ArrayLike, tol: Tolerance | None = None) -> Any:
@@ -344,18 +614,24 @@ class Polytope:
         Parameters
         ----------
         points : array_like, shape (n,) or (k, n)
+            One point, or one per row.
+        tol : Tolerance, optional
+            Its ``feas`` is the slack allowed on every row;
+            :data:`selftrig.tolerance.DEFAULT_TOL` (1e-6) when None.
 
         Returns
         -------
         bool or ndarray of bool, shape (k,)
+            A bool for one point. The empty set contains no point.
 
         Notes
         -----
-        Vectorised, no LP: O(k m n).
+        Vectorised, no LP: O(k m n). Lenient by ``feas (1 + |b|)``: a verdict, never used to
+        inflate a computed set.
         """
         X, single = as_points(points, "points", self.dim)
         t = resolve(tol)
-        if self._empty is True:
+        if self._facts.empty is True:
             out = np.zeros(X.shape[0], dtype=bool)
         else:
             out = np.all(self._b + t.slack(self._b) >= X @ self._A.T, axis=1)
@@ -368,6 +644,16 @@ class Polytope:
         """Return the largest constraint violation ``max_i (a_i'x - b_i)`` of each point.
 
         Negative values are margins (distance to the nearest facet for unit rows).
+
+        Parameters
+        ----------
+        points : array_like, shape (n,) or (k, n)
+            One point, or one per row.
+
+        Returns
+        -------
+        float or ndarray of shape (k,)
+            A float for one point; ``-inf`` when the set has no rows (R^n).
         """
         X, single = as_points(points, "points", self.dim)
         if self.n_constraints == 0:
@@ -386,35 +672,57 @@ class Polytope:
         """
         if self.n_constraints == 0:
             return np.zeros(self.dim), float("inf")
-        if self._empty is True:
+        if self._facts.empty is True:
             raise EmptySetError("the Chebyshev ball of an empty polytope is undefined")
         c, r = lp_chebyshev(self._A, self._b)
-        self._empty = False
+        self._learn(empty=False)
         return c, r
 
     @_hv.blas1
     def minimal(self, tol: Tolerance | None = None) -> Polytope:
         """Return the same set with every redundant row removed.
 
+        Parameters
+        ----------
+        tol : Tolerance, optional
+            Tolerance policy; :data:`selftrig.tolerance.DEFAULT_TOL` when None.
+
+        Returns
+        -------
+        Polytope
+            ``self`` if already minimal, else a new minimal representation of the same set.
+
         Notes
         -----
-        Cost: 2n LPs (bounding box prefilter) plus one LP per remaining row. An empty set
-        returns :meth:`empty`. Direction: a removed row can enlarge the set by at most
-        ``tol.abs (1 + |b_i|)`` (1e-9 by default) along its normal.
+        Cost: 2n LPs (bounding box prefilter) plus one LP per remaining row. Compact
+        2-D sets take an LP-free route instead: the angular sweep
+        :func:`selftrig.sets._hv.polygon_of_halfplanes`, O(m log m), which also caches
+        the vertices. An empty set returns :meth:`empty`. Direction: a removed row can
+        enlarge the set by at most ``tol.abs (1 + |b_i|)`` (1e-9 by default) along its
+        normal.
         """
-        if self._minimal:
+        f = self._facts
+        if f.minimal:
             return self
-        red = remove_redundant(self._A, self._b, resolve(tol))
+        t = resolve(tol)
+        if self.dim == 2 and f.empty is not True and f.bounded is not False and t.abs >= 1e-10:
+            # LP-free: the angular sweep keeps exactly the rows that carry an edge and drops
+            # rows implied within 1e-10 (1 + |b|) <= tol.abs (its own proof, no LP)
+            poly = _hv.polygon_of_halfplanes(self._A, self._b)
+            if poly is not None:
+                V, rows = poly
+                self._learn(empty=False, bounded=True, vertices=freeze(V))
+                return Polytope._raw(self._A[rows], self._b[rows], unit_rows=True,
+                                     empty=False, bounded=True, minimal=True,
+                                     vertices=self._facts.vertices, generators=f.generators,
+                                     box=f.box, prepared=f.prepared)
+        red = remove_redundant(self._A, self._b, t)
         if red is None:
             return Polytope.empty(self.dim)
-        P = Polytope._raw(*red)
-        P._empty = False
-        P._minimal = True
-        P._bounded = self._bounded
-        P._vertices = self._vertices
-        P._generators = self._generators
-        P._box = self._box
-        return P
+        # the same set: every fact but the rows carries over
+        return Polytope._raw(*red, empty=False, minimal=True, bounded=f.bounded,
+                             vertices=f.vertices, generators=f.generators, box=f.box,
+                             prepared=f.prepared)
 
     @_hv.blas1
     def vertices(self, backend: VertexBackend = "auto",
@@ -424,7 +732,22 @@ class Polytope:
         Parameters
         ----------
         backend : {"auto", "qhull", "cdd"}
-            ``"auto"`` uses qhull and falls back to cdd (if installed) on failure.
+            ``"auto"`` uses qhull and falls back to cdd (if installed) on failure, and
+            caches the result; ``"qhull"``/``"cdd"`` always enumerate anew (no cache).
+        tol : Tolerance, optional
+            Tolerance policy of the enumeration; :data:`selftrig.tolerance.DEFAULT_TOL`
+            when None. A given ``tol`` skips the LP-free closed forms (boxes, small sets);
+            ``"auto"`` still returns vertices already cached.
+
+        Returns
+        -------
+        ndarray, shape (k, n)
+            The vertices (read-only); ``(0, n)`` for the empty set.
+
+        Raises
+        ------
+        UnboundedSetError
+            If the set is unbounded.
 
         Notes
         -----
@@ -437,8 +760,8 @@ class Polytope:
             cheap = self._cheap_vertices()
             if cheap is not None:
                 return cheap
-        elif self._vertices is not None and backend == "auto":
-            return self._vertices
+        elif self._facts.vertices is not None and backend == "auto":
+            return self._facts.vertices
         if self.is_empty():
             return freeze(np.zeros((0, self.dim)))
         if not self.is_bounded():
@@ -459,30 +782,31 @@ class Polytope:
             raise InvalidInputError(f"unknown vertex backend {backend!r}; use auto, qhull or cdd")
         V = freeze(np.ascontiguousarray(V))
         if backend == "auto":
-            self._vertices = V
+            self._learn(vertices=V, empty=False, bounded=True)
         return V
 
     def _small_vertices(self) -> NDArray[np.float64] | None:
         """:meth:`_cheap_vertices`, tried only on small sets (``SUPPORT_VERTEX_ROWS`` per dim)."""
-        if self._vertices is not None or self._box is not None:
+        f = self._facts
+        if f.vertices is not None or f.box is not None:
             return self._cheap_vertices()
-        if self._empty is True or self.n_constraints > SUPPORT_VERTEX_ROWS * self.dim:
+        if f.empty is True or self.n_constraints > SUPPORT_VERTEX_ROWS * self.dim:
             return None
         return self._cheap_vertices()
 
     def _cheap_vertices(self) -> NDArray[np.float64] | None:
         """The vertices if cached or obtainable without LP (cached then), else ``None``."""
-        if self._vertices is not None:
-            return self._vertices
-        if self._empty is True or getattr(self, "_cheap_tried", False):
+        f = self._facts
+        if f.vertices is not None:
+            return f.vertices
+        if f.empty is True or f.cheap_tried:
             return None
         fast = self._vertices_closed_form(resolve(None))
         if fast is None:
-            self._cheap_tried = True  # declined once: do not pay again on every support()
+            self._learn(cheap_tried=True)  # declined once: do not pay again on every support()
             return None
-        self._vertices = freeze(np.ascontiguousarray(fast))
-        self._empty, self._bounded = False, True
-        return self._vertices
+        self._learn(vertices=freeze(np.ascontiguousarray(fast)), empty=False, bounded=True)
+        return self._facts.vertices
 
     def _vertices_closed_form(self, t: Tolerance) -> NDArray[np.float64] | None:
         """Vertices without any LP when that is cheap and provable, else ``None``.
@@ -493,18 +817,36 @@ class Polytope:
         Chebyshev LPs (about 1 ms each of fixed cost) of the general route.
         """
         n = self.dim
-        if self._box is not None and n <= 12:
-            lo, hi = self._box
+        f = self._facts
+        if f.box is not None and n <= 12:
+            lo, hi = f.box
             bits = ((np.arange(2 ** n)[:, None] >> np.arange(n)[None, :]) & 1).astype(bool)
             C = np.where(bits, hi, lo)
             return C if np.all(hi > lo) else np.unique(C, axis=0)
-        if n >= 2 and self._empty is not True and self._bounded is not False:
+        if n >= 2 and f.empty is not True and f.bounded is not False:
             return _hv.vertices_small(self._A, self._b, t)
         return None
 
     def generators(self, tol: Tolerance | None = None
                    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Return ``(vertices, rays)`` with ``P = conv(vertices) + cone(rays)``.
+
+        Parameters
+        ----------
+        tol : Tolerance, optional
+            Tolerance policy; :data:`selftrig.tolerance.DEFAULT_TOL` when None.
+
+        Returns
+        -------
+        vertices : ndarray, shape (k, n)
+            The vertices (the points of a minimal V-representation).
+        rays : ndarray, shape (r, n)
+            Unit extreme rays; ``(0, n)`` for bounded sets.
+
+        Raises
+        ------
+        SolverError
+            For an unbounded set when cdd is missing or fails.
 
         Notes
         -----
@@ -546,6 +888,21 @@ class Polytope:
                   return_witness: bool = False) -> Any:
         """Return whether self is a subset of ``other`` (optionally with a witness point).
 
+        Parameters
+        ----------
+        other : Polytope
+            The candidate superset, of the same dimension.
+        tol : Tolerance, optional
+            Its ``feas`` is the slack allowed on each row of ``other``;
+            :data:`selftrig.tolerance.DEFAULT_TOL` when None.
+        return_witness : bool, default False
+            Also return a point of self outside ``other``.
+
+        Returns
+        -------
+        bool or (bool, ndarray or None)
+            The verdict, or ``(verdict, witness)`` with ``return_witness``.
+
         Notes
         -----
         ``h_self(a_i) <= b_i + feas (1 + |b_i|)`` for every row of ``other``: one support
@@ -571,7 +928,21 @@ class Polytope:
         return False, w
 
     def is_equivalent(self, other: Polytope, tol: Tolerance | None = None) -> bool:
-        """Return whether the two sets are equal (both inclusions, up to the tolerance)."""
+        """Return whether the two sets are equal (both inclusions, up to the tolerance).
+
+        Parameters
+        ----------
+        other : Polytope
+            The set to compare with, of the same dimension.
+        tol : Tolerance, optional
+            Passed to both :meth:`is_subset` tests; :data:`selftrig.tolerance.DEFAULT_TOL`
+            when None.
+
+        Returns
+        -------
+        bool
+            True when each set is a subset of the other (two empty sets are equal).
+        """
         if self.is_empty() or other.is_empty():
             return self.is_empty() and other.is_empty()
         return bool(self.is_subset(other, tol) and other.is_subset(self, tol))
@@ -585,35 +956,69 @@ class Polytope:
                 f"`{name}` has dimension {other.dim}; expected {self.dim}")
 
     def intersection(self, other: Polytope) -> Polytope:
-        """Return self ∩ other (stacked rows; no LP; not minimal). Eq. (2b)/(6c)."""
+        """Return self ∩ other (stacked rows; no LP; not minimal). Eq. (2b)/(6c).
+
+        Parameters
+        ----------
+        other : Polytope
+            A set of the same dimension.
+
+        Returns
+        -------
+        Polytope
+            The intersection (rows of self, then rows of other).
+        """
         self._check_dim(other, "other")
-        if self._empty is True or other._empty is True:
+        if self._facts.empty is True or other._facts.empty is True:
             return Polytope.empty(self.dim)
-        P = Polytope._raw(np.vstack([self._A, other._A]), np.concatenate([self._b, other._b]))
-        if self._bounded is True or other._bounded is True:
-            P._bounded = True
-        return P
+        bounded = True if self._facts.bounded is True or other._facts.bounded is True else None
+        return Polytope._raw(np.vstack([self._A, other._A]),
+                             np.concatenate([self._b, other._b]), unit_rows=True,
+                             bounded=bounded)
 
     def __and__(self, other: Polytope) -> Polytope:
         return self.intersection(other)
 
     def translate(self, t: ArrayLike) -> Polytope:
-        """Return self + t = {x + t : x in P} (exact, no LP)."""
+        """Return self + t = {x + t : x in P} (exact, no LP).
+
+        Parameters
+        ----------
+        t : array_like, shape (n,)
+            The translation vector.
+
+        Returns
+        -------
+        Polytope
+            The translated set (cached vertices, generators and box translated too).
+        """
         tv = as_vector(t, "t", size=self.dim)
-        if self._empty is True:
+        f = self._facts
+        if f.empty is True:
             return self
-        P = Polytope._raw(self._A.copy(), self._b + self._A @ tv)
-        P._empty, P._bounded, P._minimal = self._empty, self._bounded, self._minimal
-        if self._vertices is not None:
-            P._vertices = freeze(self._vertices + tv)
-        if self._generators is not None:
-            P._generators = freeze(self._generators + tv)
-        if self._box is not None:
-            P._box = (freeze(self._box[0] + tv), freeze(self._box[1] + tv))
+        box = None if f.box is None else (freeze(f.box[0] + tv), freeze(f.box[1] + tv))
+        return self._image(self._A, self._b + self._A @ tv, f.mapped(lambda X: X + tv, box))
+
+    def _image(self, A: NDArray[np.float64], b: NDArray[np.float64], facts: _Facts
+               ) -> Polytope:
+        """A polytope with unit rows ``A`` (shared, read-only) and the given facts record."""
+        P = Polytope.__new__(Polytope)
+        P._init(A, b, facts)
         return P
 
     def scale(self, alpha: float) -> Polytope:
-        """Return alpha P = {alpha x : x in P} (exact; alpha = 0 gives {0} for non-empty P)."""
+        """Return alpha P = {alpha x : x in P} (exact; alpha = 0 gives {0} for non-empty P).
+
+        Parameters
+        ----------
+        alpha : float
+            The scale factor (finite; negative values reflect through the origin).
+
+        Returns
+        -------
+        Polytope
+            The scaled set.
+        """
         a = float(alpha)
         if not np.isfinite(a):
             raise InvalidInputError(f"`alpha` must be finite; got {alpha!r}")
@@ -623,28 +1028,16 @@ class Polytope:
             return Polytope.point(np.zeros(self.dim))
         if a < 0:
             return (-self).scale(-a)
-        P = Polytope._raw(self._A.copy(), self._b * a)
-        P._empty, P._bounded, P._minimal = self._empty, self._bounded, self._minimal
-        if self._vertices is not None:
-            P._vertices = freeze(self._vertices * a)
-        if self._generators is not None:
-            P._generators = freeze(self._generators * a)
-        if self._box is not None:
-            P._box = (freeze(self._box[0] * a), freeze(self._box[1] * a))
-        return P
+        f = self._facts
+        box = None if f.box is None else (freeze(f.box[0] * a), freeze(f.box[1] * a))
+        return self._image(self._A, self._b * a, f.mapped(lambda X: X * a, box))
 
     def __neg__(self) -> Polytope:
-        if self._empty is True:
+        f = self._facts
+        if f.empty is True:
             return self
-        P = Polytope._raw(-self._A, self._b.copy())
-        P._empty, P._bounded, P._minimal = self._empty, self._bounded, self._minimal
-        if self._vertices is not None:
-            P._vertices = freeze(-self._vertices)
-        if self._generators is not None:
-            P._generators = freeze(-self._generators)
-        if self._box is not None:
-            P._box = (freeze(-self._box[1]), freeze(-self._box[0]))
-        return P
+        box = None if f.box is None else (freeze(-f.box[1]), freeze(-f.box[0]))
+        return self._image(-self._A, self._b, f.mapped(lambda X: -X, box))
 
     @_hv.blas1
     def pontryagin_difference(self, other: Polytope) -> Polytope:
@@ -656,23 +1049,30 @@ class Polytope:
         evaluation of ``other`` per row of self (closed form for boxes and vertex sets).
         ``P ⊖ P = {point}``; a result may be empty (e.g. a disturbance larger than the
         target). ``other`` unbounded in a row direction makes the result empty.
+
+        Parameters
+        ----------
+        other : Polytope
+            The subtrahend (e.g. W_k), of the same dimension.
+
+        Returns
+        -------
+        Polytope
+            self ⊖ other, not minimal; R^n when ``other`` is empty.
         """
         self._check_dim(other, "other")
         # a small subtrahend's LP-free vertices prove it non-empty and give h at once
         if other._small_vertices() is None and other.is_empty():
             return Polytope.universe(self.dim)
-        if self._empty is True:
+        if self._facts.empty is True:
             return self
         if self.n_constraints == 0:
             return self
         h = other._support(self._A)
         if np.any(np.isinf(h)):
             return Polytope.empty(self.dim)
-        P = Polytope._raw(self._A.copy(), self._b - h)
-        if self._bounded is True:
-            P._bounded = True
-        P._minimal = False
-        return P
+        return Polytope._raw(self._A, self._b - h, unit_rows=True,
+                             bounded=True if self._facts.bounded is True else None)
 
     def __sub__(self, other: object) -> Polytope:
         if isinstance(other, Polytope):
@@ -695,9 +1095,19 @@ class Polytope:
         operands: lift to {(x, y) : y in self, x - y in other} and eliminate y by
         Fourier-Motzkin (exact). For support values only, prefer summing supports:
         h_{P⊕Q} = h_P + h_Q costs no set construction.
+
+        Parameters
+        ----------
+        other : Polytope
+            The second summand, of the same dimension.
+
+        Returns
+        -------
+        Polytope
+            self ⊕ other (empty if either operand is empty).
         """
         self._check_dim(other, "other")
-        if self._empty is True or other._empty is True:
+        if self._facts.empty is True or other._facts.empty is True:
             return Polytope.empty(self.dim)
         # known or LP-free vertices first: the emptiness/boundedness LPs below are the
         # fixed cost that made small sums 15x slower than a plain vertex route
@@ -708,6 +1118,13 @@ class Polytope:
             if self.is_bounded() and other.is_bounded():
                 V1, V2 = self.vertices(), other.vertices()
         if V1 is not None and V2 is not None:
+            if self.dim == 2:
+                # merge the edge normals, no hull of the k1 k2 pairwise sums
+                summed = _hv.polygon_sum(self._A, V1, other._A, V2)
+                if summed is not None:
+                    G, g, W = summed
+                    return Polytope._raw(G, g, unit_rows=True, empty=False, bounded=True,
+                                         minimal=True, vertices=freeze(W))
             S = (V1[:, None, :] + V2[None, :, :]).reshape(-1, self.dim)
             return Polytope.from_vertices(S)
         n = self.dim
@@ -735,6 +1152,16 @@ class Polytope:
         Otherwise, bounded P: the hull of the mapped vertices (exact; handles the
         lower-dimensional images of singular M). Unbounded P: lift to
         {(y, x) : y = M x, A x <= b} and eliminate x by Fourier-Motzkin (exact).
+
+        Parameters
+        ----------
+        M : array_like, shape (p, n)
+            The linear map.
+
+        Returns
+        -------
+        Polytope
+            The image, a subset of R^p.
         """
         Mm = as_matrix(M, "M", cols=self.dim)
         p = Mm.shape[0]
@@ -742,14 +1169,18 @@ class Polytope:
             V = self._cheap_vertices()
             if V is not None:  # no emptiness / boundedness LPs
                 return Polytope.from_vertices(V @ Mm.T)
-        if self.is_empty():
+        # in 2-D the LP-free sweep proves a small set non-empty for less than the
+        # feasibility LP (in 3-D+ the cdd route costs more than the LP it saves)
+        proved = self.dim == 2 and self._small_vertices() is not None
+        if not proved and self.is_empty():
             return Polytope.empty(p)
         if p == self.dim and np.linalg.cond(Mm) < 1e10:
-            P = Polytope._raw(np.linalg.solve(Mm.T, self._A.T).T, self._b.copy())
-            P._empty, P._bounded = False, self._bounded
-            if self._generators is not None:
-                P._generators = freeze(self._generators @ Mm.T)
-            return P
+            f = self._facts
+            gens = f.generators if f.generators is not None else f.vertices
+            A_img = np.asarray(np.linalg.solve(Mm.T, self._A.T).T, dtype=np.float64)
+            return Polytope._raw(A_img, self._b,
+                                 empty=False, bounded=f.bounded,
+                                 generators=None if gens is None else freeze(gens @ Mm.T))
         if self.is_bounded():
             return Polytope.from_vertices(self.vertices() @ Mm.T)
         n = self.dim
@@ -772,9 +1203,21 @@ class Polytope:
         Constraint substitution ``A M x <= b - A t``: exact, no LP, no inversion, so it
         works for singular and non-square M. The result may be unbounded (e.g. when M has
         a non-trivial kernel) and is not minimal.
+
+        Parameters
+        ----------
+        M : array_like, shape (n, q)
+            The linear map (e.g. the system matrix A_k).
+        t : array_like, shape (n,), optional
+            An offset (e.g. B_k u for a fixed input); zero when None.
+
+        Returns
+        -------
+        Polytope
+            The pre-image, a subset of R^q.
         """
         Mm = as_matrix(M, "M", rows=self.dim)
-        if self._empty is True:
+        if self._facts.empty is True:
             return Polytope.empty(Mm.shape[1])
         b = self._b.copy()
         if t is not None:
@@ -791,6 +1234,9 @@ class Polytope:
         ----------
         dims : sequence of int
             Coordinates to eliminate.
+        tol : Tolerance, optional
+            Tolerance policy of the redundancy tests; :data:`selftrig.tolerance.DEFAULT_TOL`
+            when None.
         method : {"auto", "adjacency", "fourier-motzkin", "vertices"}
             ``"fourier-motzkin"``: FM with redundancy removal after each eliminated variable
             (works for unbounded sets). ``"adjacency"``: FM restricted to pairs of adjacent
@@ -805,6 +1251,18 @@ class Polytope:
         row_limit : int
             Largest FM intermediate system; above it :class:`ProjectionTooLargeError`
             (raised instead of exhausting memory).
+
+        Returns
+        -------
+        Polytope
+            The projection onto the remaining coordinates, in increasing order.
+
+        Raises
+        ------
+        InvalidInputError
+            If ``dims`` is out of range, covers every coordinate, or ``method`` is unknown.
+        ProjectionTooLargeError
+            If a Fourier-Motzkin intermediate system exceeds ``row_limit`` rows.
 
         Notes
         -----
@@ -832,10 +1290,10 @@ class Polytope:
             return Polytope.empty(len(keep))
         if method == "vertices":
             return Polytope.from_vertices(self.vertices()[:, keep])
-        if (method == "auto" and self._vertices is not None
-                and 0 < self._vertices.shape[0] <= VERTEX_PROJECTION_MAX):
+        V = self._facts.vertices
+        if method == "auto" and V is not None and 0 < V.shape[0] <= VERTEX_PROJECTION_MAX:
             # known vertices: one hull of the projected points (exact) instead of FM's LPs
-            return Polytope.from_vertices(self._vertices[:, keep])
+            return Polytope.from_vertices(V[:, keep])
         t = resolve(tol)
         cur = self.minimal(t)
         if cur.is_empty():
@@ -858,33 +1316,59 @@ class Polytope:
                                row_limit=row_limit, bounded=bounded)
             if red is None:
                 return Polytope.empty(len(keep))
-        P = Polytope._raw(*red)
-        P._minimal = minimal
-        P._empty = False
-        if bounded:
-            P._bounded = True
-        return P
+        return Polytope._raw(*red, minimal=minimal, empty=False,
+                             bounded=True if bounded else None)
 
     def project(self, dims: Sequence[int], tol: Tolerance | None = None,
                 method: ProjectionMethod = "auto") -> Polytope:
-        """Return the projection onto the coordinates ``dims`` (in increasing order)."""
+        """Return the projection onto the coordinates ``dims`` (in increasing order).
+
+        Parameters
+        ----------
+        dims : sequence of int
+            Coordinates to keep.
+        tol : Tolerance, optional
+            Passed to :meth:`eliminate`.
+        method : {"auto", "adjacency", "fourier-motzkin", "vertices"}
+            Projection method, see :meth:`eliminate`.
+
+        Returns
+        -------
+        Polytope
+            The projection (exact), a subset of R^len(dims).
+        """
         keep = sorted({int(d) for d in dims})
         return self.eliminate([j for j in range(self.dim) if j not in keep], tol, method)
 
     def cartesian(self, other: Polytope) -> Polytope:
-        """Return self × other = {(x, y) : x in self, y in other} (no LP)."""
+        """Return self × other = {(x, y) : x in self, y in other} (no LP).
+
+        Parameters
+        ----------
+        other : Polytope
+            The second factor (any dimension).
+
+        Returns
+        -------
+        Polytope
+            The product, of dimension ``self.dim + other.dim`` (block-diagonal rows).
+        """
         if not isinstance(other, Polytope):
             raise InvalidInputError(f"`other` must be a Polytope; got {type(other).__name__}")
-        if self._empty is True or other._empty is True:
+        f, g = self._facts, other._facts
+        if f.empty is True or g.empty is True:
             return Polytope.empty(self.dim + other.dim)
         A = np.block([[self._A, np.zeros((self.n_constraints, other.dim))],
                       [np.zeros((other.n_constraints, self.dim)), other._A]])
-        P = Polytope._raw(A, np.concatenate([self._b, other._b]))
-        if self._box is not None and other._box is not None:
-            P._box = (freeze(np.concatenate([self._box[0], other._box[0]])),
-                      freeze(np.concatenate([self._box[1], other._box[1]])))
-            P._empty, P._bounded = False, True
-        return P
+        facts: dict[str, Any] = {}
+        if f.empty is False and g.empty is False:
+            facts["empty"] = False
+        if f.bounded is True and g.bounded is True:
+            facts["bounded"] = True
+        if f.box is not None and g.box is not None:
+            facts["box"] = (freeze(np.concatenate([f.box[0], g.box[0]])),
+                            freeze(np.concatenate([f.box[1], g.box[1]])))
+        return Polytope._raw(A, np.concatenate([self._b, other._b]), unit_rows=True, **facts)
 
     def __bool__(self) -> bool:
         raise TypeError("the truth value of a Polytope is ambiguous; use is_empty()")

@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from selftrig import _json
 from selftrig._validate import as_matrix, as_vector
 from selftrig.errors import DimensionMismatchError, InvalidInputError
 from selftrig.simulation.disturbances import DisturbanceContext, DisturbanceModel
@@ -53,28 +54,23 @@ class _TailSets(Sequence["Polytope"]):
 
 
 def to_jsonable(value: Any) -> Any:
-    """Return ``value`` as plain JSON types (lists, floats, str, None).
+    """Return ``value`` as plain JSON types, by the package's one JSON policy.
 
     Non-finite floats become the strings ``"inf"``, ``"-inf"``, ``"nan"`` so that the output
     is strict JSON (``json.dumps(..., allow_nan=False)`` succeeds); unknown objects become
-    their ``repr``.
+    their ``repr``. See :mod:`selftrig._json` for the whole mapping.
+
+    Parameters
+    ----------
+    value : object
+        The value to convert (numpy scalars and arrays, dicts, sequences, dataclasses).
+
+    Returns
+    -------
+    object
+        Nested ``dict``/``list``/``str``/``int``/``float``/``bool``/``None``.
     """
-    if value is None or isinstance(value, bool | str):
-        return value
-    if isinstance(value, int | np.integer):
-        return int(value)
-    if isinstance(value, float | np.floating):
-        f = float(value)
-        return f if math.isfinite(f) else repr(f)
-    if isinstance(value, np.ndarray):
-        return to_jsonable(value.tolist())
-    if isinstance(value, dict):
-        return {str(k): to_jsonable(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [to_jsonable(v) for v in value]
-    if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return {f.name: to_jsonable(getattr(value, f.name)) for f in dataclasses.fields(value)}
-    return repr(value)
+    return _json.to_jsonable(value)
 
 
 @dataclass(frozen=True)
@@ -200,7 +196,19 @@ class RunRecord:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> RunRecord:
-        """Rebuild a record from :meth:`to_dict` output (arrays restored)."""
+        """Rebuild a record from :meth:`to_dict` output (arrays restored).
+
+        Parameters
+        ----------
+        data : dict
+            A mapping as produced by :meth:`to_dict` (e.g. one parsed campaign line).
+
+        Returns
+        -------
+        RunRecord
+            The record, with ``states``, ``inputs``, ``disturbances``, ``Q`` and ``R`` as
+            float arrays and ``violations`` as :class:`Violation` objects.
+        """
         nx = len(data["states"][0]) if data["states"] else 0
         d = dict(data)
         d["states"] = np.array(data["states"], dtype=np.float64).reshape(-1, nx)
@@ -367,6 +375,24 @@ def simulate(
 
     Cost: one ``decide`` per sampling instant plus O(K) small matrix products and
     membership tests.
+
+    Examples
+    --------
+    Algorithm 1 on the scalar integrator of :func:`~selftrig.reachability.compute_tube`'s
+    example, with uniform disturbances: one sampling at k = 0 suffices and no constraint
+    is violated.
+
+    >>> from selftrig import Polytope, Problem, SelfTriggeredController, simulate
+    >>> from selftrig.simulation import Uniform
+    >>> box = Polytope.box
+    >>> problem = Problem.time_invariant(
+    ...     A=[[1.0]], B=[[1.0]], U=box([-1.0], [1.0]), W=box([-0.1], [0.1]),
+    ...     X=box([-5.0], [5.0]), terminal=box([-1.0], [1.0]), horizon=3, x0=[2.0])
+    >>> record = simulate(SelfTriggeredController(problem), problem, Uniform(), rng=0)
+    >>> record.steps, record.sampling_instants, len(record.violations), record.failed
+    (3, [0], 0, False)
+    >>> bool(problem.X[3].contains(record.states[-1]))
+    True
     """
     N = problem.N
     nx, nu = problem.nx, problem.nu

@@ -103,7 +103,24 @@ class DisturbanceModel(Protocol):
 
     def sample(self, k: int, W: Polytope, rng: np.random.Generator,
                context: DisturbanceContext | None = None) -> NDArray[np.float64]:
-        """Return ``w_k`` (shape (nx,)) for time ``k`` and disturbance set ``W``."""
+        """Return ``w_k`` (shape (nx,)) for time ``k`` and disturbance set ``W``.
+
+        Parameters
+        ----------
+        k : int
+            The time step whose disturbance ``w_k`` is drawn.
+        W : Polytope
+            The disturbance set W_k (its geometry is computed once per object and cached).
+        rng : numpy.random.Generator
+            The only source of randomness (a run is reproducible from its seed).
+        context : DisturbanceContext, optional
+            The state and decision in force at ``k``; only state-dependent models read it.
+
+        Returns
+        -------
+        ndarray, shape (nx,)
+            The disturbance ``w_k``, a point of ``W``.
+        """
         ...
 
     def to_dict(self) -> dict[str, Any]:
@@ -311,7 +328,24 @@ class Uniform:
 
     def sample(self, k: int, W: Polytope, rng: np.random.Generator,
                context: DisturbanceContext | None = None) -> NDArray[np.float64]:
-        """Return a uniform sample of ``W`` (see the class Notes for the method)."""
+        """Return a uniform sample of ``W`` (see the class Notes for the method).
+
+        Parameters
+        ----------
+        k : int
+            The time step whose disturbance ``w_k`` is drawn.
+        W : Polytope
+            The disturbance set W_k (its geometry is computed once per object and cached).
+        rng : numpy.random.Generator
+            The only source of randomness (a run is reproducible from its seed).
+        context : DisturbanceContext, optional
+            The state and decision in force at ``k``; not used.
+
+        Returns
+        -------
+        ndarray, shape (nx,)
+            A point of ``W``, uniformly distributed on its relative interior.
+        """
         g = self._cache.get(W)
         if g.box is not None:
             lower, upper = g.box
@@ -382,7 +416,24 @@ class Vertices:
 
     def sample(self, k: int, W: Polytope, rng: np.random.Generator,
                context: DisturbanceContext | None = None) -> NDArray[np.float64]:
-        """Return a random vertex of ``W``."""
+        """Return a random vertex of ``W``.
+
+        Parameters
+        ----------
+        k : int
+            The time step whose disturbance ``w_k`` is drawn.
+        W : Polytope
+            The disturbance set W_k (its geometry is computed once per object and cached).
+        rng : numpy.random.Generator
+            The only source of randomness (a run is reproducible from its seed).
+        context : DisturbanceContext, optional
+            The state and decision in force at ``k``; not used.
+
+        Returns
+        -------
+        ndarray, shape (nx,)
+            A vertex of ``W``, each with equal probability.
+        """
         return _random_vertex(self._cache.get(W), rng)
 
     def to_dict(self) -> dict[str, Any]:
@@ -412,7 +463,22 @@ class WorstCase:
         self._cache = _GeometryCache()
 
     def direction(self, k: int, context: DisturbanceContext | None) -> NDArray[np.float64] | None:
-        """Return ``Phi(j, k+1)' a`` for the binding constraint, or None if not applicable."""
+        """Return ``Phi(j, k+1)' a`` for the binding constraint, or None if not applicable.
+
+        Parameters
+        ----------
+        k : int
+            The time step whose disturbance is drawn.
+        context : DisturbanceContext or None
+            The decision in force; its certificate's ``binding_step`` j and ``binding_row``
+            name the constraint ``a' x <= b`` of ``context.sets[j]`` (or ``problem.X[j]``).
+
+        Returns
+        -------
+        ndarray of shape (nx,) or None
+            The direction in which ``w_k`` moves ``a' x_j``; None without a certificate, for
+            an input constraint, or when ``j`` is not after ``k``.
+        """
         if context is None or context.decision is None or context.decision.certificate is None:
             return None
         cert = context.decision.certificate
@@ -436,7 +502,25 @@ class WorstCase:
 
     def sample(self, k: int, W: Polytope, rng: np.random.Generator,
                context: DisturbanceContext | None = None) -> NDArray[np.float64]:
-        """Return the maximising vertex (see Notes), or a random vertex as the fallback."""
+        """Return the maximising vertex (see Notes), or a random vertex as the fallback.
+
+        Parameters
+        ----------
+        k : int
+            The time step whose disturbance ``w_k`` is drawn.
+        W : Polytope
+            The disturbance set W_k (its geometry is computed once per object and cached).
+        rng : numpy.random.Generator
+            The only source of randomness (a run is reproducible from its seed).
+        context : DisturbanceContext, optional
+            The state and decision in force at ``k``; its certificate names the binding
+            constraint (a random vertex without it).
+
+        Returns
+        -------
+        ndarray, shape (nx,)
+            The vertex of ``W`` that maximises ``a' Phi(j, k+1) w`` (ties broken at random).
+        """
         g = self._cache.get(W)
         d = self.direction(k, context)
         if d is None or not np.any(np.abs(d) > 1e-12):
@@ -489,7 +573,25 @@ class TruncatedGaussian:
 
     def sample(self, k: int, W: Polytope, rng: np.random.Generator,
                context: DisturbanceContext | None = None) -> NDArray[np.float64]:
-        """Return a sample of the Gaussian conditioned on ``W``."""
+        """Return a sample of the Gaussian conditioned on ``W``.
+
+        Parameters
+        ----------
+        k : int
+            The time step whose disturbance ``w_k`` is drawn.
+        W : Polytope
+            The disturbance set W_k (its geometry is computed once per object and cached).
+        rng : numpy.random.Generator
+            The only source of randomness (a run is reproducible from its seed).
+        context : DisturbanceContext, optional
+            The state and decision in force at ``k``; not used.
+
+        Returns
+        -------
+        ndarray, shape (nx,)
+            A point of ``W`` (rejection sampling from ``N(mean, diag(sigma^2))`` projected on
+            the affine hull of ``W``).
+        """
         g = self._cache.get(W)
         if self.sigma.size not in (1, g.dim):
             raise DimensionMismatchError(
@@ -555,7 +657,25 @@ class Fixed:
 
     def sample(self, k: int, W: Polytope, rng: np.random.Generator,
                context: DisturbanceContext | None = None) -> NDArray[np.float64]:
-        """Return ``sequence[k]``."""
+        """Return ``sequence[k]``.
+
+        Parameters
+        ----------
+        k : int
+            The time step whose disturbance ``w_k`` is drawn.
+        W : Polytope
+            The disturbance set W_k (its geometry is computed once per object and cached).
+        rng : numpy.random.Generator
+            The only source of randomness (a run is reproducible from its seed).
+        context : DisturbanceContext, optional
+            The state and decision in force at ``k``; not used.
+
+        Returns
+        -------
+        ndarray, shape (nx,)
+            A copy of ``sequence[k]`` (not checked here; :func:`simulate` rejects a point
+            outside ``W`` unless ``check_disturbance=False``).
+        """
         if not 0 <= k < len(self):
             raise InvalidInputError(
                 f"Fixed disturbance `sequence` has length {len(self)}; step k = {k} is beyond it"
@@ -590,7 +710,24 @@ class CallableModel:
 
     def sample(self, k: int, W: Polytope, rng: np.random.Generator,
                context: DisturbanceContext | None = None) -> NDArray[np.float64]:
-        """Return ``fn(k, W, rng, context)`` as a float vector."""
+        """Return ``fn(k, W, rng, context)`` as a float vector.
+
+        Parameters
+        ----------
+        k : int
+            The time step whose disturbance ``w_k`` is drawn.
+        W : Polytope
+            The disturbance set W_k (its geometry is computed once per object and cached).
+        rng : numpy.random.Generator
+            The only source of randomness (a run is reproducible from its seed).
+        context : DisturbanceContext, optional
+            The state and decision in force at ``k``; passed on to ``fn``.
+
+        Returns
+        -------
+        ndarray, shape (nx,)
+            ``fn(k, W, rng, context)`` flattened to a float vector.
+        """
         return np.asarray(self.fn(k, W, rng, context), dtype=np.float64).reshape(-1)
 
     def to_dict(self) -> dict[str, Any]:

@@ -34,8 +34,11 @@ def run_forever(controller: Controller, problem: Problem, disturbance: Disturban
     controller : Controller
         A controller with a tail (``controller.tail.T`` splits transient and steady state).
     problem : Problem
+        The problem the controller was built for (its W_k bound the disturbances).
     disturbance : DisturbanceModel
+        How each run draws w_k (e.g. :class:`~selftrig.simulation.Uniform`).
     runs, steps : int
+        Number of closed loops (>= 1) and simulated steps per loop (>= 1, may exceed N).
     seed : int
         Run i uses ``np.random.default_rng([seed, i])`` (the periodic reference the same).
     periodic : Controller, optional

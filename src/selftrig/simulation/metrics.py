@@ -28,6 +28,16 @@ def solve_time_stats(times: Sequence[float]) -> dict[str, float | None]:
     """Return median, 95th percentile (linear interpolation) and max of ``times``, seconds.
 
     All three are None for an empty sequence.
+
+    Parameters
+    ----------
+    times : sequence of float
+        Durations in seconds (e.g. ``RunRecord.solve_times``).
+
+    Returns
+    -------
+    dict
+        ``solve_time_median_s``, ``solve_time_p95_s`` and ``solve_time_max_s``.
     """
     t = np.asarray(list(times), dtype=np.float64)
     if t.size == 0:
@@ -44,6 +54,16 @@ def run_metrics(record: RunRecord) -> dict[str, Any]:
     (``steps / samplings``, None without samplings), ``cost`` (J), ``violations`` (count),
     ``failed``, and the solve-time statistics of :func:`solve_time_stats` over the run's
     sampling instants (controller-reported ``Decision.solve_time``).
+
+    Parameters
+    ----------
+    record : RunRecord
+        One closed-loop run from :func:`~selftrig.simulation.simulate`.
+
+    Returns
+    -------
+    dict
+        The metrics above, JSON-ready.
 
     Notes
     -----
@@ -69,6 +89,7 @@ def aggregate(records: Iterable[RunRecord], *, include_failed: bool = False) -> 
     Parameters
     ----------
     records : iterable of RunRecord
+        The runs to pool (e.g. one Monte-Carlo batch of one method).
     include_failed : bool
         Whether failed runs enter the performance indexes (default False: a failed run stops
         early, so its cost and samplings are not comparable). ``violations`` and
@@ -185,6 +206,7 @@ def phase_metrics(record: RunRecord, T: Polytope) -> dict[str, Any]:
     Parameters
     ----------
     record : RunRecord
+        A long run (``stop="never"``) of a controller with a tail.
     T : Polytope
         The tail set (``controller.tail.T``).
 
@@ -223,6 +245,18 @@ def aggregate_phases(records: Iterable[RunRecord], T: Polytope) -> dict[str, Any
     reach T), ``mean_entry_step``, and for ``transient`` / ``steady``: ``steps``,
     ``samplings``, ``mean_inter_sampling_time`` (total steps / total samplings),
     ``cost_per_step`` (total cost / total steps) and ``violations``.
+
+    Parameters
+    ----------
+    records : iterable of RunRecord
+        Long runs (``stop="never"``) of one controller.
+    T : Polytope
+        The tail set (``controller.tail.T``) that splits transient and steady state.
+
+    Returns
+    -------
+    dict
+        The pooled metrics above.
     """
     recs = list(records)
     per = [phase_metrics(r, T) for r in recs]

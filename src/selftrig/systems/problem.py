@@ -184,6 +184,41 @@ class Problem:
         Arguments may be positional, in the order ``A, B, U, W, X, terminal, horizon, x0``.
         ``B`` may be 1-D (the column of a single input). ``initial_set`` overrides X_0
         (default: X).
+
+        Parameters
+        ----------
+        A : array_like, shape (nx, nx)
+            The system matrix, the same for every k.
+        B : array_like, shape (nx, nu) or (nx,)
+            The input matrix; a 1-D ``B`` is the column of a single input.
+        U : Polytope
+            The compact input set (dimension nu), U_k = U for every k.
+        W : Polytope
+            The compact disturbance set (dimension nx; ``Polytope.point(0)`` for none).
+        X : Polytope
+            The compact state constraint set X_1..X_{N-1} (and X_0 without ``initial_set``).
+        terminal : Polytope
+            The compact terminal (target) set X_N.
+        horizon : int
+            The horizon N >= 1.
+        x0 : array_like, shape (nx,), optional
+            The initial state, when known.
+        initial_set : Polytope, optional
+            X_0 when it differs from ``X``.
+        name : str, default ""
+            A label for outputs.
+
+        Returns
+        -------
+        Problem
+            The validated problem (A_k = A, B_k = B, U_k = U, W_k = W).
+
+        Raises
+        ------
+        InvalidInputError
+            ``horizon`` is not an integer >= 1, or the matrices hold NaN/inf.
+        DimensionMismatchError, EmptySetError, UnboundedSetError
+            From the validation of :class:`Problem` (wrong shapes, empty or unbounded sets).
         """
         if isinstance(horizon, bool) or int(horizon) != horizon or horizon < 1:
             raise InvalidInputError(f"`horizon` must be an integer >= 1; got {horizon!r}")

@@ -47,5 +47,20 @@ class HoldBackend(Protocol):
 
     def largest_hold(self, plan: InstantPlan, x: NDArray[np.float64],
                      b: NDArray[np.float64]) -> HoldOutcome:
-        """The largest hold for the state ``x`` at the plan's instant."""
+        """The largest hold for the state ``x`` at the plan's instant.
+
+        Parameters
+        ----------
+        plan : InstantPlan
+            The precomputed data of the sampling instant (its :class:`StepTable`).
+        x : ndarray, shape (nx,)
+            The measured state.
+        b : ndarray, shape (R,)
+            The right-hand sides ``b(x)`` of the table's rows (exact or paper variant).
+
+        Returns
+        -------
+        HoldOutcome
+            The largest hold M the backend calls feasible, its point and whether it is sure.
+        """
         ...
