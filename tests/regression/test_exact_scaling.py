@@ -20,8 +20,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from selftrig.experiments.commands import load_suite
 from selftrig.reachability import _exact, compute_tube
-from selftrig.sets import Polytope, ProjectionTooLargeError
+from selftrig.sets import ProjectionTooLargeError
 from selftrig.sets._lp import lp_support
 from selftrig.systems import Problem
 from selftrig.tolerance import DEFAULT_TOL
@@ -31,21 +32,9 @@ EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 
 def _scaling_system(N: int) -> Problem:
-    """The benchmark's scaling system n_x = 6, n_u = 2 (copied: spectral radius 1.05)."""
-    nx, nu = 6, 2
-    rng = np.random.default_rng([20240611, nx, nu])
-    while True:
-        A = rng.normal(size=(nx, nx))
-        A *= 1.05 / max(abs(np.linalg.eigvals(A)))
-        B = rng.normal(size=(nx, nu))
-        ctrb = np.hstack([np.linalg.matrix_power(A, i) @ B for i in range(nx)])
-        if np.linalg.matrix_rank(ctrb) == nx:
-            break
-    return Problem.time_invariant(
-        A, B, U=Polytope.box(-np.ones(nu), np.ones(nu)),
-        W=Polytope.box(-0.02 * np.ones(nx), 0.02 * np.ones(nx)),
-        X=Polytope.box(-10 * np.ones(nx), 10 * np.ones(nx)),
-        terminal=Polytope.box(-np.ones(nx), np.ones(nx)), horizon=N)
+    """The benchmark's scaling system n_x = 6, n_u = 2 (seed 20240611), from the suite itself."""
+    random_problem = load_suite().random_problem
+    return random_problem(6, 2, N, 20240611)
 
 
 @pytest.mark.slow
