@@ -1,8 +1,11 @@
 """Side-by-side geometry benchmark against peer libraries (issue #16), with correctness checks.
 
-Usage: ``python benchmarks/bench_peers.py [--repeats 7] [--dims 2 3 4 5] [--seed 0]``
-(``pip install selftrig[bench]`` installs the BSD-licensed tulip-control ``polytope``; rows
-of a missing peer say "missing").
+Usage: ``python benchmarks/bench_peers.py [--repeats 7] [--dims 2 3 4 5] [--seed 0]
+[--threads] [--campaign 200] [--no-table]`` (``pip install selftrig[bench]`` installs the
+BSD-licensed tulip-control ``polytope``; rows of a missing peer say "missing").
+``--threads`` compares default BLAS threads with one thread while a spinning process keeps
+a core busy; ``--campaign RUNS`` times a 2-worker Example 1 campaign with and without the
+BLAS cap of ``selftrig.campaign`` (both print lines ready for BENCHMARKS.md).
 
 Every operation runs on the same seeded inputs for every route, built fresh from arrays in
 each repetition (no cached vertices or flags leak between calls). Routes:
@@ -17,7 +20,11 @@ each repetition (no cached vertices or flags leak between calls). Routes:
 Each result is checked by an independent LP check: its support values in 24 seeded
 directions are compared with ``scipy.optimize.linprog`` on the *defining* data (e.g.
 ``h_P + h_Q`` for a Minkowski sum, the lifted (x, u) system for a backward reachable set).
-A wrong result is reported as ``wrong`` and gets no time. The ratio is selftrig's median
+A wrong result is reported as ``wrong`` and gets no time. Each result's shape is recorded
+(H: rows and irredundant rows, counted with scipy LPs; V: points and extreme points), and
+the "same output" column says whether selftrig and the fastest peer return equally minimal
+representations (qhull's triangulated facets repeat rows; the legend under the table says
+what each route computes and checks). The ratio is selftrig's median
 over the fastest correct peer that returns the same representation ("H" or "V"); all
 numbers of one table come from one run, so only the ratios are comparable across machines.
 The routes of one operation are timed round-robin (one call of each per round), so a
@@ -61,6 +68,8 @@ class RouteResult:
     median_ms: float | None
     status: str  # "ok", "wrong", "failed: ...", "missing", "n/a"
     max_error: float | None = None
+    shape: str = ""  # e.g. "H 70/37": rows / irredundant rows; "V 12"; see :func:`describe`
+    minimal: bool | None = None  # H: no redundant row; V: every point extreme
 
 
 @dataclass(frozen=True)
@@ -74,6 +83,17 @@ class OperationResult:
     ratio: float | None = None  # selftrig / fastest correct peer of the same representation
     fastest_peer: str | None = None
 
+    @property
+    def same_output(self) -> str:
+        """``"yes"`` when the fastest peer's result is as minimal as selftrig's, else why not."""
+        by = {r.route: r for r in self.routes}
+        mine, peer = by.get("selftrig"), by.get(self.fastest_peer or "")
+        if mine is None or peer is None or mine.minimal is None or peer.minimal is None:
+            return "?"
+        if mine.minimal == peer.minimal:
+            return "yes"
+        return f"no: {'selftrig' if not mine.minimal else peer.route} not minimal"
+
 
 @dataclass(frozen=True)
 class PeerBenchmark:
@@ -85,11 +105,12 @@ class PeerBenchmark:
     peers: dict[str, str] = field(default_factory=dict)  # name -> version or "missing"
 
     def table(self) -> str:
-        """The results as a fixed-width text table."""
+        """The results as a fixed-width text table, with the legend of the routes."""
         routes = sorted({r.route for o in self.results for r in o.routes} - {"selftrig"})
         cols = ["selftrig", *routes]
         head = f"{'operation':<34}{'n':>3}{'rep':>5}" + "".join(f"{c:>13}" for c in cols)
-        lines = [head + f"{'ratio':>9}  fastest peer", "-" * (len(head) + 24)]
+        head += f"{'ratio':>9}  {'fastest peer':<13}{'shape selftrig / peer':<26}same output"
+        lines = [head, "-" * len(head)]
         for o in self.results:
             by = {r.route: r for r in o.routes}
             cells = []
@@ -102,12 +123,41 @@ class PeerBenchmark:
                 else:
                     cells.append(r.status.split(":")[0])
             ratio = f"{o.ratio:.2f}" if o.ratio is not None else "-"
+            mine, peer = by.get("selftrig"), by.get(o.fastest_peer or "")
+            shapes = f"{mine.shape if mine else ''} / {peer.shape if peer else ''}"
             lines.append(f"{o.operation:<34}{o.n:>3}{o.representation:>5}"
                          + "".join(f"{c:>13}" for c in cells)
-                         + f"{ratio:>9}  {o.fastest_peer or ''}")
-        lines.append(f"times: median ms of {self.repeats} calls; ratio = selftrig / fastest "
-                     "correct peer with the same representation")
+                         + f"{ratio:>9}  {o.fastest_peer or '':<13}{shapes:<26}"
+                         + (o.same_output if o.fastest_peer else ""))
+        lines.append(f"times: median ms of {self.repeats} calls, routes interleaved; ratio = "
+                     "selftrig / fastest correct peer with the same representation (H or V)")
+        lines.extend(LEGEND)
         return "\n".join(lines)
+
+
+#: what each route computes (printed under the table): the ratio compares like with like
+#: only where the "same output" column says yes
+LEGEND = (
+    "shape: H <rows>/<irredundant rows> (scipy LPs, one row at a time; '?' above 400 rows) "
+    "or V <points>/<extreme points>; minimal = rows == irredundant (V: points == extreme)",
+    "routes: selftrig returns verified results (vertex lists proven complete, supports "
+    "proven by LP duality or LPs, hull offsets rounded outward); cdd/plain return cdd's "
+    "floating-point double description and qhull's output unchecked; polytope = "
+    "tulip-control polytope",
+    "  vertex enumeration: all V; selftrig's list is proven complete, cdd's is not checked",
+    "  minkowski sum / linear image (plain): qhull's facets as returned -- triangulated, so "
+    "a non-simplicial facet of the sum appears once per simplex (repeated rows, not "
+    "minimal); selftrig merges them (minimal H)",
+    "  linear image (invertible M): selftrig returns {y : A M^-1 y <= b} (the rows of P, "
+    "as minimal as P: here the facets of a hull, so minimal); plain: hull of the mapped "
+    "cdd vertices",
+    "  pontryagin difference: both return (A_P, b_P - h_Q(A_P)), the same rows, not "
+    "minimal; plain takes h_Q from unchecked cdd vertices, selftrig proves each value",
+    "  intersection + minimal, backward reachable set: polytope reduces to a minimal H; "
+    "selftrig's backward reachable set is the tube step's H (not necessarily minimal)",
+    "'wrong' = support values off by more than 1e-6 (relative) in 24 seeded directions; "
+    "'failed' = the route raised; neither gets a time",
+)
 
 
 # ---------------------------------------------------------------------- inputs
@@ -158,6 +208,45 @@ def check(result: Any, rep: str, truth: Arr, D: Arr) -> tuple[bool, float]:
         raise ValueError(f"unusable result: {exc}") from exc
     err = float(np.max(np.abs(h - truth) / (1.0 + np.abs(truth))))
     return bool(err <= CHECK_TOL), err
+
+
+#: H results above this many rows are not tested row by row for redundancy
+DESCRIBE_MAX_ROWS = 400
+
+
+def _irredundant(A: Arr, b: Arr) -> int:
+    """Number of rows left after removing redundant rows one at a time (scipy LPs)."""
+    keep = list(range(A.shape[0]))
+    for i in range(A.shape[0]):
+        rest = [j for j in keep if j != i]
+        if not rest:
+            continue
+        # max a_i'x over the other rows with a_i'x <= b_i + 1: redundant if <= b_i
+        Ai = np.vstack([A[rest], A[i]])
+        bi = np.concatenate([b[rest], [b[i] + 1.0]])
+        res = linprog(-A[i], A_ub=Ai, b_ub=bi, bounds=(None, None), method="highs")
+        if res.status == 0 and -res.fun <= b[i] + 1e-9 * (1.0 + abs(b[i])):
+            keep = rest
+    return len(keep)
+
+
+def describe(result: Any, rep: str) -> tuple[str, bool | None]:
+    """A route's output shape ("H rows/irredundant" or "V points/extreme") and minimality."""
+    if rep == "V":
+        V = np.asarray(result, dtype=np.float64)
+        k = V.shape[0]
+        try:
+            ext = len(ConvexHull(V).vertices) if k > V.shape[1] else k
+        except Exception:  # flat point sets: not counted
+            return f"V {k}/?", None
+        return f"V {k}/{ext}", ext == k
+    A, b = (np.asarray(x, dtype=np.float64) for x in result)
+    m = A.shape[0]
+    if m > DESCRIBE_MAX_ROWS:
+        return f"H {m}/?", None
+    irr = _irredundant(A / np.linalg.norm(A, axis=1, keepdims=True),
+                       b / np.linalg.norm(A, axis=1))
+    return f"H {m}/{irr}", irr == m
 
 
 #: the clock of every timing: wall time by default; ``--clock cpu`` (process CPU time) is
@@ -394,7 +483,9 @@ def _run_op(name: str, n: int, p: int, rep: str, routes: list[Route],
         except Exception as exc:  # a peer's failure is a table entry, not a crash
             res.append(RouteResult(route, rep, None, f"failed: {type(exc).__name__}: {exc}"))
             continue
-        res.append(RouteResult(route, rep, ms if ok else None, "ok" if ok else "wrong", err))
+        shape, minimal = describe(out, rep)
+        res.append(RouteResult(route, rep, ms if ok else None, "ok" if ok else "wrong", err,
+                               shape, minimal))
     mine = next(r for r in res if r.route == "selftrig")
     peers = [r for r in res if r.route != "selftrig" and r.median_ms is not None]
     ratio = fastest = None
@@ -419,14 +510,21 @@ def run_peer_benchmark(dims: tuple[int, ...] = (2, 3, 4, 5), repeats: int = 7,
         for name, rep, routes, truth, p in _operations(n, rng, tulip, cdd):
             results.append(_run_op(name, n, p, rep, routes, truth, repeats, rng))
     rng = np.random.default_rng(seed)
-    for name, nx, routes, truth in _presets(tulip):
+    try:
+        presets = _presets(tulip)
+    except ImportError as exc:  # the reachability layer is mid-edit: keep the geometry rows
+        logging.getLogger(__name__).warning("backward reachable rows skipped: %s", exc)
+        presets = []
+    for name, nx, routes, truth in presets:
         results.append(_run_op(name, nx, nx, "H", routes, truth, repeats, rng))
     return PeerBenchmark(tuple(results), repeats, seed, peers)
 
 
 _THREAD_PROBE = """
-import time, statistics, numpy as np
+import statistics, sys, time
+import numpy as np
 from selftrig.sets import Polytope
+from selftrig.sets._hv import _blas_libs, single_blas
 from selftrig.reachability import compute_tube
 from selftrig.scenarios import load
 from selftrig.scenarios.build import build_problem
@@ -435,25 +533,61 @@ rng = np.random.default_rng(0)
 def pts(n, k):
     U = rng.normal(size=(k, n)); return U / np.linalg.norm(U, axis=1, keepdims=True)
 P, Q = Polytope.from_vertices(pts(4, 40)), Polytope.from_vertices(0.3 * pts(4, 20))
-def med(f, r):
-    out = []
-    for _ in range(r):
-        t0 = time.perf_counter(); f(); out.append(time.perf_counter() - t0)
-    return 1e3 * statistics.median(out)
-from selftrig.sets._hv import single_blas
 def tube_limited():
     with single_blas():  # what a one-line wrapper in compute_tube would do
         compute_tube(prob)
-print(med(lambda: compute_tube(prob), {r}), med(lambda: P + Q, {r2}), med(tube_limited, {r}))
+fns = [lambda: compute_tube(prob), lambda: P + Q, tube_limited]
+reps = [{r}, {r2}, {r}]
+for f in fns:  # warm-up: imports, caches, first-call costs are not timed
+    f()
+times = [[] for _ in fns]
+for i in range(max(reps)):  # round-robin inside the process too
+    for j, f in enumerate(fns):
+        if i < reps[j]:
+            t0 = time.perf_counter(); f(); times[j].append(time.perf_counter() - t0)
+threads = max([c.get_num_threads() for c in _blas_libs()] or [0])
+print(*[1e3 * statistics.median(t) for t in times], threads)
 """
+
+_SPIN = "while True: pass"
+
+
+def _spinner() -> Any:
+    """A process that keeps one core busy (a real spinning interpreter, not a sleep)."""
+    import subprocess
+    import sys
+
+    proc = subprocess.Popen([sys.executable, "-c", _SPIN])
+    time.sleep(0.2)  # let it start spinning before the first timed round
+    if proc.poll() is not None:
+        raise RuntimeError("the busy-core process exited at once")
+    return proc
+
+
+def _blas_env(threads: int | None) -> dict[str, str]:
+    """This process's environment with the BLAS thread variables at their default (None)
+    or set to ``threads``."""
+    import os
+
+    from selftrig.campaign._executors import BLAS_THREAD_VARS
+
+    env = dict(os.environ)
+    for var in BLAS_THREAD_VARS:
+        env.pop(var, None)
+        if threads is not None:
+            env[var] = str(threads)
+    return env
 
 
 @dataclass(frozen=True)
 class ThreadCheck:
     """compute_tube (Example 1) and a 4-D Minkowski sum, default BLAS threads vs one thread.
 
-    Measured in two subprocesses run alternately while a third process keeps one core
-    busy; ``ratio_*`` = default / one-thread median (<= 1 means threads do not hurt).
+    Measured in subprocesses (the BLAS thread count is fixed when numpy loads) while a
+    spinning process keeps one core busy. Rounds alternate A B / B A so that a drift of
+    the machine load hits both settings alike; each subprocess warms up, then times its
+    calls round-robin and reports medians; the fields are medians over the rounds and
+    ``ratio_*`` = default / one-thread (<= 1: default threads do not hurt).
     """
 
     tube_ms_default: float
@@ -461,6 +595,10 @@ class ThreadCheck:
     sum_ms_default: float
     sum_ms_one: float
     tube_ms_limited: float  # default threads, compute_tube wrapped in ``single_blas()``
+    rounds: int = 0
+    default_threads: int = 0  # BLAS threads the default-setting subprocess had
+    tube_ratios: tuple[float, ...] = ()  # per round, default / one
+    sum_ratios: tuple[float, ...] = ()
 
     @property
     def ratio_tube(self) -> float:
@@ -472,33 +610,163 @@ class ThreadCheck:
         """Default-threads time over one-thread time for the Minkowski sum."""
         return self.sum_ms_default / self.sum_ms_one
 
+    def lines(self) -> list[str]:
+        """The result as printable lines (for BENCHMARKS.md)."""
+        def span(r: tuple[float, ...]) -> str:
+            return f"{min(r):.2f}-{max(r):.2f}" if r else "-"
+        return [
+            f"BLAS threads, one core busy (spinning process), {self.rounds} rounds A/B B/A; "
+            f"default = {self.default_threads} BLAS threads",
+            f"  compute_tube(example1): default {self.tube_ms_default:.1f} ms, one thread "
+            f"{self.tube_ms_one:.1f} ms, ratio {self.ratio_tube:.2f} (rounds "
+            f"{span(self.tube_ratios)}); in single_blas(): {self.tube_ms_limited:.1f} ms, "
+            f"ratio {self.tube_ms_limited / self.tube_ms_one:.2f}",
+            f"  4-D minkowski sum (40 + 20 vertices): default {self.sum_ms_default:.2f} ms, "
+            f"one thread {self.sum_ms_one:.2f} ms, ratio {self.ratio_sum:.2f} (rounds "
+            f"{span(self.sum_ratios)})",
+        ]
 
-def run_thread_check(rounds: int = 3, repeats: int = 3) -> ThreadCheck:
-    """Measure :class:`ThreadCheck` (subprocesses; BLAS thread count set by environment)."""
-    import os
+
+def run_thread_check(rounds: int = 4, repeats: int = 3) -> ThreadCheck:
+    """Measure :class:`ThreadCheck` (subprocesses; BLAS thread count set by environment).
+
+    Parameters
+    ----------
+    rounds : int
+        Pairs of subprocesses (default threads, one thread), in alternating order.
+    repeats : int
+        compute_tube calls per subprocess (the Minkowski sum gets 10x as many).
+
+    Returns
+    -------
+    ThreadCheck
+        Medians over the rounds and the per-round ratios.
+    """
     import subprocess
     import sys
 
     code = _THREAD_PROBE.replace("{r}", str(repeats)).replace("{r2}", str(10 * repeats))
-    busy = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+    envs = {"default": _blas_env(None), "one": _blas_env(1)}
+    res: dict[str, list[list[float]]] = {"default": [], "one": []}
+    busy = _spinner()
     try:
-        res: dict[str, list[tuple[float, float, float]]] = {"default": [], "one": []}
-        for _ in range(rounds):
-            for key in ("default", "one"):
-                env = dict(os.environ)
-                for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-                    env.pop(var, None)
-                    if key == "one":
-                        env[var] = "1"
-                out = subprocess.run([sys.executable, "-c", code], env=env, check=True,
+        for k in range(rounds):
+            for key in (("default", "one") if k % 2 == 0 else ("one", "default")):
+                out = subprocess.run([sys.executable, "-c", code], env=envs[key], check=True,
                                      capture_output=True, text=True).stdout.split()
-                res[key].append((float(out[0]), float(out[1]), float(out[2])))
+                res[key].append([float(x) for x in out])
     finally:
         busy.kill()
         busy.wait()
-    med = {k: [statistics.median(x[i] for x in v) for i in range(3)] for k, v in res.items()}
-    return ThreadCheck(med["default"][0], med["one"][0], med["default"][1], med["one"][1],
-                       med["default"][2])
+
+    def med(key: str, i: int) -> float:
+        return statistics.median(x[i] for x in res[key])
+
+    d, o = res["default"], res["one"]
+    return ThreadCheck(med("default", 0), med("one", 0), med("default", 1), med("one", 1),
+                       med("default", 2), rounds=rounds, default_threads=int(d[0][3]),
+                       tube_ratios=tuple(a[0] / b[0] for a, b in zip(d, o, strict=True)),
+                       sum_ratios=tuple(a[1] / b[1] for a, b in zip(d, o, strict=True)))
+
+
+_CAMPAIGN_PROBE = """
+import json, sys, tempfile, time
+from pathlib import Path
+capped = sys.argv[1] == "capped"
+runs = int(sys.argv[2])
+import selftrig.campaign.runner as runner
+from selftrig.campaign._executors import available_cores
+if not capped:  # every worker keeps the default BLAS thread count (one per core)
+    runner.blas_threads_per_worker = lambda workers, cores=None: available_cores()
+from selftrig.campaign import CampaignSpec, expand_grid, run_campaign
+from selftrig.experiments.campaigns import problem_worker
+from selftrig.scenarios import load, scenario_path
+path = str(scenario_path("example1").resolve())
+sc = load(path)
+jobs = expand_grid(seeds=range(runs), initial_states=list(sc.x0)[:1],
+                   disturbance_models=["uniform"], axes={"method": ["algorithm1-exact"]},
+                   constants={"problem": path, "variant": None})
+with tempfile.TemporaryDirectory() as tmp:
+    out = Path(tmp) / "runs.jsonl"
+    t0 = time.perf_counter()
+    run_campaign(CampaignSpec(jobs=tuple(jobs), name="example1"), problem_worker, out,
+                 workers=2, progress=False)
+    wall = time.perf_counter() - t0
+    meta = json.loads(Path(str(out) + ".meta.json").read_text())
+runs_meta = meta.get("runs") or [meta.get("run", {})]
+info = runs_meta[-1] if isinstance(runs_meta, list) else runs_meta
+print(wall, info.get("blas_threads_per_worker"), available_cores())
+"""
+
+
+@dataclass(frozen=True)
+class CampaignCheck:
+    """Wall time of a 2-worker campaign on Example 1 with the BLAS cap and without it.
+
+    ``capped``: the runner's ``blas_threads_per_worker`` (cores // workers) in each
+    worker's BLAS variables; ``uncapped``: the variables at the default (one thread per
+    core in every worker, so workers x threads = 2 x cores). Subprocess pairs in
+    alternating order; medians over the rounds.
+    """
+
+    runs: int
+    workers: int
+    cores: int
+    capped_s: float
+    uncapped_s: float
+    threads_capped: int
+    threads_uncapped: int
+    rounds: int
+    ratios: tuple[float, ...] = ()  # per round, uncapped / capped
+
+    def lines(self) -> list[str]:
+        """The result as printable lines (for BENCHMARKS.md)."""
+        span = f"{min(self.ratios):.2f}-{max(self.ratios):.2f}" if self.ratios else "-"
+        return [
+            f"campaign example1, {self.runs} runs of algorithm1-exact, {self.workers} workers "
+            f"on {self.cores} cores, {self.rounds} rounds A/B B/A:",
+            f"  capped   ({self.workers} x {self.threads_capped} BLAS threads = "
+            f"{self.workers * self.threads_capped} <= {self.cores} cores): "
+            f"{self.capped_s:.1f} s",
+            f"  uncapped ({self.workers} x {self.threads_uncapped} BLAS threads = "
+            f"{self.workers * self.threads_uncapped}): {self.uncapped_s:.1f} s; ratio "
+            f"uncapped / capped {self.uncapped_s / self.capped_s:.2f} (rounds {span})",
+        ]
+
+
+def run_campaign_check(runs: int = 200, rounds: int = 2) -> CampaignCheck:
+    """Measure :class:`CampaignCheck` (one subprocess per campaign, 2 local workers).
+
+    Parameters
+    ----------
+    runs : int
+        Jobs per campaign (seeds of one method, one initial state).
+    rounds : int
+        Pairs of campaigns (capped, uncapped) in alternating order.
+
+    Returns
+    -------
+    CampaignCheck
+        Medians over the rounds.
+    """
+    import subprocess
+    import sys
+
+    env = _blas_env(None)
+    res: dict[str, list[tuple[float, int, int]]] = {"capped": [], "uncapped": []}
+    for k in range(rounds):
+        for key in (("capped", "uncapped") if k % 2 == 0 else ("uncapped", "capped")):
+            out = subprocess.run([sys.executable, "-c", _CAMPAIGN_PROBE, key, str(runs)],
+                                 env=env, check=True, capture_output=True, text=True)
+            wall, threads, cores = out.stdout.split()[-3:]
+            res[key].append((float(wall), int(threads) if threads != "None" else 0,
+                             int(cores)))
+    cap, unc = res["capped"], res["uncapped"]
+    return CampaignCheck(runs=runs, workers=2, cores=cap[0][2],
+                         capped_s=statistics.median(x[0] for x in cap),
+                         uncapped_s=statistics.median(x[0] for x in unc),
+                         threads_capped=cap[0][1], threads_uncapped=unc[0][1], rounds=rounds,
+                         ratios=tuple(u[0] / c[0] for u, c in zip(unc, cap, strict=True)))
 
 
 def main() -> None:
@@ -507,20 +775,23 @@ def main() -> None:
     ap.add_argument("--dims", type=int, nargs="+", default=[2, 3, 4, 5])
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", action="store_true",
-                    help="also compare default BLAS threads with one thread (subprocesses)")
+                    help="also compare default BLAS threads with one thread (subprocesses, "
+                         "one core kept busy)")
+    ap.add_argument("--campaign", type=int, default=0, metavar="RUNS",
+                    help="also time a 2-worker Example 1 campaign of RUNS runs with and "
+                         "without the BLAS cap (e.g. 200)")
+    ap.add_argument("--no-table", action="store_true", help="skip the peer table")
     ap.add_argument("--clock", choices=["wall", "cpu"], default="wall",
                     help="wall time (default) or process CPU time (steadier under load)")
     args = ap.parse_args()
     if args.clock == "cpu":
         CLOCK[0] = time.process_time
     if args.threads:
-        tc = run_thread_check()
-        print(f"compute_tube(example1): default threads {tc.tube_ms_default:.1f} ms, one "
-              f"thread {tc.tube_ms_one:.1f} ms, ratio {tc.ratio_tube:.2f}; wrapped in "
-              f"single_blas(): {tc.tube_ms_limited:.1f} ms, ratio "
-              f"{tc.tube_ms_limited / tc.tube_ms_one:.2f}")
-        print(f"4-D minkowski sum:      default threads {tc.sum_ms_default:.2f} ms, one "
-              f"thread {tc.sum_ms_one:.2f} ms, ratio {tc.ratio_sum:.2f}")
+        print("\n".join(run_thread_check().lines()), flush=True)
+    if args.campaign:
+        print("\n".join(run_campaign_check(args.campaign).lines()), flush=True)
+    if args.no_table:
+        return
     bench = run_peer_benchmark(tuple(args.dims), args.repeats, args.seed)
     for name, ver in bench.peers.items():
         if ver == "missing":

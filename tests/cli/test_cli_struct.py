@@ -177,12 +177,16 @@ def test_paper_milp_set_up_reports_every_step_pair() -> None:
     from selftrig.control.precompute import TriggerTables
     from selftrig.scenarios import build_problem, load
 
-    built = build_problem(load(str(write_problem(Path.cwd()))))
-    tube = built.target_tube()
+    def fresh() -> TriggerTables:
+        # a new problem and tube each time: the sets cache what they learn (vertices, LP
+        # bases), and a cached route may round the last bit differently
+        built = build_problem(load(str(write_problem(Path.cwd()))))
+        return TriggerTables(built.problem, built.target_tube().sets)
+
     calls: list[tuple[int, int]] = []
-    with_cb = TriggerTables(built.problem, tube.sets)
+    with_cb = fresh()
     with_cb.ensure_paper(progress=lambda done, total: calls.append((done, total)))
-    plain = TriggerTables(built.problem, tube.sets)
+    plain = fresh()
     plain.ensure_paper()
     total = sum(t.horizon for t in {id(t): t for t in with_cb.tables}.values())
     assert calls == [(i, total) for i in range(1, total + 1)]

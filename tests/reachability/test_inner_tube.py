@@ -407,8 +407,14 @@ def test_width_rows_are_a_sufficient_condition():
     assert Y_cert.is_subset(X)
 
 
-def test_contain_puts_x0_inside_y0():
+def test_contain_puts_x0_inside_y0(monkeypatch):
     """Example 1 (RPI terminal, N = 10): the plain Y_0 misses x0, contain= puts it inside."""
+    import selftrig.reachability.inner_tube as it
+
+    # the single-policy path: with the piecewise input the plain Y_0 already holds x0, so
+    # the point rows would not be exercised
+    monkeypatch.setattr(it, "default_pieces", lambda n: False)
+    monkeypatch.setattr(it, "_OUTER_ROUNDS", 0)
     base = _scenario("example1")
     p = Problem.time_invariant(base.A[0], base.B[0], U=base.U[0], W=base.W[0], X=base.X[0],
                                terminal=base.X[base.N], horizon=10, x0=base.x0)
@@ -532,3 +538,69 @@ def test_more_rows_do_not_lose_volume_on_example1():
     assert ratios[2] >= ratios[1] - 0.01
     assert ratios[1] >= 0.85
     assert ratios[2] <= 1.0 + 1e-9
+
+
+# --------------------------------------------------------------------------- piecewise input
+def _step_pair(problem: Problem, k: int, base: tuple[InnerStep, ...], **kw: object
+               ) -> InnerStep:
+    args = (base[k + 1].set, problem.A[k], problem.B[k], problem.U[k], problem.W[k],
+            problem.X[k])
+    return inner_step(*args, k=k, complexity=8, margin=EPS,  # type: ignore[arg-type]
+                      warm=base[k + 1].certificate, **kw)  # type: ignore[arg-type]
+
+
+def test_piecewise_refit_never_returns_a_smaller_set(monkeypatch):
+    """Same target: the piecewise-input refit is kept only if larger (exact volumes)."""
+    import selftrig.reachability.inner_tube as it
+
+    monkeypatch.setattr(it, "_OUTER_ROUNDS", 0)  # isolate the exact (same-template) choice
+    problem = example1(6)
+    base = inner_chain(problem, complexity=8, data=0)
+    used = 0
+    for k in range(problem.N):
+        plain = _step_pair(problem, k, base, data=0, pieces=False)
+        pw = _step_pair(problem, k, base, data=0, pieces=True)
+        assert pw.set.volume() >= plain.set.volume() * (1.0 - 1e-9)
+        used += pw.certificate.cover is not None
+        if pw.certificate.cover is not None:
+            assert pw.set.volume() > plain.set.volume()
+    assert used, "no step took the piecewise input: the test would not exercise it"
+
+
+@pytest.mark.slow
+def test_outer_template_rounds_do_not_lose_volume(monkeypatch):
+    """Same target: the outer-template rounds' choice (sampled) is not materially smaller."""
+    import selftrig.reachability.inner_tube as it
+
+    problem = _random_problem(3, 2, 3, singular=False, varying=True)
+    base = inner_chain(problem, complexity=8, data=0)
+    rounds = it._OUTER_ROUNDS
+    assert rounds > 0
+    for k in range(problem.N):
+        monkeypatch.setattr(it, "_OUTER_ROUNDS", 0)
+        plain = _step_pair(problem, k, base)
+        monkeypatch.setattr(it, "_OUTER_ROUNDS", rounds)
+        full = _step_pair(problem, k, base)
+        # the outer-template choice is made on a sampled volume estimate: 3 % tolerance
+        assert full.set.volume() >= 0.97 * plain.set.volume()
+
+
+def test_piecewise_certificate_rechecks_and_catches_tampering():
+    """A piecewise certificate re-checks from its data; a wrong piece input is refused."""
+    problem = _random_problem(8, 2, 3, singular=True, varying=True)
+    steps = inner_chain(problem, complexity=8)
+    ks = [k for k in range(problem.N) if steps[k].certificate.cover is not None]
+    assert ks, "no piecewise certificate: the test would not exercise it"
+    k = ks[0]
+    cert = steps[k].certificate
+    data = (steps[k + 1].set, problem.A[k], problem.B[k], problem.U[k], problem.W[k],
+            problem.X[k])
+    check_certificate(cert, *data, margin=EPS)
+    assert cert.K.ndim == 3 and cert.K.shape[0] == cert.H.shape[0]
+    bad_K = cert.K.copy()
+    bad_K[0] += 50.0
+    with pytest.raises(SolverError, match="certificate of step"):
+        check_certificate(dataclasses.replace(cert, K=bad_K), *data, margin=EPS)
+    with pytest.raises(SolverError, match="certificate of step"):
+        check_certificate(dataclasses.replace(cert, h=cert.h + 0.5), *data, margin=EPS)
+    assert _worst_violation(problem, steps, EPS, np.random.default_rng(8)) <= 1e-7

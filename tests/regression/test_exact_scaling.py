@@ -100,3 +100,19 @@ def test_user_cases_auto_give_a_tube(name):
     assert tube.contains(0, pb.x0)
     assert tube.stats[pb.N].method == "exact"
     assert all(c is None or getattr(c, "ok", True) for c in tube.certificates)
+
+
+@pytest.mark.slow
+def test_chain6_budget_holds_across_the_repair_hull():
+    """chain6's X*_8 (= X*_0 of N = 2): the 80 s qhull call is refused by its estimate."""
+    from selftrig.sets import ProjectionBudgetError
+
+    pb = _example("chain6.toml", 2)
+    with pytest.raises(ProjectionBudgetError) as info:
+        compute_tube(pb, method="exact", budget_seconds=20.0)
+    err = info.value
+    assert err.step == 0 and err.budget == 20.0
+    assert err.estimate is not None and "6-D" in str(err)
+    tube = compute_tube(pb, method="auto", budget_seconds=20.0, budget_facets=2000)
+    assert [s.method for s in tube.stats] == ["inner", "exact", "exact"]
+    assert tube.inner_from == 0 and "is estimated at" in tube.switch_reason

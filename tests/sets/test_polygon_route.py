@@ -117,7 +117,7 @@ def _cloud(seed: int, k: int, r: float) -> np.ndarray:
 @given(seed=st.integers(0, 2**32 - 1), k1=st.integers(1, 15), k2=st.integers(1, 8),
        h_only=st.booleans())
 def test_polygon_sum_matches_hull_route(seed: int, k1: int, k2: int, h_only: bool) -> None:
-    """P ⊕ Q in 2-D (merged edge normals) equals the hull of the pairwise sums and h_P + h_Q."""
+    """P ⊕ Q in 2-D (known, swept or singleton operands) equals the pairwise-sum hull."""
     V1, V2 = _cloud(seed, k1, 1.0), _cloud(seed + 1, k2, 0.3)
     P, Q = Polytope.from_vertices(V1), Polytope.from_vertices(V2)
     if h_only and k1 >= 3 and k2 >= 3:

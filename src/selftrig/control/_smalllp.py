@@ -40,6 +40,7 @@ __all__ = [
     "chebyshev_point",
     "farkas_margin",
     "hold_search",
+    "hold_search_reference",
     "qp_point",
 ]
 
@@ -64,6 +65,11 @@ _RATIO_EPS = 1e-14
 # A certificate counts only if its verified margin exceeds the rounding of the exact check
 # (a few ulps of the row scale): then no input can pass that check (no tolerance).
 _CERT = 1e-12
+# Default cap on the active-set changes of hold_search: base + per step of the table.
+# The method is finite (the dual objective grows strictly); the cap only bounds the work
+# of a degenerate case. A fixed 200 sent long horizons (Example 3, N = 140) to HiGHS.
+_MAX_ITER_BASE = 200
+_MAX_ITER_PER_STEP = 8
 
 
 @dataclass(frozen=True)
@@ -169,7 +175,7 @@ def hold_search(
     *,
     u_bound: float,
     row_scale: NDArray[np.float64],
-    max_iter: int = 200,
+    max_iter: int | None = None,
 ) -> HoldResult:
     """Largest hold ``M`` with ``{u : A[:ends[M-1]] u <= b[:ends[M-1]]}`` non-empty.
 
@@ -198,8 +204,9 @@ def hold_search(
     row_scale : ndarray, shape (R,)
         ``1 + ||a_r||_1 u_bound`` (x-independent); the violation threshold of row r is
         ``1e-11 (row_scale_r + |b_r|)``.
-    max_iter : int
-        Cap on active-set changes (then UNSURE).
+    max_iter : int, optional
+        Cap on active-set changes (then UNSURE); default ``200 + 8 T`` (T steps: a long
+        horizon needs about one or two changes per step that cuts the point).
 
     Returns
     -------
@@ -209,12 +216,175 @@ def hold_search(
     -----
     Cost per active-set change: one matrix-vector product over the current prefix and
     ``O(nu^3)`` scalar work; plus one product over the remaining rows whenever the prefix
-    is clean. Exactness: FEASIBLE / INFEASIBLE verdicts need no tolerance beyond ``1e-11``
-    of the row scale (feasible) and a verified certificate margin above the rounding of the
-    exact check (infeasible); anything else is UNSURE.
+    is clean. The Gram matrix of the active rows and the products ``N'a`` of the entering
+    row are kept across iterations (the same sums as :func:`hold_search_reference` forms
+    afresh, hence the same rounding), and the matrix-vector products use the same slices
+    (``[:e]``, ``[e:]``) as the reference: BLAS may round a row differently in a slice
+    of another length, so only these slices give the same path. Exactness: FEASIBLE /
+    INFEASIBLE verdicts need no tolerance beyond ``1e-11`` of the row scale (feasible)
+    and a verified certificate margin above the rounding of the exact check
+    (infeasible); anything else is UNSURE.
     """
     _R, nu = A.shape
     T = int(ends.size)
+    if max_iter is None:
+        max_iter = _MAX_ITER_BASE + _MAX_ITER_PER_STEP * T
+    # 1 / (_VIOL (row_scale + |b|)) in place (the same IEEE operations, fewer temporaries)
+    inv_tol = np.abs(b)
+    inv_tol += row_scale
+    inv_tol *= _VIOL
+    np.divide(1.0, inv_tol, out=inv_tol)
+    u = [float(c) for c in u_ref]
+    W: list[int] = []
+    Wn: list[list[float]] = []  # the active rows as Python floats (the algebra is tiny)
+    # Gram matrix of the active rows, kept in step with W (each entry is the same sum of
+    # products whenever it is formed, so caching it does not change any rounding)
+    gram: list[list[float]] = []
+    lam: list[float] = []
+    e = 0            # current prefix (rows); only grows
+    t_pref = 0       # step index of the row that extended the prefix last
+    u_ok: list[float] | None = None  # optimum at the last extension: feasible for steps < t_pref
+    it = 0
+    while True:
+        # NaN fails every comparison, so it is caught here as well
+        if not all(abs(c) <= _U_BLOWUP for c in u):  # ill-conditioned step: give up
+            _LOG.debug("hold_search: the iterate left the finite range; unsure")
+            return _unsure(t_pref, u_ok, it)
+        un = np.array(u)
+        p = -1
+        if e:
+            # the same slices as ever: BLAS may round a row differently in another slice
+            rel = A[:e] @ un
+            np.subtract(b[:e], rel, out=rel)
+            rel *= inv_tol[:e]
+            p = int(rel.argmin())
+            if rel.item(p) >= -1.0:
+                p = -1
+        if p < 0:  # the prefix is clean: extend it to the first violated step
+            relr = A[e:] @ un
+            np.subtract(b[e:], relr, out=relr)
+            relr *= inv_tol[e:]
+            viol = relr < -1.0
+            first = int(viol.argmax()) if viol.size else 0
+            if not (viol.size and viol.item(first)):
+                return HoldResult(M=T, u=un, status=HOLD_FEASIBLE, iterations=it)
+            i = e + first
+            t_pref = int(step_of_row[i])
+            u_ok = u[:] if t_pref > 0 else None
+            e_new = int(ends[t_pref])
+            # most violated of the new prefix (old rows are clean)
+            sub = relr[: e_new - e]
+            p = e + int(sub.argmin())
+            e = e_new
+        a = A[p].tolist()
+        bp = float(b[p])
+        lam_p = 0.0
+        # N'a and ||a||^2 of the entering row: a is fixed while it enters; a drop deletes
+        # the dropped row's entry (the others are the same sums as a recomputation)
+        na = [sum(x * y for x, y in zip(n, a, strict=True)) for n in Wn]
+        aa = sum(c * c for c in a)
+        while True:  # add row p (partial steps drop active rows)
+            it += 1
+            if it > max_iter:
+                _LOG.debug("hold_search: iteration cap %d reached", max_iter)
+                return _unsure(t_pref, u_ok, it)
+            k = len(W)
+            if k:
+                r = _solve_small(gram, na)
+                if r is None:  # the active normals became dependent: give up (rare)
+                    return _unsure(t_pref, u_ok, it)
+                z = [a[c] - sum(r[i] * Wn[i][c] for i in range(k)) for c in range(nu)]
+            else:
+                r = []
+                z = list(a)
+            zz = sum(c * c for c in z)
+            # nu independent active rows span R^nu: then z = 0 in exact arithmetic and
+            # the computed z is round-off (thin slabs: near-antiparallel rows)
+            dependent = k == nu or zz <= _DEP * aa
+            viol_p = sum(x * y for x, y in zip(a, u, strict=True)) - bp
+            t1 = np.inf if dependent else viol_p / zz
+            t2, j = np.inf, -1
+            for idx in range(k):
+                if r[idx] > _RATIO_EPS:
+                    q = lam[idx] / r[idx]
+                    if q < t2:
+                        t2, j = q, idx
+            if dependent and j < 0:
+                crow = np.asarray([p, *W], dtype=np.int64)
+                y = np.maximum(np.array([1.0, *(-ri for ri in r)]), 0.0)
+                m = farkas_margin(A, b, crow, y, u_bound)
+                need = _CERT * float((row_scale[crow] + np.abs(b[crow])).max())
+                if m > need:
+                    return HoldResult(M=t_pref, u=None if u_ok is None else np.array(u_ok),
+                                      status=HOLD_INFEASIBLE, margin=m, rows=crow, y=y,
+                                      iterations=it)
+                _LOG.debug("hold_search: certificate margin %.3g below %.3g", m, need)
+                return _unsure(t_pref, u_ok, it)
+            t = t1 if t1 <= t2 else t2
+            u = [uc - t * zc for uc, zc in zip(u, z, strict=True)]
+            lam = [li - t * ri for li, ri in zip(lam, r, strict=True)]
+            lam_p += t
+            if t1 <= t2:
+                # the new Gram row: the same sums (same order of factors) as a full rebuild
+                row_new = [sum(x * y for x, y in zip(n, a, strict=True)) for n in Wn]
+                for gi, g in enumerate(gram):
+                    g.append(sum(x * y for x, y in zip(a, Wn[gi], strict=True)))
+                row_new.append(sum(x * y for x, y in zip(a, a, strict=True)))
+                gram.append(row_new)
+                W.append(p)
+                Wn.append(a)
+                lam.append(lam_p)
+                break
+            del W[j]
+            del Wn[j]
+            del lam[j]
+            del na[j]
+            del gram[j]
+            for g in gram:
+                del g[j]
+
+
+def hold_search_reference(
+    A: NDArray[np.float64],
+    b: NDArray[np.float64],
+    ends: NDArray[np.int64],
+    step_of_row: NDArray[np.int64],
+    u_ref: NDArray[np.float64],
+    *,
+    u_bound: float,
+    row_scale: NDArray[np.float64],
+    max_iter: int | None = None,
+) -> HoldResult:
+    """The plain form of :func:`hold_search` (the specification it equals bit for bit).
+
+    The same Goldfarb-Idnani pass with every Gram matrix and product formed afresh per
+    iteration; :func:`hold_search` caches them (the same sums, so the same rounding) and
+    reads scalars without numpy calls. Kept for the equivalence tests. Since session 4
+    both treat an entering row as dependent when ``nu`` rows are active (they span
+    ``R^nu``, so ``z = 0`` exactly; the computed ``z`` of near-antiparallel rows is
+    round-off that let a (nu+1)-th row in and ended in a bogus certificate, i.e. UNSURE
+    and HiGHS), and both cap the active-set changes at ``200 + 8 T`` instead of 200.
+
+    Parameters
+    ----------
+    A, b, ends, step_of_row, u_ref : ndarray
+        As in :func:`hold_search`.
+    u_bound : float
+        As in :func:`hold_search`.
+    row_scale : ndarray
+        As in :func:`hold_search`.
+    max_iter : int, optional
+        As in :func:`hold_search`.
+
+    Returns
+    -------
+    HoldResult
+        The same result as :func:`hold_search` (every field, bit for bit).
+    """
+    _R, nu = A.shape
+    T = int(ends.size)
+    if max_iter is None:
+        max_iter = _MAX_ITER_BASE + _MAX_ITER_PER_STEP * T
     inv_tol = 1.0 / (_VIOL * (row_scale + np.abs(b)))
     u = [float(c) for c in u_ref]
     W: list[int] = []
@@ -268,7 +438,8 @@ def hold_search(
                 r = []
                 z = list(a)
             zz = sum(c * c for c in z)
-            dependent = zz <= _DEP * sum(c * c for c in a)
+            # nu independent active rows span R^nu: z = 0 in exact arithmetic
+            dependent = k == nu or zz <= _DEP * sum(c * c for c in a)
             viol_p = sum(x * y for x, y in zip(a, u, strict=True)) - bp
             t1 = np.inf if dependent else viol_p / zz
             t2, j = np.inf, -1

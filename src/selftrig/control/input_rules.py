@@ -231,11 +231,13 @@ def choose_input_small(
     """
     e = int(tab.ends[M - 1])
     A, bb = tab.A_u[:e], b[:e]
-    live = np.any(A != 0.0, axis=1)
-    if not live.all():
-        if np.any(bb[~live] < 0.0):
-            return None, rule
-        A, bb = A[live], bb[live]
+    # the offline count of u-independent rows spares the row filter of a prefix without one
+    if sr.dead_rows is None or sr.dead_rows[e]:
+        live = np.any(A != 0.0, axis=1)
+        if not live.all():
+            if np.any(bb[~live] < 0.0):
+                return None, rule
+            A, bb = A[live], bb[live]
     nu = A.shape[1]
     b_t = bb - TIGHTEN * (1.0 + np.abs(bb))
     u: NDArray[np.float64] | None = None

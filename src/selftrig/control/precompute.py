@@ -306,21 +306,27 @@ class SmallRows:
         ``1 + ||a_r||_1 u_bound``: the size of the rounding of a row's slack.
     u_center : ndarray, shape (nu,)
         Centre of the box of ``U_k`` (default reference point of the kernel's QP).
+    dead_rows : ndarray of int, shape (R + 1,) or None
+        ``dead_rows[e]`` = number of rows among the first ``e`` whose u-coefficients are
+        all zero (u-independent rows), so that the input rules skip their row filter when
+        a prefix has none (x-independent; None: always filter).
     """
 
     step0: NDArray[np.int64]
     u_bound: float
     row_scale: NDArray[np.float64]
     u_center: NDArray[np.float64]
+    dead_rows: NDArray[np.int64] | None = None
 
     @classmethod
     def build(cls, tab: StepTable) -> SmallRows:
         """Derive the kernel's data from a StepTable (``O(R nu)``, offline)."""
         lo, hi = tab.u_box
         ub = float(max(np.abs(lo).max(initial=0.0), np.abs(hi).max(initial=0.0)))
+        dead = np.concatenate([[0], np.cumsum(~np.any(tab.A_u != 0.0, axis=1))])
         return cls(step0=np.ascontiguousarray(tab.step - tab.k - 1),
                    u_bound=ub, row_scale=1.0 + np.abs(tab.A_u).sum(axis=1) * ub,
-                   u_center=0.5 * (lo + hi))
+                   u_center=0.5 * (lo + hi), dead_rows=dead.astype(np.int64))
 
 
 def _prepare_support(P: Polytope) -> None:

@@ -526,24 +526,29 @@ class SelfTriggeredController:
             b_var, M0, u_solver = b_exact, 1, None
         M0 = self._hold_rule(plan, xv, b_var, M0, info)
         u: NDArray[np.float64] | None = None
+        s: NDArray[np.float64] | None = None
         M, used = M0, self.input_rule
         if plan.small is not None and M0 and "small_kernel" not in info:
             u, used = choose_input_small(used, tab, plan.small, b_exact, M0, x=xv,
                                          cost=plan.cost, K=self.K, u_kernel=u_solver)
-            if not accepts(tab, b_exact, M0, u):
+            # the acceptance test of `accepts`, keeping its slacks for the certificate
+            s = None if u is None else exact_slack(tab, b_exact, M0, u)
+            if s is None or not bool(np.all(s >= -tab.allowance(s.size))):
                 info["small_kernel"] = "input-fallback"
-                u = None
+                u = s = None
         if u is None:
             u, M, used = self._select(k, plan, xv, b_var, b_exact, M0=M0, u_solver=u_solver)
         if u is None:
             return self._boundary_decision(k, plan, xv, t0, worst)
-        s = exact_slack(tab, b_exact, M, u)
+        if s is None:
+            s = exact_slack(tab, b_exact, M, u)
         if used != self.input_rule:
             info["input_rule_used"] = used
         if M != M0:
             info["hold_reduced_from"] = M0
         self._report(plan, M, s, info)
-        return Decision(u=u, inputs=np.tile(u, (M, 1)), hold=M, next_sample=k + M,
+        return Decision(u=u, inputs=u[None, :].repeat(M, axis=0), hold=M,
+                        next_sample=k + M,
                         certificate=certify(plan.certificates, k, M, s),
                         solve_time=time.perf_counter() - t0, info=info)
 

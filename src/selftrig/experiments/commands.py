@@ -272,6 +272,8 @@ def check_problem(problem: str, *, variant: str | None, as_json: bool = False,
             _emit(f"{scenario.name}: valid problem file; NOT feasible: {report['reason']}")
         return 1
     report.update({"feasible": True, **off.summary()})
+    report["inner_from"] = off.tube.inner_from
+    report["switch_reason"] = off.tube.switch_reason
     x0 = built.problem.x0
     S0 = off.tube.sets[0]
     if x0 is not None:
@@ -293,6 +295,8 @@ def check_problem(problem: str, *, variant: str | None, as_json: bool = False,
     if methods and methods != ["exact"]:
         _emit("method per step: " + ", ".join(f"X*_{s['k']}={s.get('method', '?')}"
                                                for s in report["tube_steps"]))
+    if off.tube.inner_from is not None and off.tube.switch_reason:
+        _emit(f"inner sets from X*_{off.tube.inner_from} down: {off.tube.switch_reason}")
     if x0 is not None:
         _emit(f"x0 = {np.array2string(x0, precision=4)} is in X*_0 "
               f"(distance to the nearest facet of X*_0: {report['x0_margin']:.4g} in "

@@ -25,12 +25,19 @@ from scipy.spatial import ConvexHull, QhullError
 
 from selftrig.errors import EmptySetError, SelfTrigError, SolverError, UnboundedSetError
 from selftrig.optim import LPModel, Status, solve_lp
-from selftrig.sets import Polytope, ProjectionBudgetError
+from selftrig.sets import Polytope, ProjectionBudgetError, ProjectionTooLargeError
 from selftrig.sets._projection import (
     _DeclineError,
+    _elapsed,
     _vertices_full_dim,
+    check_time,
+    estimate_hull_facets,
+    estimate_qhull_seconds,
     guard_hull,
     guard_vertex_hull,
+    load_factor,
+    max_vertices,
+    remaining_time,
 )
 from selftrig.sets._redundancy import bounding_box
 from selftrig.systems import Problem
@@ -41,6 +48,7 @@ __all__ = [
     "ExactCertificate",
     "certify_set",
     "certify_threshold",
+    "completeness_seconds",
     "same_rows",
     "same_step_data",
 ]
@@ -167,6 +175,8 @@ def _best_inputs(V: NDArray[np.float64], A: NDArray[np.float64], B: NDArray[np.f
 
     LP in (u, t): max t s.t. ``F B u + t (1 + |f|) <= f - F A v``, ``E u + t (1 + |e|) <= e``,
     ``t <= 1``; one warm-started model, only the target right-hand side changes per vertex.
+    Every 64 LPs the active time budget is checked
+    (:func:`selftrig.sets._projection.check_time`, ProjectionBudgetError once it has run out).
     """
     nu = B.shape[1]
     F, f = np.asarray(Q.A), np.asarray(Q.b)
@@ -186,6 +196,9 @@ def _best_inputs(V: NDArray[np.float64], A: NDArray[np.float64], B: NDArray[np.f
     out = np.full((V.shape[0], nu), np.nan)
     FA = F @ A  # (rows, nx): one product per vertex, not a (vertices x rows) array
     for i in range(V.shape[0]):
+        if i % 64 == 63:
+            # thousands of vertices without a witness (FM route): stoppable by the budget
+            check_time("the certificate LPs")
         rhs = np.concatenate([f - FA @ V[i], e])
         model.set_rhs(rhs)
         res = model.maximize(c)
@@ -231,6 +244,37 @@ def _polish(G: NDArray[np.float64], rhs: NDArray[np.float64], y: NDArray[np.floa
     return z if np.all(np.isfinite(z)) and score(z) > score(y) else y
 
 
+#: CPU seconds of one support LP per row of the set (HiGHS, warm model): measured 1.35 ms
+#: (162 rows, 6-D), 1.9 ms (356 rows, 4-D), 5.1 ms (1,000 rows, 6-D) on the project machine
+LP_SECONDS_PER_ROW = 5e-6
+#: the least CPU seconds of one such LP
+LP_SECONDS_MIN = 1.5e-3
+
+
+def completeness_seconds(count: int, m: int, d: int) -> float:
+    """Worst-case CPU seconds of a backend's completeness check of ``count`` vertices.
+
+    Parameters
+    ----------
+    count : int
+        Vertices of the list (a raw count or an upper bound).
+    m, d : int
+        Rows and dimension of the set.
+
+    Returns
+    -------
+    float
+        One hull of the list (:func:`selftrig.sets._projection.estimate_qhull_seconds`)
+        plus one support LP per estimated hull facet (``max(LP_SECONDS_MIN,
+        LP_SECONDS_PER_ROW m)`` each): the bound the backends reach when no facet of the
+        hull is proven by a parallel row (a degenerate list: chain6's X*_8, 1,169
+        vertices, ran 149,306 LPs in about 100 s CPU).
+    """
+    facets = estimate_hull_facets(count, d)
+    lp = max(LP_SECONDS_MIN, LP_SECONDS_PER_ROW * m)
+    return estimate_qhull_seconds(count, d) + facets * lp
+
+
 def _vertices(S: Polytope, tol: Tolerance, *, k: int, deadline: float | None = None
               ) -> NDArray[np.float64]:
     """Vertices of S, proven complete; guarded in memory; repaired when the backends fail.
@@ -240,18 +284,52 @@ def _vertices(S: Polytope, tol: Tolerance, *, k: int, deadline: float | None = N
     ProjectionTooLargeError
         Before any hull, when the completeness check of the vertex list is estimated above
         the memory budget (:func:`selftrig.sets._projection.guard_vertex_hull`).
+    ProjectionBudgetError
+        Past ``deadline``, or before the enumeration when its completeness hull is
+        estimated beyond the time left of an active time budget.
     SolverError
         When no vertex list can be proven complete, even by :func:`repair_vertices`.
+
+    Notes
+    -----
+    Inside a time budget (:func:`selftrig.sets._projection.time_budget`) the backends'
+    enumeration, whose completeness check (one hull, then one LP per hull facet not
+    proven by a parallel row) cannot be stopped from here, runs only when its worst case
+    (:func:`completeness_seconds`) fits the time left; otherwise the list is built and
+    proven by :func:`repair_vertices` directly (the same completeness criterion, its
+    hulls sized and its LPs checked against the deadline), so the step stays exact or
+    stops within the budget.
     """
     A, b = np.asarray(S.A), np.asarray(S.b)
-    guard_vertex_hull(A, b, tol, what=f"the vertex certificate of X*_{k}")
-    _past(deadline, f"the vertex certificate of X*_{k}")
+    m, d = A.shape
+    what = f"the vertex certificate of X*_{k}"
+    count = guard_vertex_hull(A, b, tol, what=what)
+    _past(deadline, what)
+    left = remaining_time()
+    if left is not None and d >= 2:
+        n_v = count if count is not None else max_vertices(m, d)
+        worst = completeness_seconds(n_v, m, d) * load_factor()
+        if worst > left and count is None:
+            try:  # the upper bound is far above most sets: count them (one raw qhull call)
+                n_v = _vertices_full_dim(A, b, tol).shape[0]
+                worst = completeness_seconds(n_v, m, d) * load_factor()
+            except (_DeclineError, EmptySetError):
+                # qhull cannot even count them (a degenerate set, the slow case): keep the
+                # bound's verdict, i.e. the interruptible route
+                pass
+        if worst > left:
+            logger.info("X*_%d: the completeness check of up to %d vertices could take up to "
+                        "%.3g s > the %.3g s left of the time budget; proving the list by the "
+                        "interruptible vertex repair instead", k, n_v, worst, left)
+            return repair_vertices(A, b, tol, deadline=deadline, what=f"X*_{k}")
     try:
         V = np.asarray(S.vertices())
+    except (ProjectionTooLargeError, ProjectionBudgetError):
+        raise  # a guard's refusal (RuntimeErrors too), not a backend failure
     except (SolverError, RuntimeError) as exc:  # cdd raises RuntimeError ("GMP exact")
         logger.info("X*_%d: no backend gave a complete vertex list (%s); repairing it by "
                     "LP maximisers", k, exc)
-        _past(deadline, f"the vertex certificate of X*_{k}")
+        _past(deadline, what)
         return repair_vertices(A, b, tol, deadline=deadline, what=f"X*_{k}")
     if V.shape[0] == 0:
         return V
@@ -260,6 +338,8 @@ def _vertices(S: Polytope, tol: Tolerance, *, k: int, deadline: float | None = N
         # some facet is touched by no vertex: the enumeration is incomplete; use cdd
         try:
             V = np.asarray(S.vertices(backend="cdd"))
+        except (ProjectionTooLargeError, ProjectionBudgetError):
+            raise
         except (SolverError, RuntimeError):
             return repair_vertices(A, b, tol, start=V, deadline=deadline, what=f"X*_{k}")
     return V
@@ -269,7 +349,7 @@ def _past(deadline: float | None, what: str) -> None:
     """Raise ProjectionBudgetError when ``deadline`` (perf_counter) has passed."""
     if deadline is not None and time.perf_counter() > deadline:
         raise ProjectionBudgetError(f"{what} passed its time budget",
-                                    seconds=time.perf_counter())
+                                    seconds=_elapsed())
 
 
 #: rounds of :func:`repair_vertices` (each adds every LP maximiser found beyond the hull)
@@ -314,19 +394,25 @@ def _polish_vertex(A: NDArray[np.float64], b: NDArray[np.float64], x: NDArray[np
     return z if ok else x
 
 
-def _hull_rows(V: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def _hull_rows(V: NDArray[np.float64], what: str = "a hull of candidate vertices"
+               ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Supporting half-spaces ``G x <= g`` of conv(V), offsets ``g = max_v G v`` (exact rows).
 
     qhull on the centred points, joggled (``QJ``) when the exact hull fails; every offset
     is recomputed from V itself, so each row is a valid supporting half-space of conv(V)
     whatever qhull rounded. Raises SolverError when conv(V) is not full-dimensional or
-    qhull fails even joggled.
+    qhull fails even joggled. Each attempt is sized first (:func:`guard_hull` with its
+    options: memory, and the time left of an active
+    :func:`selftrig.sets._projection.time_budget`, where the wide-merge attempt counts
+    :data:`selftrig.sets._projection.QHULL_MERGE_FACTOR` times), so a refused attempt
+    raises ProjectionTooLargeError / ProjectionBudgetError before qhull starts.
     """
     c = V.mean(axis=0)
     hull = None
     # joggling (QJ) tilts facets of degenerate point sets by up to ~0.3 in cosine: every
     # such facet then needs an LP, so the merging options come first
     for opts in (None, "Qx Q12", "QJ"):
+        guard_hull(V.shape[0], V.shape[1], what, options=opts)
         try:
             hull = ConvexHull(V - c, qhull_options=opts)
             break
@@ -382,6 +468,10 @@ def repair_vertices(A: NDArray[np.float64], b: NDArray[np.float64], tol: Toleran
         Past ``deadline``.
     ProjectionTooLargeError
         When a round's hull is estimated above the memory budget.
+    ProjectionBudgetError
+        Also before a round's hull (each qhull attempt, :func:`_hull_rows`) when its
+        estimated run time exceeds the time left of an active
+        :func:`selftrig.sets._projection.time_budget`.
 
     Notes
     -----
@@ -446,16 +536,15 @@ def repair_vertices(A: NDArray[np.float64], b: NDArray[np.float64], tol: Toleran
     # a bound on |x|_2 over the set (not over the list, which may be incomplete)
     radius = float(np.linalg.norm(np.maximum(np.abs(box[0]), np.abs(box[1])))) + 1e-9
     for r in range(rounds):
-        guard_hull(V.shape[0], n, "the vertex repair's hull")
         _past(deadline, f"the vertex repair of {what}")
-        G, g = _hull_rows(V)
+        G, g = _hull_rows(V, f"the vertex repair's hull (round {r}) of {what}")
         todo = np.flatnonzero(~_matched(G, g, A, b, tol, radius=radius))
         new: list[NDArray[np.float64]] = []
         worst = -np.inf
         for i, j in enumerate(todo):
             if deadline is not None and i % 16 == 0 and time.perf_counter() > deadline:
                 raise ProjectionBudgetError(f"the vertex repair of {what} passed its time "
-                                            f"budget", seconds=time.perf_counter())
+                                            f"budget", seconds=_elapsed())
             x = maximiser(G[j])
             excess = (float(G[j] @ x) - g[j]) / (1.0 + abs(g[j]))
             worst = max(worst, excess)

@@ -18,7 +18,13 @@ from numpy.typing import NDArray
 from scipy.spatial import ConvexHull, QhullError
 
 from selftrig.errors import EmptySetError
-from selftrig.sets import DEFAULT_ROW_LIMIT, Polytope, ProjectionTooLargeError, eliminate_auto
+from selftrig.sets import (
+    DEFAULT_ROW_LIMIT,
+    Polytope,
+    ProjectionBudgetError,
+    ProjectionTooLargeError,
+    eliminate_auto,
+)
 from selftrig.tolerance import Tolerance
 
 logger = logging.getLogger(__name__)
@@ -187,6 +193,8 @@ def minkowski_predecessor(  # noqa: PLR0917 - the step's data in the order of Le
                               multiplier=max(1, VU.shape[0]),
                               what="the Minkowski sum Q ⊕ (-B U)")
         VQ = np.asarray(Q.vertices())
+    except (ProjectionTooLargeError, ProjectionBudgetError):
+        raise  # the guards' refusals are RuntimeErrors too: not a decline of the route
     except (SolverError, UnboundedSetError, RuntimeError):  # cdd: RuntimeError ("GMP")
         return None
     if VQ.shape[0] == 0 or VU.shape[0] == 0:
@@ -294,13 +302,21 @@ def _hull(pts: NDArray[np.float64]
     then recomputed as the exact support ``max_p G_f p`` of the points, so each row is
     a valid supporting halfspace of conv(pts) (the set can only be larger than conv(pts)
     near a ridge whose normal qhull rounded; the tube's vertex certificate checks that).
+    The caller sizes the first call (:func:`selftrig.sets._projection.guard_hull`); the
+    merging retry is sized here (ProjectionTooLargeError / ProjectionBudgetError).
     """
+    from selftrig.sets._projection import guard_hull
+
     c = pts.mean(axis=0)
     Z = pts - c
     redo = False
     try:
         h = ConvexHull(Z)
     except QhullError:
+        # the retry merges (slower on the degenerate sums that made the first one fail):
+        # sized again with its options before it starts
+        guard_hull(Z.shape[0], Z.shape[1], "the Minkowski sum Q ⊕ (-B U) (retry)",
+                   options="Qt Qx Q12")
         h = ConvexHull(Z, qhull_options="Qt Qx Q12")
         redo = True
     G = h.equations[:, :-1]
@@ -349,7 +365,11 @@ def predecessor_info(Q: Polytope, A: NDArray[np.float64], B: NDArray[np.float64]
     a step whose result failed its certificate with a different method). The methods
     are tried in the order preferred, then :data:`METHODS`; a method that declines
     passes to the next; Fourier-Motzkin (last) raises
-    :class:`selftrig.sets.ProjectionTooLargeError` past ``row_limit``.
+    :class:`selftrig.sets.ProjectionTooLargeError` past ``row_limit``. Inside a
+    :func:`selftrig.sets._projection.time_budget` scope every qhull call is sized in
+    time before it starts: a Minkowski route refused that way
+    (:class:`selftrig.sets.ProjectionBudgetError`) passes to Fourier-Motzkin when its
+    estimated rows fit ``row_limit`` (FM stops at ``deadline``), else the error is raised.
     """
     nx, nu = B.shape
     Ut = tighten(U, margin)
@@ -362,6 +382,7 @@ def predecessor_info(Q: Polytope, A: NDArray[np.float64], B: NDArray[np.float64]
     if not order:
         raise ValueError(f"every projection method is excluded: {exclude}")
     too_large: ProjectionTooLargeError | None = None
+    too_slow: ProjectionBudgetError | None = None
     for method in order:
         if method == "minkowski":
             if not (bounded and within is not None and Q.is_bounded()):
@@ -372,21 +393,29 @@ def predecessor_info(Q: Polytope, A: NDArray[np.float64], B: NDArray[np.float64]
                 logger.info("Minkowski route refused by the memory guard: %s", exc)
                 too_large = exc
                 continue
+            except ProjectionBudgetError as exc:
+                # refused before an uninterruptible hull: FM (stopped by `deadline`
+                # between blocks) may still finish in time, the vertex route would not
+                logger.info("Minkowski route refused by the time budget: %s", exc)
+                too_slow = exc
+                continue
             if res is None:
                 logger.debug("Minkowski route declined; trying the next method")
                 continue
             return Predecessor(res[0], "minkowski", None, L.n_constraints, res[1])
-        if too_large is not None:
+        if too_large is not None or too_slow is not None:
             # the lifted set is affinely Q x U (z -> A z + B u), so the vertex route's
             # hull has the same |V(Q)| |V(U)| points; FM only when its rows fit
             if method == "vertices":
                 continue
             est = fm_row_estimate(L, nx, nu, tol)
-            if est > row_limit:
+            if est > row_limit and too_large is not None:
                 raise ProjectionTooLargeError(
                     f"{too_large}; Fourier-Motzkin would build about {est:.3g} rows > "
                     f"row limit {row_limit}", rows=too_large.rows, limit=too_large.limit,
                     nbytes=too_large.nbytes) from too_large
+            if est > row_limit and too_slow is not None:
+                raise too_slow
         if method == "fourier-motzkin" or (method == "vertices" and bounded):
             red, used, V = eliminate_auto(np.array(L.A), np.array(L.b), range(nx, nx + nu),
                                           tol, bounded=bounded, deadline=deadline,
@@ -399,6 +428,8 @@ def predecessor_info(Q: Polytope, A: NDArray[np.float64], B: NDArray[np.float64]
             return Predecessor(P, used, V, L.n_constraints)
     if too_large is not None:
         raise too_large
+    if too_slow is not None:
+        raise too_slow
     raise ValueError(f"no projection method applies (tried {order})")
 
 

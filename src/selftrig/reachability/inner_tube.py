@@ -20,6 +20,12 @@ The volume ``|det E| vol(P0)`` is raised by a trust-region sequential LP
 (``E = E_ref M``; model ``sum_i log M_ii`` by tangent cuts, ``|M_ij| <= tau`` off the
 diagonal; a step is accepted only if the true ``log |det E|`` grows).
 
+For ``n_x <= 3`` (:func:`default_pieces`) the input may instead be piecewise affine:
+one affine input per facet cone of the template (in 2-D as rich as a vertex control law,
+without the vertices), with the template rows chosen from support LPs of the one-step
+set (an outer bound, never a projection); the certificate then proves every lifted row
+on every cone.
+
 The returned H-representation is re-checked *without the LP*: the multipliers are
 polished to machine-precision residuals and every lifted row's worst case over the
 returned set is bounded from above in floating point with explicit rounding terms
@@ -60,6 +66,7 @@ __all__ = [
     "check_template",
     "default_complexity",
     "default_data_rounds",
+    "default_pieces",
     "inner_chain",
     "inner_step",
     "inner_terminal",
@@ -112,6 +119,11 @@ _DATA_ITERS = 3
 #: LPs of the default-template fit when data-driven rounds follow (it only supplies the
 #: policy and the centre of the first round) and the start is warm.
 _DATA_BASE_ITERS = 3
+#: A piecewise-input refit replaces the set only if its volume is larger by this.
+_PIECES_GAIN = 1e-3
+#: Outer-template rounds (_outer_refine) and random directions per n^2 of their support LPs.
+_OUTER_ROUNDS = 2
+_OUTER_DIRS = 8
 
 
 def _gamma(k: int) -> float:
@@ -135,6 +147,10 @@ def default_complexity(n_x: int) -> int:
     return 4 * int(n_x)
 
 
+#: by default, no data rounds on a target with more rows than this many per template row
+_DATA_MAX_TARGET_ROWS_PER_ROW = 16
+
+
 def default_data_rounds(n_x: int) -> int:
     """Return the default number of data-driven template rounds per step (``_data_refine``).
 
@@ -152,6 +168,25 @@ def default_data_rounds(n_x: int) -> int:
         step of 8, so larger systems keep the default template unless ``data`` is given.
     """
     return 2 if int(n_x) <= 4 else 0
+
+
+def default_pieces(n_x: int) -> bool:
+    """Return whether :func:`inner_step` refits with a piecewise-affine input by default.
+
+    Parameters
+    ----------
+    n_x : int
+        State dimension.
+
+    Returns
+    -------
+    bool
+        True for ``n_x <= 3`` (measured gain, see docs/inner-tubes.md), False above: the
+        LP has ``m`` times the multipliers, and at ``n_x = 4`` it cost 15x the CPU time
+        for no measured volume gain (random systems seeds 1, 3: 0.481 -> 0.486,
+        0.251 -> 0.249), so larger systems keep the single affine input and their cost.
+    """
+    return int(n_x) <= 3
 
 
 def check_template(T: ArrayLike) -> Array:
@@ -291,6 +326,15 @@ class InnerCertificate:
     warm_shape : ndarray or None
         ``E`` of the default-template fit at this step (warm start of the next step when
         ``template`` is data-driven; ``None``: ``shape``). Not part of the proof.
+    cover : ndarray or None
+        ``None``: one affine input ``u0 + K x`` on the whole set (``K`` is ``(n_u, n_x)``,
+        ``multipliers`` is ``(rows, set rows)``). Else ``[Q | e]`` (``p x (n_x + 1)``): the
+        pieces ``C_i = {x : Q_j x - e_j <= Q_i x - e_i for all j}`` (``p`` = set rows: the
+        facet cones of the set) cover every x, and piece i has its own input
+        ``u0[i] + K[i] x`` (``K`` is ``(p, n_u, n_x)``, ``u0`` ``(p, n_u)``);
+        ``multipliers[r, i]`` (``rows x p x p``) bound row r over the superset
+        ``{H_i x <= h_i} ∩ C_i`` of ``set ∩ C_i`` (C_i rounded outward, see
+        ``_cover_rows``); a row with ``a_u = 0`` uses ``multipliers[r, 0]`` over the set.
     """
 
     k: int
@@ -314,6 +358,7 @@ class InnerCertificate:
     volume_log: float
     template: Array | None = None
     warm_shape: Array | None = None
+    cover: Array | None = None
 
     @property
     def min_relative_slack(self) -> float:
@@ -407,12 +452,13 @@ def row_bound(H: Array, h: Array, g: Array, *, lam: Array, radius: float,
 class _DualSupport:
     """Certified support bounds of ``{x : A x <= b}`` through the dual LP (multipliers)."""
 
-    def __init__(self, A: Array, b: Array) -> None:
+    def __init__(self, A: Array, b: Array, *, radius: bool = True) -> None:
         self.A, self.b = A, b
         m, n = A.shape
         self._lp = LPModel(np.zeros((0, m)), np.zeros(0), A.T, np.zeros(n),
                            bounds=(np.zeros(m), np.full(m, np.inf)))
-        self.radius = self._radius()
+        # radius=False: multipliers only (the caller bounds |x|_inf over a superset)
+        self.radius = self._radius() if radius else float("inf")
 
     def multipliers(self, d: Array) -> Array | None:
         """Multipliers of ``min lam b : lam A = d, lam >= 0`` (None if the LP has none)."""
@@ -734,6 +780,284 @@ def _fit(rows: _Rows, T: Array, E_ref: Array, *, iters: int, k: int, what: str,
     return best
 
 
+# --------------------------------------------------------------------------- piecewise policy
+@dataclass
+class _PFit:
+    """A fit with one affine input per piece of a cover of P0 (see :func:`_fit_pieces`)."""
+
+    c: Array
+    E: Array
+    v: Array  # (p, nu)
+    Kz: Array  # (p, nu, n)
+    lam_u: Array  # (R_u, p, m + p - 1): multipliers over each piece (rows with a_u != 0)
+    lam_s: Array  # (R_s, m): multipliers over P0 (rows with a_u = 0)
+    gain: float
+
+
+def _piece_rows(T: Array, i: int) -> tuple[Array, Array]:
+    """Rows of the facet cone i of P0: ``T_i z <= 1`` and ``(T_j - T_i) z <= 0`` (j != i).
+
+    The other rows ``T_j z <= 1`` are implied (``T_j z <= T_i z <= 1``), so the piece has
+    ``m`` rows; the m pieces cover P0 (every z has a largest ``T_i z``).
+    """
+    others = np.delete(np.arange(T.shape[0]), i)
+    return (np.vstack([T[i:i + 1], T[others] - T[i]]),
+            np.concatenate([[1.0], np.zeros(others.size)]))
+
+
+def _fit_pieces_once(rows: _Rows, T: Array, E_ref: Array, lp: SparseLP,
+                     tau: float) -> _PFit | None:
+    """One LP of the sequential scheme with a piecewise-affine input (Farkas per piece).
+
+    The pieces are the facet cones of P0 (:func:`_piece_rows`, i = 1..m); each has its
+    own input ``v_i + K_i z``. A lifted row with ``a_u != 0`` must hold on every piece
+    under its input (Farkas over the piece's m rows), a row with ``a_u = 0`` on P0.
+    Linear in ``(M, c, v_i, K_i, lam)``; the objective and trust region are those of
+    :func:`_fit_once`. Size: ``R_u m^2 + R_s m + ...`` variables, ``(R_u m + R_s) n``
+    equalities (``R_u`` rows with an input term).
+    """
+    n = E_ref.shape[0]
+    nu = rows.a_u.shape[1]
+    m = p = T.shape[0]
+    q = m
+    iu = np.flatnonzero(np.any(rows.a_u != 0.0, axis=1)) if nu else np.zeros(0, dtype=np.intp)
+    is_ = np.setdiff1d(np.arange(rows.b.size), iu)
+    Ru, Rs = iu.size, is_.size
+    tang = _tangents()
+    G = tang.size
+    oM = 0
+    oK = oM + n * n
+    oc_ = oK + p * nu * n
+    ov = oc_ + n
+    ot = ov + p * nu
+    olu = ot + n
+    ols = olu + Ru * p * q
+    nv = ols + Rs * m
+    P = rows.a_x @ E_ref
+    br: list[NDArray[np.int64]] = []
+    bc: list[NDArray[np.int64]] = []
+    bv: list[Array] = []
+
+    def add(r: ArrayLike, c: ArrayLike, v: ArrayLike) -> None:
+        br.append(np.asarray(r, dtype=np.int64).ravel())
+        bc.append(np.asarray(c, dtype=np.int64).ravel())
+        bv.append(np.asarray(v, dtype=np.float64).ravel())
+
+    ll = np.arange(n)
+    # (1) piece equalities, id ((a p + i) n + l) for the a-th row of iu:
+    #     sum_s Tp_i[s, l] lam[a, i, s] - sum_j P[r, j] M[j, l] - sum_s au[r, s] K_i[s, l] = 0
+    off_u = np.zeros((p, q))
+    for i in range(p):
+        Tp, op = _piece_rows(T, i)
+        off_u[i] = op
+        si, sl = np.nonzero(Tp)
+        for a in range(Ru):
+            add(((a * p + i) * n + sl), olu + (a * p + i) * q + si, Tp[si, sl])
+    if Ru:
+        aa, ii, lg = np.meshgrid(np.arange(Ru), np.arange(p), ll, indexing="ij")
+        rid = (aa * p + ii) * n + lg
+        for j in range(n):
+            add(rid, oM + j * n + lg, -P[iu][aa, j])
+        for s in range(nu):
+            add(rid, oK + (ii * nu + s) * n + lg, -rows.a_u[iu][aa, s])
+    base = Ru * p * n
+    # (1') P0 equalities for rows with a_u = 0, id base + a n + l
+    if Rs:
+        si, sl = np.nonzero(T)
+        for a in range(Rs):
+            add(base + a * n + sl, ols + a * m + si, T[si, sl])
+        a2, l2 = np.meshgrid(np.arange(Rs), ll, indexing="ij")
+        for j in range(n):
+            add(base + a2 * n + l2, oM + j * n + l2, -P[is_][a2, j])
+    n_eq = base + Rs * n
+    # (2) inequalities: off . lam + ax c + au v_i <= b - delta_lp
+    b_lp = rows.b - _DELTA_LP * (1.0 + np.abs(rows.b))
+    rid0 = n_eq
+    ru_list: list[Array] = []
+    for a, r in enumerate(iu):
+        for i in range(p):
+            rid = rid0 + a * p + i
+            add(np.full(q, rid), olu + (a * p + i) * q + np.arange(q), off_u[i])
+            add(np.full(n, rid), oc_ + ll, rows.a_x[r])
+            add(np.full(nu, rid), ov + i * nu + np.arange(nu), rows.a_u[r])
+        ru_list.append(np.full(p, b_lp[r]))
+    rid0 += Ru * p
+    for a, r in enumerate(is_):
+        add(np.full(m, rid0 + a), ols + a * m + np.arange(m), np.ones(m))
+        add(np.full(n, rid0 + a), oc_ + ll, rows.a_x[r])
+    ru_list.append(b_lp[is_])
+    n_in = Ru * p + Rs
+    base_t = n_eq + n_in
+    diag = oM + ll * (n + 1)
+    for gi, a in enumerate(tang):
+        rid = base_t + gi * n + ll
+        add(rid, ot + ll, np.ones(n))
+        add(rid, diag, -np.full(n, 1.0 / a))
+    n_rows = base_t + G * n
+    A = sp.csc_matrix((np.concatenate(bv), (np.concatenate(br), np.concatenate(bc))),
+                      shape=(n_rows, nv))
+    rl = np.full(n_rows, -np.inf)
+    ru = np.zeros(n_rows)
+    rl[:n_eq] = 0.0
+    ru[n_eq:base_t] = np.concatenate(ru_list)
+    ru[base_t:] = np.repeat(np.log(tang) - 1.0, n)
+    lb = np.full(nv, -np.inf)
+    ub = np.full(nv, np.inf)
+    lb[oM:oM + n * n] = -tau
+    ub[oM:oM + n * n] = tau
+    lb[diag] = _D_MIN
+    ub[diag] = _GROW
+    lb[olu:] = 0.0
+    cost = np.zeros(nv)
+    cost[ot:ot + n] = -1.0
+    status, x = lp.solve(cost, A, rl, ru, lb, ub)
+    if x is None:
+        if status is Status.INFEASIBLE:
+            return None
+        raise SolverError(f"inner-tube LP (pieces) failed: {status.value}", status=status,
+                          backend="highspy")
+    M = x[oM:oM + n * n].reshape(n, n)
+    return _PFit(c=x[oc_:oc_ + n], E=E_ref @ M, v=x[ov:ov + p * nu].reshape(p, nu),
+                 Kz=x[oK:oK + p * nu * n].reshape(p, nu, n),
+                 lam_u=x[olu:ols].reshape(Ru, p, q), lam_s=x[ols:].reshape(Rs, m),
+                 gain=_merit(E_ref @ M) - _merit(E_ref))
+
+
+def _fit_pieces(rows: _Rows, T: Array, E_ref: Array, *, iters: int,
+                k: int) -> _PFit | None:
+    """Trust-region sequential LP of :func:`_fit_pieces_once` (as :func:`_fit`); None if none.
+
+    Started at a certified single-policy fit ``E_ref`` (``M = I`` with every piece's input
+    equal to that policy is feasible), so the result is not smaller than the start.
+    """
+    lp = SparseLP(feasibility_tolerance=1e-9)
+    best: _PFit | None = None
+    tau = 0.5
+    for it in range(iters):
+        fit = _fit_pieces_once(rows, T, E_ref if best is None else best.E, lp, tau)
+        if fit is None:
+            break
+        logger.debug("inner step %d pieces LP %d (tau %.3g): log-volume gain %.4g", k, it,
+                     tau, fit.gain)
+        if best is None or fit.gain > 0.0:
+            small = best is not None and fit.gain < _GAIN_TOL
+            best = fit
+            if small:
+                break
+            tau = min(2.0 * tau, 1.0)
+        else:
+            tau *= 0.25
+            if fit.gain > -_GAIN_TOL or tau < 1e-3:
+                break
+    return best
+
+
+def _cover_pad(D: Array, a: Array, radius: float) -> Array:
+    """Offsets ``>= `` the exact ones of the rounded piece rows (see :func:`_cover_rows`)."""
+    n = D.shape[1] if D.ndim == 2 else 0
+    return np.asarray(a + 4 * _U * (np.abs(a) + np.abs(D).sum(axis=1) * radius)
+                      * (1.0 + _gamma(n)))
+
+
+def _cover_rows(Q: Array, e: Array, i: int, radius: float) -> tuple[Array, Array]:
+    """Piece i of the cover ``{x : Q_j x - e_j <= Q_i x - e_i for all j}``, rounded outward.
+
+    The exact pieces cover every x (each x has a largest ``Q_j x - e_j``). The computed
+    rows ``D = fl(Q_j - Q_i)``, ``a = fl(e_j - e_i)`` carry a relative error ``<= u``, so
+    on ``|x|_inf <= radius`` the exact piece lies in ``{D x <= a + 4u (|a| + |D|_1 radius)}``
+    (a superset: proving a row there proves it on the exact piece).
+    """
+    others = np.delete(np.arange(Q.shape[0]), i)
+    D = Q[others] - Q[i]
+    a = e[others] - e[i]
+    return D, _cover_pad(D, a, radius)
+
+
+def _certify_pieces(rows: _Rows, T: Array, fit: _PFit, *, k: int,
+                    margin: float) -> tuple[Polytope, InnerCertificate]:
+    """Build and certify the set of a piecewise fit (the cover and inputs in x coordinates).
+
+    As :func:`_certify`, per piece: every lifted row with ``a_u != 0`` is bounded over
+    ``Y ∩ piece_i`` (rounded outward) under the piece's input ``u0_i + K_i x``; rows with
+    ``a_u = 0`` over Y. Shrinks about c like :func:`_certify`; raises SolverError if even
+    the largest shrink fails.
+    """
+    nu = rows.a_u.shape[1]
+    p = T.shape[0]
+    required = _DELTA * (1.0 + np.abs(rows.b))
+    Einv = np.linalg.inv(fit.E)
+    Q = T @ Einv
+    e = 1.0 + Q @ fit.c
+    K = np.einsum("psn,nl->psl", fit.Kz, Einv)
+    u0 = fit.v - np.einsum("psl,l->ps", K, fit.c)
+    iu = np.flatnonzero(np.any(rows.a_u != 0.0, axis=1))
+    is_ = np.setdiff1d(np.arange(rows.b.size), iu)
+    for shrink in (0.0, *_SHRINKS):
+        E = fit.E * (1.0 - shrink)
+        Y, norms = _hrep(fit.c, E, T, k)
+        if Y.n_constraints != T.shape[0]:
+            raise SolverError(f"inner step {k}: a template row vanished", backend="highspy")
+        H, h = np.asarray(Y.A), np.asarray(Y.b)
+        ds = _DualSupport(H, h)
+        lams = np.zeros((rows.b.size, p, p))
+        ub = np.full(rows.b.size, -np.inf)
+        for a, r in enumerate(is_):
+            g = rows.a_x[r].copy()
+            lam = _polish(fit.lam_s[a] * norms, H, g) if shrink == 0.0 else None
+            val = row_bound(H, h, g, lam=lam, radius=ds.radius, g_err=rows.err_x[r]) \
+                if lam is not None else np.inf
+            if val > rows.b[r] - required[r]:
+                alt = ds.multipliers(g)
+                if alt is not None:
+                    v2 = row_bound(H, h, g, lam=alt, radius=ds.radius, g_err=rows.err_x[r])
+                    if v2 < val:
+                        val, lam = v2, alt
+            ub[r] = val
+            if lam is not None:
+                lams[r, 0, :T.shape[0]] = np.maximum(lam, 0.0)
+        for i in range(p):
+            D, d = _cover_rows(Q, e, i, ds.radius)
+            Hc, hc = np.vstack([H[i:i + 1], D]), np.concatenate([h[i:i + 1], d])
+            scale = np.concatenate([norms[i:i + 1], np.ones(p - 1)])
+            dsi: _DualSupport | None = None
+            for a, r in enumerate(iu):
+                au = rows.a_u[r]
+                g = rows.a_x[r] + au @ K[i]
+                g_err = (rows.err_x[r] + rows.err_u[r] @ np.abs(K[i])
+                         + _gamma(nu) * (np.abs(au) @ np.abs(K[i])))
+                const = float(au @ u0[i])
+                const_err = (float(rows.err_u[r] @ np.abs(u0[i]))
+                             + _gamma(nu) * float(np.abs(au) @ np.abs(u0[i])))
+                lam = _polish(fit.lam_u[a, i] * scale, Hc, g) if shrink == 0.0 else None
+                val = row_bound(Hc, hc, g, lam=lam, radius=ds.radius, g_err=g_err) \
+                    if lam is not None else np.inf
+                if val + const + const_err > rows.b[r] - required[r]:
+                    if dsi is None:
+                        dsi = _DualSupport(Hc, hc, radius=False)
+                    alt = dsi.multipliers(g)
+                    if alt is not None:
+                        v2 = row_bound(Hc, hc, g, lam=alt, radius=ds.radius, g_err=g_err)
+                        if v2 < val:
+                            val, lam = v2, alt
+                tot = (val + const + const_err) * (1.0 + 4 * _U) + 4 * _U * abs(const)
+                ub[r] = max(ub[r], tot)
+                if lam is not None:
+                    lams[r, i] = np.maximum(lam, 0.0)
+        slack = rows.b - ub
+        if np.all(slack >= required):
+            cert = InnerCertificate(
+                k=k, kind="step", H=H, h=h, a_x=rows.a_x, a_u=rows.a_u, b=rows.b,
+                kinds=rows.kinds, K=K, u0=u0, multipliers=lams, slack=slack,
+                required=required, radius=ds.radius, margin=float(margin),
+                centre=fit.c.copy(), shape=E.copy(), shrink=shrink,
+                volume_log=float(np.linalg.slogdet(E)[1]), cover=np.hstack([Q, e[:, None]]))
+            return Y, cert
+        logger.debug("inner step %d (pieces): certified slack %.3g below the margin; "
+                     "shrinking by %g", k, float(np.min(slack - required)), shrink)
+    raise SolverError(f"inner step {k}: the piecewise certificate check failed even after "
+                      f"shrinking the set by {_SHRINKS[-1]:g}", backend="highspy")
+
+
 # --------------------------------------------------------------------------- room for W_{k-1}
 def _unit_rows(D: Array) -> Array:
     D = np.asarray(D, dtype=np.float64)
@@ -980,6 +1304,61 @@ def check_certificate(  # noqa: PLR0917 - same positional order as inner_step
             f"`cert` has {cert.multipliers.shape[0]} rows of multipliers; the data give "
             f"{rows.b.size} lifted rows")
     ds = _DualSupport(cert.H, cert.h)
+    out = _check_pieces(cert, rows, ds) if cert.cover is not None else \
+        _check_single(cert, rows, ds)
+    need = _DELTA * (1.0 + np.abs(rows.b))
+    bad = np.flatnonzero(out < need)
+    if bad.size:
+        r = int(bad[np.argmin(out[bad] - need[bad])])
+        raise SolverError(
+            f"certificate of step {cert.k} fails on lifted row {r} ({rows.kinds[r]}): "
+            f"certified slack {out[r]:.3g} < required {need[r]:.3g}")
+    return out
+
+
+def _check_pieces(cert: InnerCertificate, rows: _Rows, ds: _DualSupport) -> Array:
+    """Certified slacks of a piecewise certificate from its stored data alone."""
+    H, h = cert.H, cert.h
+    assert cert.cover is not None
+    nu = rows.a_u.shape[1]
+    n = H.shape[1]
+    cov = np.asarray(cert.cover, dtype=np.float64)
+    p = cov.shape[0]
+    if (cov.ndim != 2 or cov.shape[1] != n + 1 or cert.K.shape != (p, nu, n)
+            or cert.u0.shape != (p, nu)
+            or cert.multipliers.shape != (rows.b.size, p, p) or p != H.shape[0]):
+        raise DimensionMismatchError(
+            f"`cert`: cover {cov.shape}, K {cert.K.shape}, u0 {cert.u0.shape} and "
+            f"multipliers {cert.multipliers.shape} do not match {p} pieces, {rows.b.size} "
+            f"lifted rows and {H.shape[0]} set rows")
+    Q, e = cov[:, :n], cov[:, n]
+    out = np.full(rows.b.size, np.inf)
+    iu = np.any(rows.a_u != 0.0, axis=1) if nu else np.zeros(rows.b.size, dtype=bool)
+    for r in np.flatnonzero(~iu):
+        val = row_bound(H, h, rows.a_x[r], lam=cert.multipliers[r, 0, :H.shape[0]],
+                        radius=ds.radius, g_err=rows.err_x[r])
+        out[r] = rows.b[r] - val
+    for i in range(p):
+        D, d = _cover_rows(Q, e, i, ds.radius)
+        # row i of the set and piece i of the cover: a superset of (set ∩ C_i)
+        Hc, hc = np.vstack([H[i:i + 1], D]), np.concatenate([h[i:i + 1], d])
+        for r in np.flatnonzero(iu):
+            au = rows.a_u[r]
+            g = rows.a_x[r] + au @ cert.K[i]
+            g_err = (rows.err_x[r] + rows.err_u[r] @ np.abs(cert.K[i])
+                     + _gamma(nu) * (np.abs(au) @ np.abs(cert.K[i])))
+            const = float(au @ cert.u0[i])
+            const_err = (float(rows.err_u[r] @ np.abs(cert.u0[i]))
+                         + _gamma(nu) * float(np.abs(au) @ np.abs(cert.u0[i])))
+            val = row_bound(Hc, hc, g, lam=cert.multipliers[r, i], radius=ds.radius,
+                            g_err=g_err)
+            tot = (val + const + const_err) * (1 + 4 * _U) + 4 * _U * abs(const)
+            out[r] = min(out[r], rows.b[r] - tot)
+    return out
+
+
+def _check_single(cert: InnerCertificate, rows: _Rows, ds: _DualSupport) -> Array:
+    """Certified slacks of a single-policy certificate from its stored data alone."""
     H, h = cert.H, cert.h
     nu = rows.a_u.shape[1]
     out = np.empty(rows.b.size)
@@ -993,13 +1372,6 @@ def check_certificate(  # noqa: PLR0917 - same positional order as inner_step
                      + _gamma(nu) * float(np.abs(au) @ np.abs(cert.u0)) if nu else 0.0)
         val = row_bound(H, h, g, lam=cert.multipliers[r], radius=ds.radius, g_err=g_err)
         out[r] = rows.b[r] - ((val + const + const_err) * (1 + 4 * _U) + 4 * _U * abs(const))
-    need = _DELTA * (1.0 + np.abs(rows.b))
-    bad = np.flatnonzero(out < need)
-    if bad.size:
-        r = int(bad[np.argmin(out[bad] - need[bad])])
-        raise SolverError(
-            f"certificate of step {cert.k} fails on lifted row {r} ({rows.kinds[r]}): "
-            f"certified slack {out[r]:.3g} < required {need[r]:.3g}")
     return out
 
 
@@ -1302,7 +1674,7 @@ def inner_step(  # noqa: PLR0917 - positional order fixed by the session contrac
                tol: Tolerance | None = None, warm: InnerCertificate | None = None,
                iters: int = 10, next_W: Polytope | None = None,
                room: bool = True, contain: ArrayLike | None = None,
-               data: int | None = None) -> InnerStep:
+               data: int | None = None, pieces: bool | None = None) -> InnerStep:
     """Return a certified Y_k ⊆ X_k ∩ Pre_k(Y_{k+1} ⊖ W_k) with ``complexity`` rows.
 
     Parameters
@@ -1343,13 +1715,21 @@ def inner_step(  # noqa: PLR0917 - positional order fixed by the session contrac
         ``0.99 P0``); if that LP is infeasible the volume fit is kept (logged). Best effort,
         not a guarantee; the certificate is unaffected.
     data : int, optional
-        Rounds of the data-driven template (default :func:`default_data_rounds`; 0: only
-        the default template). A round takes the facet normals of the current fit's
+        Rounds of the data-driven template (default :func:`default_data_rounds`, and 0
+        when the target has more than 16 rows per template row; 0: only the default
+        template). A round takes the facet normals of the current fit's
         *policy set* (the states where ``u = u0 + K x`` satisfies every lifted row: rows
         of X_k, of U_k through K and of the target through ``A_k + B_k K``), keeps at most
         ``complexity`` of them (compact), refits with them as the template and keeps the
         result if its (sampled) volume is larger. Soundness is unchanged: every candidate
         is certified the same way.
+    pieces : bool, optional
+        Refit with a piecewise-affine input (default :func:`default_pieces`: ``n_x <= 3``):
+        one affine input per facet cone of the template (``_refine_pieces``, kept only if
+        ``log |det E|`` grows: same template, exact comparison), then ``_OUTER_ROUNDS``
+        rounds whose template is chosen from support LPs of the one-step set
+        (``_outer_refine``, kept if the sampled volume grows by 2 %). The certificate
+        then holds the cover and one input per piece (:class:`InnerCertificate`).
 
     Returns
     -------
@@ -1387,6 +1767,11 @@ def inner_step(  # noqa: PLR0917 - positional order fixed by the session contrac
     if int(iters) < 1:
         raise InvalidInputError(f"`iters` must be >= 1; got {iters!r}")
     rounds = default_data_rounds(n) if data is None else int(data)
+    if data is None and target.n_constraints > _DATA_MAX_TARGET_ROWS_PER_ROW * m:
+        # measured: the cart-pole's first inner step below an exact 1,020-facet X*_15
+        # spent 66 s of its 94 s in the data rounds (each LP has a multiplier block per
+        # target row); later steps, with m-row targets, keep their rounds
+        rounds = 0
     if data is not None and (int(data) != data or rounds < 0):
         raise InvalidInputError(f"`data` must be an integer >= 0; got {data!r}")
     t0 = time.perf_counter()
@@ -1428,8 +1813,131 @@ def inner_step(  # noqa: PLR0917 - positional order fixed by the session contrac
             cert = dataclasses.replace(cert, template=T_used, warm_shape=fit.E.copy())
     else:
         Y, cert = _certify(rows, T, fit, k=k, kind="step", margin=margin)
+    if default_pieces(n) if pieces is None else bool(pieces):
+        pts = None if contain is None else as_matrix(contain, "contain", cols=n)
+        Y, cert = _refine_pieces(rows, Y, cert, k=int(k), iters=int(iters),
+                                 margin=float(margin), W_next=W_next, contain=pts)
+        if _OUTER_ROUNDS:
+            Y, cert = _outer_refine(rows, Y, cert, m=m, k=int(k), iters=min(int(iters), 5),
+                                    margin=float(margin), W_next=W_next, contain=pts,
+                                    rounds=_OUTER_ROUNDS)
     _remember(Y, cert)
     return InnerStep(Y, cert, time.perf_counter() - t0)
+
+
+def _outer_rows(rows: _Rows, D: Array) -> tuple[Array, Array]:
+    """Support values of the one-step set ``{x : exists u, (x, u) in L_k}`` along unit rows D.
+
+    ``h(d) = max {d x : a_x x + a_u u <= b}`` (one LP in ``(x, u)`` per direction): the
+    polytope ``{d_j x <= h(d_j)}`` *contains* the one-step set ``X_k ∩ Pre(Y_{k+1} ⊖ W_k)``
+    (an outer bound, never projected). Only a template choice: directions whose LP fails
+    or is unbounded are dropped. Cost: one LP with ``n_x + n_u`` variables per direction.
+    """
+    n, nu = rows.a_x.shape[1], rows.a_u.shape[1]
+    lp = LPModel(np.hstack([rows.a_x, rows.a_u]), rows.b,
+                 bounds=(np.full(n + nu, -np.inf), np.full(n + nu, np.inf)))
+    keep, h = [], []
+    for j, d in enumerate(D):
+        res = lp.minimize(-np.concatenate([d, np.zeros(nu)]))
+        if res.status is Status.OPTIMAL and res.x is not None:
+            keep.append(j)
+            h.append(float(d @ res.x[:n]))
+    return D[keep], np.asarray(h)
+
+
+def _outer_refine(rows: _Rows, Y: Polytope, cert: InnerCertificate, *, m: int, k: int,
+                  iters: int, margin: float, W_next: Polytope | None,
+                  contain: Array | None, rounds: int) -> tuple[Polytope, InnerCertificate]:
+    """``(Y, cert)`` or a larger certified set whose template comes from the one-step set.
+
+    Round: support LPs of the one-step set ``X_k ∩ Pre(Y_{k+1} ⊖ W_k)`` (:func:`_outer_rows`)
+    along the unit normals of Y and ``_OUTER_DIRS n^2`` seeded random directions give an
+    outer polytope O; ``_select_rows`` keeps at most ``m`` of its rows (compact), which,
+    written about Y's ``(c, E)``, are the template of a piecewise-input fit
+    (:func:`_fit_pieces`); the result is certified like any other set. It replaces Y when
+    its volume, estimated by sampling the selected polytope S (``S ⊇ O ⊇ Y``: ratio
+    ``|det M| / frac(S in Y)``), is larger by ``_DATA_GAIN`` and it keeps room for
+    ``W_next`` and contains ``contain``. No projection, no vertex enumeration: O is
+    only a template; soundness rests on the certificate.
+    """
+    n = Y.dim
+    rng = np.random.default_rng([int(k) & 0xFFFFFFFF, m, 23])
+    for rnd in range(rounds):
+        c_ref, E_ref = cert.centre, cert.shape
+        R = rng.normal(size=(_OUTER_DIRS * n * n, n))
+        D = np.vstack([_unit_rows(np.asarray(Y.A)), _unit_rows(R)])
+        try:
+            Do, ho = _outer_rows(rows, D)
+            if np.any(ho - Do @ c_ref <= 0.0):
+                break
+            sel = _select_rows(Do, ho, c_ref, m, rng)
+            if sel is None:
+                break
+            idx, _ = sel
+            if idx.size > m:
+                break
+            gs, os_ = Do[idx], ho[idx]
+            Td = check_template((gs @ E_ref) / (os_ - gs @ c_ref)[:, None])
+            pf = _fit_pieces(rows, Td, E_ref, iters=iters, k=k)
+            if pf is None:
+                break
+            Yd, cd = _certify_pieces(rows, Td, pf, k=k, margin=margin)
+        except (EmptySetError, SolverError, InvalidInputError) as exc:
+            logger.debug("inner step %d: outer-template round %d failed: %s", k, rnd, exc)
+            break
+        pts = _hit_and_run(gs, os_, c_ref, rng)
+        f = float(np.mean(np.all(pts @ np.asarray(Y.A).T <= np.asarray(Y.b), axis=1)))
+        gain = float(np.linalg.slogdet(np.linalg.solve(E_ref, cd.shape))[1]) - np.log(
+            max(f, 1.0 / pts.shape[0]))
+        room = W_next is None or _has_room(Yd, W_next, margin, 0.0)
+        inside = contain is None or bool(np.all(
+            contain @ np.asarray(Yd.A).T <= np.asarray(Yd.b)[None, :]))
+        logger.debug("inner step %d: outer-template round %d, %d rows, log-volume gain %.3g "
+                     "(room %s, contains %s)", k, rnd, Td.shape[0], gain, room, inside)
+        if gain <= np.log1p(_DATA_GAIN) or not room or not inside:
+            break
+        Y, cert = Yd, dataclasses.replace(
+            cd, template=Td, warm_shape=cert.warm_shape if cert.warm_shape is not None
+            else (cert.shape if cert.template is None else None))
+    return Y, cert
+
+
+def _refine_pieces(rows: _Rows, Y: Polytope, cert: InnerCertificate, *, k: int, iters: int,
+                   margin: float, W_next: Polytope | None,
+                   contain: Array | None) -> tuple[Polytope, InnerCertificate]:
+    """``(Y, cert)`` or, if certified and larger, the same template with a piecewise input.
+
+    The pieces are the facet cones of the template (``Tc = T``, ``oc = 1``: piece i is
+    where row i is the most active), so in 2-D the input is affine on each triangle
+    (centre, two adjacent vertices), i.e. as rich as a vertex control law, found without
+    the vertices. Both sets are images of the same template, so the comparison
+    ``log |det E|`` is exact (no sampling). Kept only if it also keeps room for
+    ``W_next`` and contains ``contain``; soundness does not depend on the choice.
+    """
+    T = cert.template if cert.template is not None else None
+    if T is None:
+        n = cert.H.shape[1]
+        T = template(n, cert.H.shape[0])
+    try:
+        pf = _fit_pieces(rows, T, cert.shape, iters=iters, k=k)
+        if pf is None:
+            return Y, cert
+        Yp, cp = _certify_pieces(rows, T, pf, k=k, margin=margin)
+    except (EmptySetError, SolverError) as exc:
+        logger.debug("inner step %d: piecewise refit failed: %s", k, exc)
+        return Y, cert
+    if cp.volume_log <= cert.volume_log + np.log1p(_PIECES_GAIN):
+        return Y, cert
+    if W_next is not None and not _has_room(Yp, W_next, margin, 0.0):
+        return Y, cert
+    if contain is not None and not np.all(
+            contain @ np.asarray(Yp.A).T <= np.asarray(Yp.b)[None, :]):
+        return Y, cert
+    logger.debug("inner step %d: piecewise input (%d pieces): log-volume %.4g -> %.4g", k,
+                 T.shape[0], cert.volume_log, cp.volume_log)
+    return Yp, dataclasses.replace(cp, template=cert.template,
+                                   warm_shape=cert.warm_shape if cert.warm_shape is not None
+                                   else cert.shape)
 
 
 def inner_chain(problem: Problem, *, complexity: int | None = None, margin: float = 1e-8,

@@ -21,7 +21,9 @@ from selftrig.sets import (
     Polytope,
     ProjectionBudgetError,
     ProjectionTooLargeError,
+    single_blas,
 )
+from selftrig.sets._projection import time_budget
 from selftrig.systems import Problem
 from selftrig.tolerance import Tolerance, resolve
 
@@ -133,6 +135,14 @@ class TargetTube:
         ``certificates[k]`` for k = 0..N: the certificate of step k
         (:class:`ExactCertificate` for a certified exact step, the inner method's
         certificate for an inner step) or None.
+    inner_from : int or None
+        The largest k built by the inner method (every X*_j with j <= inner_from is an
+        inner set, every later one exact); None when every step is exact. For
+        ``method="auto"`` the step where it switched.
+    switch_reason : str
+        Why ``method="auto"`` switched at ``inner_from`` (the budget that was hit, e.g.
+        ``"X*_8 stopped after 3.4 s during its certificate by budget_seconds = 20: ..."``),
+        ``"method='inner'"`` for the inner method, "" when nothing switched.
     """
 
     problem: Problem
@@ -143,6 +153,8 @@ class TargetTube:
     margin: float = 0.0
     method: TubeMethod = "exact"
     certificates: tuple[Any, ...] = ()
+    inner_from: int | None = None
+    switch_reason: str = ""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "margin", _TubeMargin(float(self.margin), self))
@@ -152,7 +164,8 @@ class TargetTube:
 
     def __reduce__(self) -> tuple[Any, ...]:
         return (TargetTube, (self.problem, self.sets, self.stats, self.Q, self.inner,
-                             float(self.margin), self.method, self.certificates))
+                             float(self.margin), self.method, self.certificates,
+                             self.inner_from, self.switch_reason))
 
     def __repr__(self) -> str:
         # one line (the default dataclass repr dumps every set and the whole problem)
@@ -393,12 +406,18 @@ def compute_tube(problem: Problem, *, method: TubeMethod = "exact",
     convergence plus microseconds per step.
 
     Budgets and memory: ``budget_seconds`` is checked between Fourier-Motzkin blocks,
-    before each vertex certificate and between the LPs of a vertex repair, never inside
-    a qhull call (qhull cannot be interrupted), so one step can overrun it by one qhull
-    call; each qhull call of the exact path is therefore sized first (upper-bound
-    theorem, then a raw vertex count; :func:`selftrig.sets._projection.guard_hull`) and
-    refused, with :class:`ProjectionTooLargeError` (``"exact"``) or a switch to inner
-    steps (``"auto"``), when its output would exceed the memory budget. A vertex list no
+    before each vertex certificate and between the LPs of a vertex repair; qhull cannot
+    be interrupted, so every qhull call of an exact step is sized before it starts, in
+    memory (upper-bound theorem, then a raw vertex count;
+    :func:`selftrig.sets._projection.guard_hull`) and in time (the same size model times
+    :data:`selftrig.sets._projection.QHULL_SECONDS_PER_FACET`, measured, times the
+    wall/CPU load factor of the step; :func:`selftrig.sets._projection.guard_time`),
+    and refused, with :class:`ProjectionTooLargeError` / :class:`ProjectionBudgetError`
+    (``"exact"``) or a switch to inner steps (``"auto"``, logged at WARNING and recorded
+    in ``TargetTube.inner_from`` / ``switch_reason``), when it would exceed the memory
+    budget or the time left. A refusal never changes an exact set: it only replaces it
+    by the inner fallback. Not sized: the raw vertex count itself (output-sensitive)
+    and cdd's double description (a fallback after a qhull failure). A vertex list no
     backend can prove complete is completed by LP maximisers
     (:func:`selftrig.reachability._exact.repair_vertices`) before the certificate; a list
     that cannot be proven complete is never used (``CertificationError``).
@@ -441,7 +460,11 @@ def compute_tube(problem: Problem, *, method: TubeMethod = "exact",
     run = _TubeRun(problem, method=method, complexity=complexity,
                    budget_seconds=budget_seconds, budget_facets=budget_facets, eps=eps, tol=t,
                    cells=inner, progress=progress, certify=certify)
-    return run.run()
+    # one BLAS thread for the whole recursion (restored on return): its products are tall
+    # and thin, and per-kernel limits cost a get/set each (measured with one core busy:
+    # default threads 1.19x one thread per kernel, 1.06x with this scope; bench_peers --threads)
+    with single_blas():
+        return run.run()
 
 
 def _check_options(  # noqa: PLR0917 - compute_tube's keywords, checked in one place
@@ -524,6 +547,7 @@ class _TubeRun:
         self.stats: list[StepStats] = [StepStats(0, 0, 0.0)] * (N + 1)
         self.certs: list[Any] = [None] * (N + 1)
         self.inner_from: int | None = None  # first (largest) k built by the inner method
+        self.switch_reason = ""  # why method='auto' switched to inner sets at inner_from
         self.converged = False  # X*_{k+1} is X*_{k+2} (same object) on a fixed stretch
         self.growth_run = 0
         self.growth_warned = False
@@ -573,9 +597,10 @@ class _TubeRun:
             S = _minimal_terminal(X_N, N, self.t)
             use_inner = S.n_constraints > self.budget_facets
             if use_inner:
-                logger.warning("method='auto': X_%d has %d facets > budget_facets = %d; "
-                               "inner sets from X*_%d on", N, S.n_constraints,
-                               self.budget_facets, N)
+                self.switch_reason = (f"X_{N} has {S.n_constraints} facets > budget_facets "
+                                      f"= {self.budget_facets}")
+                logger.warning("method='auto': %s; inner sets from X*_%d on",
+                               self.switch_reason, N)
         if use_inner:
             # W_{N-1}: the terminal fit must leave room for the disturbance of step N-1
             res = self._inner().inner_terminal(
@@ -605,12 +630,39 @@ class _TubeRun:
         return True
 
     def _exact_step(self, k: int, t0: float) -> None:
+        """One exact step, its qhull calls sized against ``budget_seconds`` (if given)."""
+        with time_budget(self.budget_seconds, start=t0):
+            try:
+                self._exact_body(k, t0)
+            except ProjectionBudgetError as exc:
+                if exc.step is not None:
+                    raise  # method='exact': converted (step, spent) by _exact_body already
+                raise self._over_budget(k, t0, exc, "") from exc
+
+    def _over_budget(self, k: int, t0: float, exc: ProjectionBudgetError, phase: str
+                     ) -> Exception:
+        """The error of a step stopped by its time budget: a switch (auto) or typed (exact)."""
+        spent = time.perf_counter() - t0
+        where = f" during its {phase}" if phase else ""
+        est = (f"; estimate {exc.estimate:.3g} s for a call that cannot be interrupted"
+               if exc.estimate is not None else "")
+        msg = (f"X*_{k} stopped after {spent:.2f} s{where} by budget_seconds = "
+               f"{self.budget_seconds:g}{est}: {exc}")
+        if self.method == "auto":
+            return _BudgetExceededError(msg)
+        return ProjectionBudgetError(
+            f"{msg}; method='exact' does not fall back: set `[tube] method = \"auto\"` "
+            f"(CLI: --tube-method auto) for certified inner sets from this step on, or "
+            f"raise budget_seconds", seconds=spent, estimate=exc.estimate,
+            remaining=exc.remaining, step=k, budget=self.budget_seconds)
+
+    def _exact_body(self, k: int, t0: float) -> None:
         p, t, eps = self.p, self.t, self.eps
         A, B, U, X = p.A[k], p.B[k], p.U[k], p.X[k]
         Q = _step.robust_target(self.sets[k + 1], p.W[k], k=k, tol=t, margin=eps)
         auto = self.method == "auto"
-        deadline = (t0 + self.budget_seconds
-                    if auto and self.budget_seconds is not None else None)
+        # exact and auto alike: the step stops at its deadline (auto switches, exact fails)
+        deadline = t0 + self.budget_seconds if self.budget_seconds is not None else None
         if auto:
             self._predict(k, Q)
         Ut = _step.tighten(U, eps)
@@ -628,8 +680,7 @@ class _TubeRun:
                     raise EmptySetError(_step.empty_cause(Q, A, B, Ut, X, k=k), step=k)
                 S = info.set
         except ProjectionBudgetError as exc:
-            raise _BudgetExceededError(f"X*_{k} passed budget_seconds = {self.budget_seconds} "
-                                  f"during its projection") from exc
+            raise self._over_budget(k, t0, exc, "projection") from exc
         except ProjectionTooLargeError as exc:
             if auto:
                 raise _BudgetExceededError(f"X*_{k}: {exc}") from exc
@@ -656,9 +707,7 @@ class _TubeRun:
                                           witness=info.witness, method=method,
                                           deadline=deadline)
             except ProjectionBudgetError as exc:
-                raise _BudgetExceededError(f"X*_{k} passed budget_seconds = "
-                                           f"{self.budget_seconds} during its certificate"
-                                           ) from exc
+                raise self._over_budget(k, t0, exc, "certificate") from exc
             except ProjectionTooLargeError as exc:
                 # the memory guard refused the certificate's vertex check (before it ran)
                 if auto:
@@ -677,7 +726,8 @@ class _TubeRun:
             try:
                 pcert = (_exact.certify_set(prev, Q, A, B, Ut, X, k=k, margin=eps, tol=t,
                                             method=method) if self.certify else None)
-            except (ProjectionTooLargeError, CertificationError) as exc:
+            except (ProjectionTooLargeError, ProjectionBudgetError,
+                    CertificationError) as exc:
                 # no reuse (the fresh set is certified already): only convergence is lost
                 logger.info("X*_%d: X*_%d could not be certified for reuse (%s)", k, k + 1,
                             exc)
@@ -835,6 +885,7 @@ class _TubeRun:
                         if self.method != "auto":
                             raise
                         self.inner_from = k
+                        self.switch_reason = str(exc.args[0])
                         self.converged = False
                         logger.warning("method='auto': %s; switching to inner sets for "
                                        "X*_%d..X*_0 (target: the exact X*_%d)", exc.args[0],
@@ -851,9 +902,13 @@ class _TubeRun:
         if n_reused:
             logger.info("X*_%d..X*_0: reused (the same set as X*_%d)", n_reused - 1,
                         n_reused)
+        reason = self.switch_reason
+        if self.inner_from is not None and not reason:
+            reason = f"method={self.method!r}"
         return TargetTube(problem=p, sets=tuple(self.sets), stats=tuple(self.stats),
                           Q=tuple(self.Qs), inner=self.cells, margin=self.eps,
-                          method=self.method, certificates=tuple(self.certs))
+                          method=self.method, certificates=tuple(self.certs),
+                          inner_from=self.inner_from, switch_reason=reason)
 
 
 def check_initial_state(tube: TargetTube, x0: ArrayLike | None = None,

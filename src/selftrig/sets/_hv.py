@@ -9,6 +9,22 @@ Two independent vertex-enumeration backends:
 
 Every result is re-verified against the H-representation before it is returned; a failed
 verification raises :class:`selftrig.errors.SolverError` instead of returning a wrong set.
+
+Completeness (every vertex listed) is proven LP-free when possible
+(:func:`certify_complete`: simple vertices or simplex facets), else by one hull of the list
+and LPs for its facets not matched to a row (:func:`_complete_list`, which also adds the
+missed vertices it finds). Direction of the tolerances: a *missing* vertex makes conv(V)
+too small, which is the unsafe side for every caller that reads supports from the list
+(tightening by a disturbance set), checks containment at the vertices (``P ⊆ Q`` would be
+accepted with a vertex outside Q) or certifies a tube step at them; a point slightly
+*outside* P only enlarges conv(V), the safe side for those callers (supports over-stated,
+containment refused). Hence: listed points are feasible to ``1e-10 (1 + |b|)`` (LP points
+that do not re-solve cleanly: ``1e-9``); the LP-free proofs and the facet matching allow
+P to reach ``tol.abs (1 + |γ|)`` (1e-9) beyond a facet of conv(V); an LP gap above 1e-9
+whose maximiser re-solves to a clean vertex is repaired (or reported), and only a gap no
+clean vertex confirms is read as LP noise up to ``tol.feas (1 + |γ|)`` (1e-6, HiGHS's
+primal tolerance being 1e-7). That last residual is looser than the exact path's
+certificate threshold (2.5e-9); it is reached only through the LP fallback.
 """
 
 from __future__ import annotations
@@ -16,6 +32,7 @@ from __future__ import annotations
 import contextlib
 import functools
 import itertools
+import logging
 import math
 import threading
 from collections.abc import Callable, Iterator
@@ -32,6 +49,7 @@ from selftrig.sets._redundancy import dedupe_rows, normalise_rows
 from selftrig.tolerance import Tolerance
 
 _F = TypeVar("_F", bound=Callable[..., Any])
+logger = logging.getLogger(__name__)
 _BLAS = threading.local()
 _CONTROLLER: list[list[Any]] = []  # [[BLAS lib controllers]] once looked up
 
@@ -239,33 +257,168 @@ def _verify_complete(V: NDArray[np.float64], A: NDArray[np.float64], b: NDArray[
     ``_verify`` only proves ``conv(V) ⊆ P``; a backend that drops vertices (cdd on a
     degenerate 4-D set with 868 rows returned 39 of its 1,434 vertices) passes it, and
     supports read from such a list are too small -- an unsafe error for a disturbance set.
-    For every facet ``g'x <= γ`` of ``conv(V)``: a row of ``P`` parallel to ``g`` with
-    ``b_i <= γ`` proves ``h_P(g) <= γ`` at once; the other facets get one LP each
-    (``h_P(g) <= γ + feas (1 + |γ|)`` required). Cost: one hull of V, one product
-    (facets x rows), LPs for the unmatched facets only.
+    First the LP-free :func:`certify_complete`; then for every facet ``g'x <= γ`` of
+    ``conv(V)``: a row of ``P`` parallel to ``g`` with ``b_i <= γ`` proves ``h_P(g) <= γ``
+    at once; the other facets get one LP each (see :func:`_beyond` for the thresholds).
+    Cost: one (k x m) product for the certificate; when it declines one hull of V, one
+    product (facets x rows), LPs for the unmatched facets only.
+
+    Raises
+    ------
+    SolverError
+        When a vertex is missing (message "missed vertices") or an LP fails.
     """
     if V.shape[0] == 0:
         return
+    X, worst = _beyond(V, A, b, tol, backend)
+    if X.shape[0] or worst > 0.0:
+        raise SolverError(
+            f"{backend} vertex enumeration missed vertices: {X.shape[0]} vertices of the "
+            f"set lie beyond the hull of the {V.shape[0]} found (worst LP excess "
+            f"{worst:.3g} over the tolerance)", backend=backend)
+
+
+def _basic_point(x: NDArray[np.float64], A: NDArray[np.float64], b: NDArray[np.float64]
+                 ) -> NDArray[np.float64]:
+    """The vertex an LP maximiser x stands for, or NaNs when none is clean.
+
+    The n linearly independent rows of smallest scaled slack at x, solved as equalities
+    (the LP's basic solution to machine precision), kept when feasible to ``1e-10 (1 +
+    |b|)``; else x itself when it is feasible to ``1e-9 (1 + |b|)`` (adding a point that
+    far outside only enlarges the list's hull: the safe side for supports); else NaNs.
+    """
+    n = A.shape[1]
+    scale = 1.0 + np.abs(b)
+    order = np.argsort((b - A @ x) / scale)
+    basis: list[int] = []
+    for i in order[: 8 * n + 8].tolist():
+        trial = [*basis, i]
+        if np.linalg.matrix_rank(A[trial], tol=1e-9) == len(trial):
+            basis = trial
+            if len(basis) == n:
+                break
+    if len(basis) == n:
+        z = np.linalg.solve(A[basis], b[basis])
+        if np.all(np.isfinite(z)) and np.all(A @ z - b <= 1e-10 * scale):
+            return np.asarray(z, dtype=np.float64)
+    if np.all(A @ x - b <= 1e-9 * scale):
+        return x
+    return np.full(n, np.nan)
+
+
+#: rounds of :func:`_complete_list` (each adds the LP maximisers found beyond the hull)
+REPAIR_ROUNDS = 3
+
+
+def _complete_list(V: NDArray[np.float64], A: NDArray[np.float64], b: NDArray[np.float64],
+                   tol: Tolerance, backend: str) -> NDArray[np.float64]:
+    """``V`` proven complete, after adding the missed vertices the check finds (if any).
+
+    A backend's list that misses a few vertices (qhull on the nearly degenerate 4-D msd4
+    set lost 1 of 1,341 after a 1-ulp change of the rows) is repaired instead of
+    rejected: every point added is an LP maximiser re-solved to a basic solution and
+    feasible to ``1e-10 (1 + |b|)``, so the list only grows by vertices of the set (it
+    stays inside it), and it is returned only once :func:`_beyond` finds nothing.
+    Raises SolverError after ``REPAIR_ROUNDS`` rounds or when a gap is found that no
+    clean vertex explains.
+    """
+    for _ in range(REPAIR_ROUNDS + 1):
+        X, worst = _beyond(V, A, b, tol, backend)
+        if X.shape[0] == 0:
+            if worst > 0.0:
+                raise SolverError(
+                    f"{backend} vertex enumeration missed vertices: the set reaches "
+                    f"{worst:.3g} beyond the hull of the {V.shape[0]} vertices found",
+                    backend=backend)
+            return V
+        logger.debug("%s vertex list: adding %d missed vertices", backend, X.shape[0])
+        V = _unique_points(np.vstack([V, X]), 1e-11 * (1.0 + float(np.abs(X).max())))
+    raise SolverError(f"{backend} vertex enumeration missed vertices: still incomplete "
+                      f"after {REPAIR_ROUNDS} repair rounds ({V.shape[0]} vertices)",
+                      backend=backend)
+
+
+def _beyond(V: NDArray[np.float64], A: NDArray[np.float64], b: NDArray[np.float64],
+            tol: Tolerance, backend: str) -> tuple[NDArray[np.float64], float]:
+    """Vertices of P found beyond conv(V), and the worst unexplained LP excess.
+
+    Returns ``(X, worst)``: ``X`` (p, n) holds LP maximisers, re-solved on their basis
+    (:func:`_basic_point`, feasible to ``1e-10 (1 + |b|)``), that lie beyond a facet of
+    conv(V) by more than ``tol.abs (1 + |γ|)`` (1e-9) at the point itself; ``worst`` is
+    ``max (h - γ - feas (1 + |γ|))`` over the facets (> 0: a gap beyond the LP's own
+    tolerance), where a suspicious batch value is replaced by a second solve's vertex.
+    Direction: a missing vertex makes conv(V) too small, which under-states supports
+    (unsafe for disturbance sets and containment checks). A gap between 1e-9
+    and ``tol.feas`` (1e-6) is therefore still reported whenever its LP maximiser
+    polishes to a clean vertex beyond the hull; only a gap that no clean vertex confirms
+    is read as LP noise (HiGHS's primal tolerance is 1e-7) up to ``tol.feas``.
+    """
+    n = V.shape[1]
+    none = np.zeros((0, n))
+    if _certified(V, A, b, tol):
+        return none, -np.inf
+    S: NDArray[np.int64] | None = None
     try:
-        G, g = _point_hull_rows(V, tol)
+        G, g, S = _point_hull(V, tol)
     except SolverError:
         G, g = _joggled_hull_rows(V)
     matched = _facets_matched(G, g, A, b, tol, radius=1.0 + float(np.abs(V).max()))
     scale = 1.0 + np.abs(g)
     todo = np.flatnonzero(~matched)
+    if todo.size and S is not None:
+        todo = todo[~_facets_on_rows(V, S[todo], A, b)]
     if todo.size == 0:
-        return
-    h, statuses = LPModel(A, b).maximize_many(G[todo])
+        return none, -np.inf
+    model = LPModel(A, b)
+    h, statuses = model.maximize_many(G[todo])
     bad = [st for st in statuses if st is not Status.OPTIMAL]
     if bad:
         raise SolverError(f"{backend} vertex check: support LP failed ({bad[0].value})",
                           backend=backend)
-    excess = h - g[todo] - tol.feas * scale[todo]
-    if np.any(excess > 0.0):
-        raise SolverError(
-            f"{backend} vertex enumeration missed vertices: the set reaches "
-            f"{float(excess.max()):.3g} beyond the hull of the {V.shape[0]} vertices found",
-            backend=backend)
+    ex = h - g[todo]
+    pos = np.flatnonzero(ex > tol.abs * scale[todo])
+    pts: list[NDArray[np.float64]] = []
+    if pos.size:
+        # re-solve the suspicious facets one by one: a warm-started batch LP once
+        # reported 4e-6 beyond a facet where a fresh solve (and its vertex) gave -1e-8
+        cand = todo[pos]
+        for p_i, c, r in zip(pos, cand, model.solve_many(G[cand], maximize=True),
+                             strict=True):
+            if r.x is None:
+                continue
+            z = _basic_point(np.asarray(r.x, dtype=np.float64), A, b)
+            if np.all(np.isfinite(z)):
+                ex[p_i] = float(G[c] @ z - g[c])  # exact at a vertex of P
+                if ex[p_i] > tol.abs * scale[c]:
+                    pts.append(z)
+            else:
+                ex[p_i] = float(r.fun) - g[c]
+    worst = float((ex - tol.feas * scale[todo]).max())
+    if not pts:
+        return none, worst
+    X = np.asarray(pts, dtype=np.float64).reshape(-1, n)
+    return _unique_points(X, 1e-11 * (1.0 + float(np.abs(X).max()))), worst
+
+
+def _certified(V: NDArray[np.float64], A: NDArray[np.float64], b: NDArray[np.float64],
+               tol: Tolerance) -> bool:
+    """Whether :func:`certify_complete` proves the list V complete, as given.
+
+    The simple-vertex proof re-solves each point on its active rows; it counts only when
+    every point moves by at most ``1e-9 (1 + |x|)`` (supports read from V are then short
+    by at most that much). Feasibility of V is not needed: the simplex-facet proof shows
+    ``P ⊆ conv(V)`` directly and the simple-vertex proof re-derives the vertices from P.
+    """
+    k, n = V.shape
+    if n < 2 or k <= n or k * A.shape[0] > 20_000_000:
+        return False
+    X = certify_complete(V, A, b, tol)
+    if X is None:
+        return False
+    if X.shape == V.shape:
+        # the simple-vertex proof (row i re-solved from V[i]) or every point a vertex
+        return bool(np.all(np.abs(X - V).max(axis=1) <= 1e-9 * (1.0 + np.abs(X).max(axis=1))))
+    return True  # the simplex-facet proof: X is the subset of V that are vertices
 
 
 def _facets_matched(G: NDArray[np.float64], g: NDArray[np.float64], A: NDArray[np.float64],
@@ -291,6 +444,227 @@ def _facets_matched(G: NDArray[np.float64], g: NDArray[np.float64], A: NDArray[n
             ok = jj[gap <= lim[jj]]
             out[s + ok] = True
     return out
+
+
+#: scaled slack ``(b_i - a_i'v) / (1 + |b_i|)`` up to which row i counts as active at a
+#: listed vertex (the incidence of the combinatorial certificates)
+INC_ACTIVE = 1e-9
+#: a non-member of a fitted facet must lie this far inside it (relative, ``1 + |γ|``), far
+#: above the rounding of the fit (1e-15), so the face structure cannot flip by rounding
+INC_SEPARATION = 1e-9
+#: smallest singular value (relative to the points' radius) of a fitted facet's simplex
+#: and of a simple vertex's active rows; below it the fit is ill-conditioned: decline
+INC_CONDITION = 1e-6
+
+
+def _keys(idx: NDArray[np.int64], base: int) -> NDArray[np.int64] | None:
+    """Each row of sorted indices (< base) as one int64 (digits in ``base``), or None when
+    that could overflow (then the caller declines)."""
+    d = idx.shape[1]
+    if d * math.log2(max(base, 2)) > 62:
+        return None
+    return idx @ (base ** np.arange(d, dtype=np.int64))
+
+
+def _closes(keys: NDArray[np.int64], base: int) -> bool:
+    """Whether every (d-1)-subset of the rows of ``keys`` (k, d) occurs in exactly 2 rows.
+
+    ``keys`` are sorted index sets (< ``base``): the vertices of simplex facets (each ridge
+    must then lie in two facets) or the active rows of simple vertices (each edge must
+    join two vertices). One sort of int64 codes; no hashing, so no collision.
+    """
+    d = keys.shape[1]
+    code = _keys(keys[:, _drop_one(d)].reshape(-1, d - 1), base)
+    if code is None or code.size % 2:
+        return False
+    code.sort()
+    # every value exactly twice: equal pairs, and consecutive pairs distinct
+    return bool(np.all(code[0::2] == code[1::2]) and np.all(code[2::2] != code[1:-1:2]))
+
+
+@functools.lru_cache(maxsize=16)
+def _drop_one(d: int) -> NDArray[np.int64]:
+    """(d, d-1) column indices: row j is range(d) without j (read-only, cached)."""
+    out = np.array([[i for i in range(d) if i != j] for j in range(d)], dtype=np.int64)
+    out.setflags(write=False)
+    return out
+
+
+def _normals(D: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Unit normals of the hyperplanes spanned by the rows of each D (f, n-1, n), and a lower
+    bound of each D's smallest singular value.
+
+    The normal is the generalised cross product (cofactors, ``g_j = (-1)^j det D_{-j}``),
+    whose norm is the (n-1)-volume ``prod s_i`` of D; with ``s_max <= |D|_F`` that gives
+    ``s_min >= |g| / |D|_F^(n-2)`` (rigorous, no SVD: batched SVDs of small matrices cost
+    10x a determinant). Closed forms in 2-D and 3-D.
+    """
+    n = D.shape[2]
+    if n == 2:
+        G = D[:, 0, ::-1] * np.array([1.0, -1.0])
+    elif n == 3:
+        a, c = D[:, 0, :], D[:, 1, :]
+        G = a[:, [1, 2, 0]] * c[:, [2, 0, 1]] - a[:, [2, 0, 1]] * c[:, [1, 2, 0]]
+    elif n == 4:
+        # closed-form 3x3 minors: one LAPACK call per small matrix costs more than the
+        # whole vectorised expression
+        M = D[:, :, _drop_one(4)]  # (f, 3, 4, 3): row r, minor j, column c
+        r0, r1, r2 = M[:, 0], M[:, 1], M[:, 2]
+        G = (r0[..., 0] * (r1[..., 1] * r2[..., 2] - r1[..., 2] * r2[..., 1])
+             - r0[..., 1] * (r1[..., 0] * r2[..., 2] - r1[..., 2] * r2[..., 0])
+             + r0[..., 2] * (r1[..., 0] * r2[..., 1] - r1[..., 1] * r2[..., 0]))
+        G = G * np.array([1.0, -1.0, 1.0, -1.0])
+    else:
+        cols = _drop_one(n)
+        G = np.linalg.det(D[:, :, cols].transpose(0, 2, 1, 3)) * (-1.0) ** np.arange(n)
+    vol = np.sqrt((G * G).sum(axis=1))
+    smin = vol / (D * D).sum(axis=(1, 2)) ** (0.5 * (n - 2)) if n > 2 else vol
+    if not vol.min() > 0.0:
+        return G, np.zeros_like(vol)  # dependent points: the caller declines
+    return G / vol[:, None], smin
+
+
+def _simplicial_certificate(V: NDArray[np.float64], A: NDArray[np.float64],
+                            b: NDArray[np.float64], inc: NDArray[np.bool_], tol: Tolerance,
+                            *, radius: float) -> NDArray[np.int64] | None:
+    """Indices of the vertices of conv(V) if every facet of conv(V) is a row of P, else None.
+
+    The facet-ridge closure (see :func:`certify_complete`). ``inc`` (k, m) is the
+    vertex-row incidence. Only rows touching exactly n listed points are candidate facets
+    (a simplex facet); any row touching more declines (a non-simplicial facet, or points
+    that are not vertices). Repeated rows of P (the same facet twice) also decline: their
+    ridges are counted four times.
+    """
+    k, n = V.shape
+    cnt = inc.sum(axis=0)
+    if cnt.max() > n:
+        return None
+    rows = np.flatnonzero(cnt == n)
+    if rows.size < n + 1:
+        return None
+    member = inc.T[rows]  # (f, k)
+    F = np.nonzero(member)[1].reshape(-1, n)  # vertex indices, sorted per facet
+    X = V[F]  # (f, n, n): the points of each candidate facet
+    G, smin = _normals(X[:, 1:, :] - X[:, :1, :])
+    if smin.min() < INC_CONDITION * radius:
+        return None  # nearly affinely dependent points: the fitted normal is unreliable
+    Ar = A[rows]
+    # orient along the row: unit normals, so |g - a| = sqrt(2 - 2 g'a) picks the sign
+    ga = (G * Ar).sum(axis=1)
+    G *= np.sign(ga)[:, None]
+    GV = G @ V.T  # (f, k)
+    gam = np.where(member, GV, -np.inf).max(axis=1)
+    # non-members strictly inside (so conv(F_i) is exactly the face of conv(V) along g)
+    GV[member] = -np.inf
+    scale = 1.0 + np.abs(gam)
+    if (GV.max(axis=1) - gam + INC_SEPARATION * scale).max() > 0.0:
+        return None
+    # the facet is implied by its row of P (b_i + |g - a_i| R <= γ + abs (1 + |γ|))
+    tilt = np.linalg.norm(G - Ar, axis=1)
+    if (b[rows] + tilt * radius - gam - tol.abs * scale).max() > 0.0:
+        return None
+    if not _closes(F, k):
+        return None
+    used = np.bincount(F.ravel(), minlength=k) > 0
+    return None if not used.any() else np.flatnonzero(used)
+
+
+def _simple_certificate(V: NDArray[np.float64], A: NDArray[np.float64],
+                        b: NDArray[np.float64], inc: NDArray[np.bool_]
+                        ) -> NDArray[np.float64] | None:
+    """The re-solved vertices if every listed point is a simple vertex whose edges all end
+    at listed vertices (the vertex-edge closure of :func:`certify_complete`), else None.
+
+    Repeated points (the same active rows twice) decline: their edges count four times.
+    """
+    k, n = V.shape
+    m = A.shape[0]
+    if np.any(inc.sum(axis=1) != n):
+        return None
+    rows = np.nonzero(inc)[1].reshape(k, n)  # active rows, sorted per vertex
+    AI, bI = A[rows], b[rows]
+    # s_min >= |det| / s_max^(n-1) and s_max <= |A_I|_F (no SVD, see _normals)
+    smin = np.abs(np.linalg.det(AI)) / np.einsum("kij,kij->k", AI, AI) ** (0.5 * (n - 1))
+    if not smin.min() >= INC_CONDITION:
+        return None
+    X = np.linalg.solve(AI, bI[:, :, None])[:, :, 0]
+    # |x_true - x| <= |A_I x - b_I| / s_min, plus the rounding of the residual itself
+    r = np.einsum("kij,kj->ki", AI, X) - bI
+    err = (np.sqrt(np.einsum("ki,ki->k", r, r))
+           + 1e-14 * (1.0 + np.abs(X).max(axis=1) + np.abs(bI).max(axis=1))) / smin
+    slack = b - X @ A.T
+    slack[inc] = np.inf
+    anorm = np.sqrt(np.einsum("ij,ij->i", A, A))
+    if np.any(slack <= err[:, None] * anorm + 1e-14 * (1.0 + np.abs(b))):
+        return None  # an inactive row (nearly) tight: the vertex may be degenerate
+    if not _closes(rows, m):
+        return None
+    return np.asarray(X, dtype=np.float64)
+
+
+def certify_complete(V: NDArray[np.float64], A: NDArray[np.float64], b: NDArray[np.float64],
+                     tol: Tolerance) -> NDArray[np.float64] | None:
+    """Prove without LP or hull that ``V`` holds every vertex of ``P = {A x <= b}``.
+
+    Parameters
+    ----------
+    V : ndarray, shape (k, n)
+        Candidate vertices (each should satisfy ``A v <= b``; the caller checks).
+    A : ndarray, shape (m, n)
+        Constraint rows (unit rows expected; the error bounds scale by the row norms).
+    b : ndarray, shape (m,)
+        Right-hand sides.
+    tol : Tolerance
+        ``tol.abs`` is the slack allowed when a facet of conv(V) is matched to a row of P
+        (the criterion of :func:`_facets_matched`).
+
+    Returns
+    -------
+    ndarray or None
+        The proven vertex list (the points of V that are vertices of conv(V), or for the
+        simple-vertex proof the vertices re-solved on their active rows); ``None`` when
+        neither proof applies (degenerate vertices and non-simplicial facets together, an
+        open edge or ridge, repeated points or rows, ill-conditioned fits): the caller
+        then takes the hull/LP proof.
+
+    Notes
+    -----
+    Two dual combinatorial proofs on the incidence ``{(v, i): b_i - a_i'v <= INC_ACTIVE
+    (1 + |b_i|)}``; each needs one (k x m) product and a sort of integer keys.
+
+    *Simplex facets* (P the hull of points in general position). Every row touching
+    exactly n points ``F_i`` gets the hyperplane fitted through them; if every other point
+    lies strictly inside it, ``conv(F_i)`` is a simplex facet of ``Q = conv(V)``. A ridge
+    of Q lies in exactly two facets of Q and the facet-ridge graph of a polytope is
+    connected, so when every (n-1)-subset of every ``F_i`` lies in exactly two ``F_j``
+    the found facets are *all* facets of Q; each is matched to its row (``b_i + |g - a_i|
+    R <= γ + abs (1 + |γ|)``), hence ``P ⊆ Q``.
+
+    *Simple vertices* (generic H-representations, zonotopes). Every point with exactly n
+    active rows ``I`` is re-solved on them; when every other row keeps a slack above the
+    solve's error bound, it is a non-degenerate vertex ``x_I`` of P up to that bound.
+    Dropping row j of I gives an edge of P at ``x_I``; a listed vertex whose rows contain
+    ``I \\ {j}`` (and differ from I) lies on that edge and is a vertex, so it is the
+    edge's other end. When every edge closes in the list, a simplex path (strictly
+    increasing ``c'x`` at non-degenerate vertices) from a listed vertex to any vertex w of
+    P, the unique maximiser of some c, never leaves the list: w is listed. The same path
+    shows P bounded (no edge of a listed vertex is a ray).
+
+    Direction: the facets are matched with the slack ``tol.abs (1 + |γ|)`` (1e-9 by
+    default) of the hull route, so P may reach that far beyond conv(V) along a facet
+    normal; simple vertices are exact up to ``|A_I x - b_I| / s_min`` (~1e-15 relative).
+    Cost: O(k m n) for the incidence, O(f n^3) for the fits, O(f n log f) for the sort;
+    no LP, no hull.
+    """
+    k, n = V.shape
+    m = A.shape[0]
+    if n < 2 or k <= n or m <= n:
+        return None
+    inc = (b - V @ A.T) <= INC_ACTIVE * (1.0 + np.abs(b))
+    idx = _simplicial_certificate(V, A, b, inc, tol, radius=1.0 + float(np.abs(V).max()))
+    if idx is not None:
+        return V[idx]
+    return _simple_certificate(V, A, b, inc)
 
 
 def _polish(V: NDArray[np.float64], A: NDArray[np.float64], b: NDArray[np.float64]
@@ -397,6 +771,14 @@ def _point_hull_rows(V: NDArray[np.float64], tol: Tolerance
     list that is being checked); lower-dimensional ones go through :func:`hrep_of_points`.
     Raises SolverError when qhull fails.
     """
+    G, g, _ = _point_hull(V, tol)
+    return G, g
+
+
+def _point_hull(V: NDArray[np.float64], tol: Tolerance
+                ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.int64] | None]:
+    """:func:`_point_hull_rows` plus each facet's vertex indices into V (qhull's simplices,
+    ``None`` for the polygon walk and the lower-dimensional route)."""
     k, n = V.shape
     rounded = _well_rounded(V)
     if n == 2 and 3 <= k <= 32 and rounded:
@@ -404,7 +786,7 @@ def _point_hull_rows(V: NDArray[np.float64], tol: Tolerance
         # on 12 points, 95 vs 45 us on 144)
         rows = _polygon_rows(V[_polygon_hull(V)])
         if rows is not None:
-            return rows
+            return rows[0], rows[1], None
     if k > n and rounded:
         try:
             hull = ConvexHull(V)
@@ -412,9 +794,27 @@ def _point_hull_rows(V: NDArray[np.float64], tol: Tolerance
             hull = None
         if hull is not None:
             G = hull.equations[:, :-1]
-            return G, -hull.equations[:, -1]
+            return G, -hull.equations[:, -1], np.asarray(hull.simplices, dtype=np.int64)
     G, g, _ = hrep_of_points(V, tol)
-    return G, g
+    return G, g, None
+
+
+def _facets_on_rows(V: NDArray[np.float64], S: NDArray[np.int64], A: NDArray[np.float64],
+                    b: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """Mask of the hull simplices ``S`` (f, n) whose n points all lie on one row of P.
+
+    qhull triangulates a polygonal facet of conv(V); a sliver triangle of nearly
+    collinear points gets a normal tilted by up to 1e-5 from its row (seen on the 3-D
+    sets of the projection-blowup regression: 4,100 support LPs), so the normal test of
+    :func:`_facets_matched` fails although the triangle lies in the row's plane. Such a
+    triangle needs no LP: a ray from an interior point c of conv(V) that leaves conv(V)
+    through it crosses row i's plane there (its points are on it within ``INC_ACTIVE (1
+    + |b_i|)``, and ``a_i'c < b_i``), so the part of P beyond it is at most that slack
+    times ``|x - c| / (b_i - a_i'c)`` away (first order; the hull is well-rounded, see
+    :func:`_well_rounded`). Cost: one (k x m) incidence, one gather (f, n, m).
+    """
+    inc = (b - V @ A.T) <= INC_ACTIVE * (1.0 + np.abs(b))
+    return np.asarray(np.logical_and.reduce(inc[S], axis=1).any(axis=1))
 
 
 @functools.lru_cache(maxsize=64)
@@ -432,9 +832,40 @@ SMALL_BASES = 4_000
 SMALL_ROWS_PER_DIM = 16
 
 
-@blas1
 def vertices_small(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance
                    ) -> NDArray[np.float64] | None:
+    """Vertices of a small compact full-dimensional {A x <= b} without any LP, or ``None``.
+
+    Parameters
+    ----------
+    A : ndarray, shape (m, n)
+        Unit constraint rows.
+    b : ndarray, shape (m,)
+        Right-hand sides.
+    tol : Tolerance
+        Tolerance policy of the completeness proofs.
+
+    Returns
+    -------
+    ndarray or None
+        The vertices, proven complete, or ``None`` (the caller takes the LP route).
+
+    Notes
+    -----
+    2-D sets go straight to :func:`polygon_of_halfplanes` (pure Python: no BLAS limit,
+    whose wrapper cost a fifth of a 12-row polygon); the rest to :func:`_vertices_small_nd`.
+    """
+    if A.shape[1] == 2 and A.shape[0] > 2:
+        # the angular sweep proves its own result (thin polygons included); what it
+        # declines (empty, unbounded, flat, numerically hard) goes to the LP route
+        poly = polygon_of_halfplanes(A, b)
+        return None if poly is None else poly[0]
+    return _vertices_small_nd(A, b, tol)
+
+
+@blas1
+def _vertices_small_nd(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance
+                       ) -> NDArray[np.float64] | None:
     """Vertices of a small compact full-dimensional {A x <= b} without any LP, or ``None``.
 
     Notes
@@ -452,8 +883,10 @@ def vertices_small(A: NDArray[np.float64], b: NDArray[np.float64], tol: Toleranc
     hull (:func:`_well_rounded`). Anything else -- empty, unbounded, thin sets, an
     unmatched facet -- returns ``None`` and the caller takes the LP route. Direction: as
     the LP route's completeness check, a facet may be off by ``abs (1 + |γ|)`` (1e-9).
-    Cost: one batched solve or one cdd call, one hull of the candidates, one
-    (facets x rows) product; no LP.
+    The LP-free :func:`certify_complete` (simple vertices or simplex facets, no hull) is
+    tried before the hull. Cost: one batched solve or one cdd call, then the certificate's
+    (k x m) product, else one hull of the candidates and one (facets x rows) product; no
+    LP.
     """
     m, n = A.shape
     if n < 2 or n > 6 or m <= n:
@@ -476,23 +909,19 @@ def vertices_small(A: NDArray[np.float64], b: NDArray[np.float64], tol: Toleranc
             X = np.linalg.solve(M[ok], b[idx[ok]][:, :, None])[:, :, 0]
             V = X
     elif cdd_ok:
-        import cdd
-
         try:
-            mat = cdd.matrix_from_array(np.hstack([b[:, None], -A]).tolist(),
-                                        rep_type=cdd.RepType.INEQUALITY)
-            gen = np.array(cdd.copy_generators(cdd.polyhedron_from_matrix(mat)).array,
-                           dtype=float)
-        except (RuntimeError, ValueError):
-            return None
-        if gen.size == 0 or np.any(np.abs(gen[:, 0]) < 0.5):
-            return None
-        V = gen[:, 1:] / gen[:, :1]
+            V = _cdd_points(A, b)
+        except SolverError:
+            return None  # cdd failed, found rays or nothing: the LP route decides
     if V is not None:
         # a tight filter (below tol.abs: a point of a facet shifted out by 1e-9 is not a
         # vertex); candidates off by more (cdd's float pivots: 2.4e-9 seen in 4-D) are
         # re-solved on their active rows first; the completeness check decides the rest
         V = _polish(V, A, b)
+        # the LP-free combinatorial proof first (no hull): simple vertices or simplex facets
+        proven = certify_complete(V, A, b, tol) if V.shape[0] > n else None
+        if proven is not None:
+            return proven
     # duplicates (a degenerate vertex found once per basis) need no merging: the polygon
     # walk pops them as collinear and qhull reports them as coplanar, not as vertices
     if V is None or V.shape[0] <= n or not _well_rounded(V):
@@ -561,19 +990,22 @@ def polygon_of_halfplanes(A: NDArray[np.float64], b: NDArray[np.float64]
     ax_all = A[:, 0].tolist()
     ay_all = A[:, 1].tolist()
     b_all = b.tolist()
-    scale = 1.0 + max(abs(v) for v in b_all)
+    scale = 1.0 + abs(max(b_all, key=abs))
     # pure-Python floats: numpy's per-call overhead dominates on the 4-50 rows of a set
-    ang = [math.atan2(y, x) for x, y in zip(ax_all, ay_all, strict=True)]
-    srt = sorted(range(m), key=lambda i: (ang[i], b_all[i]))
+    ang = list(map(math.atan2, ay_all, ax_all))
     order: list[int] = []
-    for i in srt:  # parallel rows with the same direction: the tightest (first) binds
-        if not order or ang[i] - ang[order[-1]] > 1e-12:
+    last = -10.0
+    # sorted by angle, then b: of parallel rows with the same direction the tightest binds
+    for t, _, i in sorted(zip(ang, b_all, range(m), strict=True)):
+        if t - last > 1e-12:
             order.append(i)
+            last = t
     k_rows = len(order)
     if k_rows < 3:
         return None
-    gap = max(ang[order[j + 1]] - ang[order[j]] for j in range(k_rows - 1))
-    if max(gap, ang[order[0]] + 2.0 * math.pi - ang[order[-1]]) >= math.pi - 1e-9:
+    srt_ang = [ang[i] for i in order]
+    gap = max(map(float.__sub__, srt_ang[1:], srt_ang[:-1]))
+    if max(gap, srt_ang[0] + 2.0 * math.pi - srt_ang[-1]) >= math.pi - 1e-9:
         return None  # a gap of pi or more between normals: unbounded (or a strip)
     if k_rows <= 64:
         # optimistic: no row redundant (facets of a hull, edges of two summands); the
@@ -640,37 +1072,34 @@ def _polygon_certify(A: NDArray[np.float64], b: NDArray[np.float64], rows: list[
     """Vertices of the polygon cut by ``rows`` (counter-clockwise), if it is provably the set.
 
     The proof of :func:`polygon_of_halfplanes`: consecutive normals turn by an angle in
-    (0, π) with sine >= ``POLYGON_SIN_MIN`` and a total of 2π, each row carries an edge of
+    (0, π) with sine >= ``POLYGON_SIN_MIN`` and a total of 2π (``rows`` come in increasing
+    angle order, cyclically, from both callers: the turns then sum to exactly one
+    revolution, so no angle is accumulated), each row carries an edge of
     positive length (so the polygon is the intersection of the kept half-planes, which
     contains the set; edges shorter than ``1e-12 (1 + |b|)`` are refused), and every
     vertex satisfies every row of ``A x <= b`` within ``1e-10 (1 + |b|)`` (so the polygon
     is in the set). Python floats for the O(k) walk
     (numpy's per-call cost dominates at k <= 64), one product for the O(k m) check.
     """
-    k = len(rows)
     ax_all, ay_all, b_all = lists  # A[:, 0], A[:, 1] and b as Python lists
     ax = [ax_all[i] for i in rows]
     ay = [ay_all[i] for i in rows]
     bb = [b_all[i] for i in rows]
     verts: list[tuple[float, float]] = []
-    turn = 0.0
-    for j in range(k):
-        j2 = (j + 1) % k
-        sn = ax[j] * ay[j2] - ay[j] * ax[j2]
+    ax2, ay2, bb2 = ax[1:] + ax[:1], ay[1:] + ay[:1], bb[1:] + bb[:1]
+    for x1, y1, c1, x2, y2, c2 in zip(ax, ay, bb, ax2, ay2, bb2, strict=True):
+        sn = x1 * y2 - y1 * x2
         if sn < POLYGON_SIN_MIN:
             return None  # a turn of pi or more, or nearly parallel neighbours
-        turn += math.atan2(sn, ax[j] * ax[j2] + ay[j] * ay[j2])
-        verts.append(((bb[j] * ay[j2] - bb[j2] * ay[j]) / sn,
-                      (ax[j] * bb[j2] - ax[j2] * bb[j]) / sn))
-    if abs(turn - 2.0 * math.pi) > 1e-6:
-        return None  # the kept normals wind more than once
+        verts.append(((c1 * y2 - c2 * y1) / sn, (x1 * c2 - x2 * c1) / sn))
     # the edge of row j runs from verts[j-1] to verts[j] along (-a_y, a_x); an edge
     # shorter than 1e-12 (1 + |b|) is a tangent row or a flat set: decline
-    min_len = 1e-12 * (1.0 + max(abs(v) for v in bb))
-    for j in range(k):
-        (x0, y0), (x1, y1) = verts[j - 1], verts[j]
-        if not (y1 - y0) * ax[j] - (x1 - x0) * ay[j] > min_len:
+    min_len = 1e-12 * (1.0 + abs(max(bb, key=abs)))
+    (x0, y0) = verts[-1]
+    for (x1, y1), px, py in zip(verts, ax, ay, strict=True):
+        if not (y1 - y0) * px - (x1 - x0) * py > min_len:
             return None
+        x0, y0 = x1, y1
     V = np.array(verts)
     if bool(((V @ A.T - b) > 1e-10 * (1.0 + np.abs(b))).any()):
         return None
@@ -770,6 +1199,21 @@ def extreme_points(P: NDArray[np.float64]) -> NDArray[np.float64]:
     return P[np.sort(hull.vertices)]
 
 
+def _halfspace_intersection(Ar: NDArray[np.float64], br: NDArray[np.float64],
+                            cz: NDArray[np.float64]) -> HalfspaceIntersection:
+    """qhull's intersection of ``Ar z <= br`` from the interior point ``cz``.
+
+    Retried once with joggling (``QJ``) when the exact run fails on a nearly degenerate
+    dual hull; joggled intersections are vertices of slightly moved half-spaces, which
+    the caller's polishing and completeness checks then decide.
+    """
+    H = np.hstack([Ar, -br[:, None]])
+    try:
+        return HalfspaceIntersection(H, cz)
+    except QhullError:
+        return HalfspaceIntersection(H, cz, qhull_options="QJ")
+
+
 @blas1
 def vertices_qhull(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance,
                    _depth: int = 0) -> NDArray[np.float64]:
@@ -781,7 +1225,11 @@ def vertices_qhull(A: NDArray[np.float64], b: NDArray[np.float64], tol: Toleranc
     (Chebyshev radius <= ``FLAT_WIDTH``): directions of width <= ``EXACT_FLAT`` are exact
     equalities and are sliced away; the other thin directions are *stretched* by their
     width (an exact change of variables) so qhull sees a well-rounded set. Slicing a
-    set that is thin but not flat would silently drop vertices near its rim.
+    set that is thin but not flat would silently drop vertices near its rim. qhull runs
+    from the Chebyshev centre (retried with joggling when the exact run fails); the
+    merged intersections of a full-dimensional set are first offered to the LP-free
+    :func:`certify_complete`, else their extreme points go through
+    :func:`_complete_list` (hull check, LPs, repair of missed vertices).
     """
     n = A.shape[1]
     center, radius = lp_chebyshev(A, b)
@@ -819,16 +1267,24 @@ def vertices_qhull(A: NDArray[np.float64], b: NDArray[np.float64], tol: Toleranc
             Vr = x0[None, :] + vertices_qhull(Ar, br, tol, _depth + 1) @ T.T
             _verify(Vr, A, b, tol, "qhull")
             if _depth == 0:
-                _verify_complete(Vr, A, b, tol, "qhull")
+                Vr = _complete_list(Vr, A, b, tol, "qhull")
             return Vr
         if not rz > 0.0:
             raise SolverError("qhull needs an interior point; the reduced set has none",
                               backend="qhull")
         try:
-            hs = HalfspaceIntersection(np.hstack([Ar, -br[:, None]]), cz)
-        except QhullError as exc:
+            hs = _halfspace_intersection(Ar, br, cz)
+        except (QhullError, ValueError) as exc:
             raise SolverError(f"qhull halfspace intersection failed: {exc}",
                               backend="qhull") from exc
+        if _depth == 0 and radius > FLAT_WIDTH:
+            # full-dimensional (T = I): the LP-free proof on the merged intersections
+            # first, which needs no hull of them (extreme_points and the hull check do)
+            scale_z = 1.0 + float(np.abs(hs.intersections).max())
+            Vp = _polish(x0[None, :] + _unique_points(hs.intersections, 1e-9 * scale_z), A, b)
+            proven = certify_complete(Vp, A, b, tol) if Vp.shape[0] > n else None
+            if proven is not None:
+                return proven
         try:
             Z = extreme_points(hs.intersections)
         except SolverError:
@@ -840,28 +1296,70 @@ def vertices_qhull(A: NDArray[np.float64], b: NDArray[np.float64], tol: Toleranc
     V = x0[None, :] + Z @ T.T
     _verify(V, A, b, tol, "qhull")
     if _depth == 0:
-        _verify_complete(V, A, b, tol, "qhull")
+        V = _complete_list(V, A, b, tol, "qhull")
     return V
 
 
 @blas1
 def vertices_cdd(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance
                  ) -> NDArray[np.float64]:
-    """Vertices of the bounded non-empty {A x <= b} with cddlib (double description)."""
+    """Vertices of the bounded non-empty {A x <= b} with cddlib (double description).
+
+    Parameters
+    ----------
+    A : ndarray, shape (m, n)
+        Constraint rows.
+    b : ndarray, shape (m,)
+        Right-hand sides.
+    tol : Tolerance
+        Tolerance policy of the checks.
+
+    Returns
+    -------
+    ndarray, shape (k, n)
+        The vertices, proven complete (missed vertices found by the check are added).
+
+    Raises
+    ------
+    SolverError
+        When cdd fails (its ``RuntimeError``/``ValueError``, e.g. "GMP exact" or a
+        numerical inconsistency, is wrapped), finds rays, or the list cannot be proven
+        complete.
+
+    Notes
+    -----
+    One double description; the raw points are polished (:func:`_polish`) and proven
+    complete LP-free by :func:`certify_complete` when it applies, else by the hull and
+    LP check of :func:`_complete_list`.
+    """
+    gen = _cdd_points(A, b)
+    V = _polish(gen, A, b)
+    if V.shape[0] > A.shape[1]:
+        proven = certify_complete(V, A, b, tol)
+        if proven is not None:
+            return proven
+    V = extreme_points(gen)
+    _verify(V, A, b, tol, "cdd")
+    return _complete_list(V, A, b, tol, "cdd")
+
+
+def _cdd_points(A: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """cdd's generators of the bounded {A x <= b} as points (k, n); SolverError on failure."""
     import cdd
 
-    mat = cdd.matrix_from_array(np.hstack([b[:, None], -A]).tolist(),
-                                rep_type=cdd.RepType.INEQUALITY)
-    poly = cdd.polyhedron_from_matrix(mat)
-    gen = np.array(cdd.copy_generators(poly).array, dtype=float)
+    try:
+        mat = cdd.matrix_from_array(np.hstack([b[:, None], -A]).tolist(),
+                                    rep_type=cdd.RepType.INEQUALITY)
+        gen = np.array(cdd.copy_generators(cdd.polyhedron_from_matrix(mat)).array,
+                       dtype=float)
+    except (RuntimeError, ValueError) as exc:  # e.g. "GMP exact", inconsistent pivots
+        raise SolverError(f"cdd double description failed: {exc}", backend="cdd") from exc
     if gen.size == 0:
         raise SolverError("cdd returned no generator for a non-empty set", backend="cdd")
+    gen = gen.reshape(-1, A.shape[1] + 1)
     if np.any(np.abs(gen[:, 0]) < 0.5):
         raise SolverError("cdd found rays: the set is unbounded", backend="cdd")
-    V = extreme_points(gen[:, 1:] / gen[:, :1])
-    _verify(V, A, b, tol, "cdd")
-    _verify_complete(V, A, b, tol, "cdd")
-    return V
+    return gen[:, 1:] / gen[:, :1]
 
 
 @blas1
@@ -876,9 +1374,12 @@ def generators_cdd(A: NDArray[np.float64], b: NDArray[np.float64], tol: Toleranc
     """
     import cdd
 
-    mat = cdd.matrix_from_array(np.hstack([b[:, None], -A]).tolist(),
-                                rep_type=cdd.RepType.INEQUALITY)
-    gen_mat = cdd.copy_generators(cdd.polyhedron_from_matrix(mat))
+    try:
+        mat = cdd.matrix_from_array(np.hstack([b[:, None], -A]).tolist(),
+                                    rep_type=cdd.RepType.INEQUALITY)
+        gen_mat = cdd.copy_generators(cdd.polyhedron_from_matrix(mat))
+    except (RuntimeError, ValueError) as exc:  # e.g. "GMP exact", inconsistent pivots
+        raise SolverError(f"cdd double description failed: {exc}", backend="cdd") from exc
     gen = np.array(gen_mat.array, dtype=float).reshape(-1, A.shape[1] + 1)
     lin = np.zeros(gen.shape[0], dtype=bool)
     lin[list(gen_mat.lin_set)] = True

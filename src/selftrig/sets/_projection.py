@@ -26,14 +26,24 @@ coordinates:
 of eliminated coordinates, FM pairs ``p q``, dimension, compactness) and falls back
 vertices -> adjacency -> FM. ``deadline`` arguments stop FM with
 :class:`ProjectionBudgetError` (the tube's ``budget_seconds``).
+
+Guards: qhull cannot be interrupted, so every large qhull call of the exact path is sized
+before it starts from one size model (points, dimension, estimated facets
+:func:`estimate_hull_facets`): in memory (:func:`guard_hull`, :func:`guard_vertex_hull`,
+:class:`ProjectionTooLargeError` above :func:`memory_budget`) and, inside a
+:func:`time_budget` scope (one per exact tube step), in time (:func:`guard_time`:
+:func:`estimate_qhull_seconds` times the scope's :func:`load_factor` against
+:func:`remaining_time`, :class:`ProjectionBudgetError` with the estimate).
 """
 
 from __future__ import annotations
 
 import contextlib
+import contextvars
 import logging
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -54,19 +64,27 @@ from selftrig.tolerance import Tolerance
 __all__ = [
     "DEFAULT_MEMORY_BUDGET",
     "DEFAULT_ROW_LIMIT",
+    "QHULL_MERGE_FACTOR",
+    "QHULL_SECONDS_PER_FACET",
     "ProjectionBudgetError",
     "ProjectionTooLargeError",
     "adjacency_eliminate",
+    "check_time",
     "choose_elimination",
     "eliminate_auto",
     "estimate_hull_facets",
+    "estimate_qhull_seconds",
     "fm_eliminate",
     "fm_step",
     "guard_allocation",
     "guard_hull",
+    "guard_time",
     "guard_vertex_hull",
+    "load_factor",
     "memory_budget",
+    "remaining_time",
     "set_memory_budget",
+    "time_budget",
     "vertex_eliminate",
 ]
 
@@ -239,8 +257,8 @@ def estimate_hull_facets(points: int, dim: int) -> int:
     return max(1, int(points * per))
 
 
-def guard_hull(points: int, dim: int, what: str) -> int:
-    """Refuse a convex hull whose estimated output exceeds the memory budget.
+def guard_hull(points: int, dim: int, what: str, *, options: str | None = None) -> int:
+    """Refuse a convex hull whose estimated output exceeds the memory or the time budget.
 
     Parameters
     ----------
@@ -248,6 +266,9 @@ def guard_hull(points: int, dim: int, what: str) -> int:
         Input size of the hull.
     what : str
         What the hull is for (part of the error message).
+    options : str, optional
+        The ``qhull_options`` of the call (None: SciPy's defaults); wide-merge options
+        raise the time estimate (:func:`estimate_qhull_seconds`).
 
     Returns
     -------
@@ -259,11 +280,16 @@ def guard_hull(points: int, dim: int, what: str) -> int:
     ProjectionTooLargeError
         When ``facets x (dim + 1) x`` :data:`QHULL_BYTES_PER_FACET_COORD` exceeds
         :func:`memory_budget`.
+    ProjectionBudgetError
+        Inside a :func:`time_budget` scope, when the estimated run time exceeds the time
+        left (:func:`guard_time`).
     """
     est = estimate_hull_facets(points, dim)
-    guard_allocation(est, dim + 1,
-                     f"{what} (a hull of {int(points):,} points in {int(dim)}-D, about "
-                     f"{est:,} facets)", bytes_per_item=QHULL_BYTES_PER_FACET_COORD)
+    desc = f"{what} (a hull of {int(points):,} points in {int(dim)}-D, about {est:,} facets)"
+    guard_allocation(est, dim + 1, desc, bytes_per_item=QHULL_BYTES_PER_FACET_COORD)
+    if dim >= 2:
+        guard_time(estimate_qhull_seconds(points, dim, options=options),
+                   desc if options is None else f"{desc} with qhull options {options!r}")
     return est
 
 
@@ -307,13 +333,17 @@ def guard_vertex_hull(A: NDArray[np.float64], b: NDArray[np.float64], tol: Toler
     -------
     int or None
         The vertex count found by the raw enumeration, or None when none was needed (the
-        upper bound :func:`max_vertices` already fits) or possible (a thin set: qhull
-        declines; the caller proceeds as without the guard).
+        upper bound :func:`max_vertices` already fits the memory budget and, inside a
+        :func:`time_budget`, the time left) or possible (a thin set: qhull declines; the
+        caller proceeds as without the guard).
 
     Raises
     ------
     ProjectionTooLargeError
         When the estimated hull (:func:`guard_hull`) exceeds the memory budget.
+    ProjectionBudgetError
+        Inside a :func:`time_budget` scope, when the hull's estimated run time exceeds the
+        time left (:func:`guard_time`).
 
     Notes
     -----
@@ -322,12 +352,18 @@ def guard_vertex_hull(A: NDArray[np.float64], b: NDArray[np.float64], tol: Toler
     completeness check, the count only sizes the estimate) and :func:`guard_hull` on
     ``count x multiplier`` points. The qhull halfspace intersection of the raw count is
     itself output-sensitive (its size is about the vertex count times ``d``), far below
-    the hull of the vertices (``HULL_FACETS_PER_POINT[d]`` facets per point).
+    the hull of the vertices (``HULL_FACETS_PER_POINT[d]`` facets per point); it is the
+    one qhull call of the guard that is not itself sized in time. The estimate covers
+    one hull of the vertices (a backend's completeness check); cdd's double description,
+    the fallback of a failed qhull enumeration, is not modelled.
     """
     m, d = A.shape
     ub = max_vertices(m, d)
     need = estimate_hull_facets(ub * multiplier, d) * (d + 1) * QHULL_BYTES_PER_FACET_COORD
-    if need <= memory_budget():
+    left = remaining_time()
+    slow = left is not None and d >= 2 and (
+        estimate_qhull_seconds(ub * multiplier, d) * load_factor() > left)
+    if need <= memory_budget() and not slow:
         return None
     try:
         V = _vertices_full_dim(A, b, tol)
@@ -347,26 +383,293 @@ TOO_LARGE_ADVICE = (
 
 
 class ProjectionBudgetError(SelfTrigError, RuntimeError):
-    """A projection was stopped because it passed its time budget (``deadline``).
+    """A projection was stopped because it passed, or would pass, its time budget.
 
     Parameters
     ----------
     message : str
-        What was running.
+        What was running (or was refused) and why.
     seconds : float
-        The time spent when it was stopped.
+        The time spent in the budgeted scope (:func:`time_budget`) when it was stopped;
+        ``nan`` when no scope was active (a bare ``deadline`` argument).
+    estimate : float, optional
+        For a refusal *before* an uninterruptible qhull call (:func:`guard_time`): its
+        estimated wall-clock seconds; None when a deadline had already passed.
+    remaining : float, optional
+        The seconds left in the budget when the call was refused (with ``estimate``).
+    step : int, optional
+        The step k of X*_k (set by :func:`selftrig.reachability.compute_tube`).
+    budget : float, optional
+        The budget in seconds (``budget_seconds`` of the tube).
     """
 
-    def __init__(self, message: str, *, seconds: float) -> None:
+    def __init__(self, message: str, *, seconds: float, estimate: float | None = None,
+                 remaining: float | None = None, step: int | None = None,
+                 budget: float | None = None) -> None:
         super().__init__(message)
         self.seconds = seconds
+        self.estimate = estimate
+        self.remaining = remaining
+        self.step = step
+        self.budget = budget
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        # keyword-only fields: the default exception pickling (args only) would lose them
+        # and fail to rebuild (dask / process pools send errors back pickled)
+        return (_rebuild_budget_error, (str(self), self.seconds, self.estimate,
+                                        self.remaining, self.step, self.budget))
+
+
+def _rebuild_budget_error(  # noqa: PLR0917 - the pickled fields, in order
+        message: str, seconds: float, estimate: float | None, remaining: float | None,
+        step: int | None, budget: float | None) -> ProjectionBudgetError:
+    """Unpickle a :class:`ProjectionBudgetError` with its fields."""
+    return ProjectionBudgetError(message, seconds=seconds, estimate=estimate,
+                                 remaining=remaining, step=step, budget=budget)
+
+
+# ---------------------------------------------------------------------- time budget
+#: CPU seconds per estimated simplicial facet (:func:`estimate_hull_facets`) of one qhull
+#: hull or halfspace intersection. Measured on the project machine (2026-12-18, SciPy's
+#: qhull, one thread): 5-22 us per facet on points in general position (3-7 D, 100-20,000
+#: points, growing slowly with the output), 20 us on the 6-D vertex list of chain6's
+#: X*_9 (194 points), 46 us on that of X*_8 (1,169 points, ``QJ``, 149,306 facets; the
+#: estimate said 187,040); 50 us covers every measurement, with the facet estimate's own
+#: margin on top
+QHULL_SECONDS_PER_FACET = 50e-6
+#: extra factor of the retries with qhull's wide-merge option ``Q12`` (after a failure on
+#: a degenerate input, where qhull merges facets at length): chain6's X*_8 took 28 s CPU
+#: with ``Qx Q12`` (and failed) against 6.9 s joggled (``QJ``); default options on
+#: degenerate vertex lists that succeed stay at the base cost (19 us per facet, X*_9)
+QHULL_MERGE_FACTOR = 4.0
+#: bounds of the load factor (wall-clock / CPU time of this process in the budgeted
+#: scope): qhull is single-threaded, so on a shared machine its wall time is its CPU time
+#: times the contention (x2.3 measured with 6 jobs on 2 cores)
+_LOAD_BOUNDS = (1.0, 4.0)
+#: wall-clock seconds of a scope below which its CPU ratio is noise (load factor 1)
+_LOAD_MIN_WALL = 0.25
+
+
+class _TimeBudget:
+    """The budgeted scope of :func:`time_budget` (start, deadline and clocks)."""
+
+    __slots__ = ("budget", "clock", "cpu_clock", "deadline", "start", "start_cpu")
+
+    def __init__(self, budget: float, start: float, clock: Callable[[], float],
+                 cpu_clock: Callable[[], float]) -> None:
+        self.budget = budget
+        self.start = start
+        self.deadline = start + budget
+        self.clock = clock
+        self.cpu_clock = cpu_clock
+        self.start_cpu = cpu_clock()
+
+
+_TIME_BUDGET: contextvars.ContextVar[_TimeBudget | None] = contextvars.ContextVar(
+    "selftrig_time_budget", default=None)
+
+
+@contextlib.contextmanager
+def time_budget(seconds: float | None, *, start: float | None = None,
+                clock: Callable[[], float] = time.perf_counter,
+                cpu_clock: Callable[[], float] = time.process_time) -> Iterator[float | None]:
+    """Context manager: a wall-clock budget for the uninterruptible qhull calls inside.
+
+    Parameters
+    ----------
+    seconds : float or None
+        The budget in seconds, counted from ``start``; None: no budget (the block runs
+        as without this manager, and an enclosing budget is suspended).
+    start : float, optional
+        ``clock()`` value the budget counts from (default: now), e.g. the start of a
+        tube step whose projection already ran.
+    clock : callable
+        Wall clock (default ``time.perf_counter``; tests pass a fake one).
+    cpu_clock : callable
+        CPU clock of the process (default ``time.process_time``), for the load factor.
+
+    Yields
+    ------
+    float or None
+        The deadline (``start + seconds`` on ``clock``), None without a budget.
+
+    Notes
+    -----
+    Inside the block every guarded qhull call of the exact path (:func:`guard_hull`,
+    :func:`guard_vertex_hull`, which every hull of the tube's exact steps passes first)
+    is estimated before it runs (:func:`guard_time`) and refused with
+    :class:`ProjectionBudgetError` when the estimate exceeds the time left, because qhull
+    cannot be interrupted once it runs. Context-local (a :class:`contextvars.ContextVar`):
+    threads and nested scopes do not see each other's budget.
+    """
+    if seconds is None:
+        token = _TIME_BUDGET.set(None)
+        try:
+            yield None
+        finally:
+            _TIME_BUDGET.reset(token)
+        return
+    scope = _TimeBudget(float(seconds), clock() if start is None else float(start), clock,
+                        cpu_clock)
+    token = _TIME_BUDGET.set(scope)
+    try:
+        yield scope.deadline
+    finally:
+        _TIME_BUDGET.reset(token)
+
+
+def remaining_time() -> float | None:
+    """Return the seconds left in the active :func:`time_budget` (None without one).
+
+    Returns
+    -------
+    float or None
+        ``deadline - clock()`` (negative once the deadline has passed).
+    """
+    scope = _TIME_BUDGET.get()
+    return None if scope is None else scope.deadline - scope.clock()
+
+
+def load_factor() -> float:
+    """Return the wall-clock / CPU ratio of this process in the active budget scope.
+
+    Returns
+    -------
+    float
+        ``(clock() - start) / (cpu_clock() - start_cpu)`` clipped to [1, 4]; 1 without a
+        scope or in its first 0.25 s (too short to measure). It converts a qhull call's
+        CPU estimate into wall-clock seconds on a shared machine (one thread: its wall
+        time is its CPU time times the contention). Several busy threads of this process
+        (BLAS, HiGHS) make the ratio < 1, clipped to 1: never below the CPU estimate.
+    """
+    scope = _TIME_BUDGET.get()
+    if scope is None:
+        return 1.0
+    wall = scope.clock() - scope.start
+    cpu = scope.cpu_clock() - scope.start_cpu
+    if wall < _LOAD_MIN_WALL or cpu <= 0.0:
+        return 1.0
+    lo, hi = _LOAD_BOUNDS
+    return float(min(hi, max(lo, wall / cpu)))
+
+
+def check_time(what: str) -> None:
+    """Raise :class:`ProjectionBudgetError` when the active :func:`time_budget` has run out.
+
+    Parameters
+    ----------
+    what : str
+        What is running (part of the error message).
+
+    Raises
+    ------
+    ProjectionBudgetError
+        When :func:`remaining_time` is negative (``seconds`` = the time spent, ``budget``
+        = the scope's budget); nothing without a scope.
+
+    Notes
+    -----
+    For loops of short uninterruptible calls (one LP each) anywhere in the exact path:
+    the scope is context-local, so no ``deadline`` argument has to be threaded through.
+    Cost: one clock read.
+    """
+    scope = _TIME_BUDGET.get()
+    if scope is None:
+        return
+    now = scope.clock()
+    if now > scope.deadline:
+        raise ProjectionBudgetError(
+            f"{what} passed its time budget ({scope.budget:g} s, {now - scope.start:.3g} s "
+            f"spent)", seconds=now - scope.start, budget=scope.budget)
+
+
+def _merging(options: str | None) -> bool:
+    """Whether the qhull options allow wide merges (``Q12``: the slow retries)."""
+    return options is not None and "Q12" in options.split()
+
+
+def estimate_qhull_seconds(points: int, dim: int, *, options: str | None = None) -> float:
+    """Estimate the CPU seconds of one qhull hull of ``points`` points in ``dim`` D.
+
+    Parameters
+    ----------
+    points : int
+        Input points (for a halfspace intersection: its halfspaces, the dual hull's points).
+    dim : int
+        Their dimension.
+    options : str, optional
+        The ``qhull_options`` of the call (None: SciPy's defaults).
+
+    Returns
+    -------
+    float
+        ``estimate_hull_facets(points, dim) * QHULL_SECONDS_PER_FACET``, times
+        :data:`QHULL_MERGE_FACTOR` when the options allow wide merges (``Q12``).
+
+    Notes
+    -----
+    The same size model as the memory guard (:func:`guard_hull`): qhull's work is about
+    its (triangulated) output. An empirical, deliberately pessimistic estimate (see
+    :data:`QHULL_SECONDS_PER_FACET` for the measurements), not a bound: an
+    overestimate costs exactness (the tube switches to inner sets, or ``exact``
+    fails), an underestimate lets one call overrun the budget.
+    """
+    sec = estimate_hull_facets(points, dim) * QHULL_SECONDS_PER_FACET
+    if _merging(options):
+        sec *= QHULL_MERGE_FACTOR
+    return float(sec)
+
+
+def guard_time(cpu_seconds: float, what: str) -> None:
+    """Refuse an uninterruptible call whose estimate exceeds the time left in the budget.
+
+    Parameters
+    ----------
+    cpu_seconds : float
+        The call's estimated CPU seconds (:func:`estimate_qhull_seconds`).
+    what : str
+        What the call is for (part of the error message).
+
+    Raises
+    ------
+    ProjectionBudgetError
+        Inside a :func:`time_budget` scope, when ``cpu_seconds *`` :func:`load_factor`
+        exceeds :func:`remaining_time`; ``estimate`` (wall-clock seconds), ``remaining``,
+        ``seconds`` (spent so far) and ``budget`` carry the numbers. Nothing without a
+        scope.
+
+    Notes
+    -----
+    An a-priori check (cost O(1)): nothing runs. Direction: a refusal only ever replaces
+    an exact set by the caller's fallback (inner sets for ``method="auto"``), never
+    makes an exact set less exact.
+    """
+    scope = _TIME_BUDGET.get()
+    if scope is None:
+        return
+    now = scope.clock()
+    left = scope.deadline - now
+    load = load_factor()
+    est = float(cpu_seconds) * load
+    if est > left:
+        spent = now - scope.start
+        raise ProjectionBudgetError(
+            f"{what} is estimated at {est:.3g} s ({cpu_seconds:.3g} s CPU x load "
+            f"{load:.2f}) > the {max(left, 0.0):.3g} s left of the time budget "
+            f"({scope.budget:g} s, {spent:.3g} s spent); qhull cannot be interrupted, so "
+            f"it was not started", seconds=spent, estimate=est, remaining=left,
+            budget=scope.budget)
+
+
+def _elapsed() -> float:
+    """Seconds spent in the active :func:`time_budget` scope (nan without one)."""
+    scope = _TIME_BUDGET.get()
+    return float("nan") if scope is None else scope.clock() - scope.start
 
 
 def _check_deadline(deadline: float | None, what: str) -> None:
-    if deadline is not None:
-        now = time.perf_counter()
-        if now > deadline:
-            raise ProjectionBudgetError(f"{what} passed its time budget", seconds=now)
+    if deadline is not None and time.perf_counter() > deadline:
+        raise ProjectionBudgetError(f"{what} passed its time budget", seconds=_elapsed())
 
 
 class _DeclineError(Exception):
@@ -748,6 +1051,9 @@ def vertex_eliminate(A: NDArray[np.float64], b: NDArray[np.float64], drop: Seque
     ProjectionTooLargeError
         When the hull of the projected vertices is estimated above the memory budget
         (:func:`guard_hull`), before it runs.
+    ProjectionBudgetError
+        When that hull is estimated beyond the time left of an active
+        :func:`time_budget`, before it runs.
 
     Notes
     -----
@@ -872,7 +1178,8 @@ def eliminate_auto(A: NDArray[np.float64], b: NDArray[np.float64], drop: Sequenc
     (:class:`ProjectionBudgetError`); qhull calls are not interruptible, so they are sized
     before they run: a vertex route whose hull is estimated above the memory budget
     (:func:`guard_hull`) passes to FM only when FM's estimated rows fit ``row_limit``,
-    else :class:`ProjectionTooLargeError` is raised at once.
+    else :class:`ProjectionTooLargeError` is raised at once; one estimated beyond the
+    time left of an active :func:`time_budget` raises :class:`ProjectionBudgetError`.
     """
     drop = sorted({int(j) for j in drop})
     A, b = dedupe_rows(A, b, tol)

@@ -20,8 +20,10 @@ def normalise_rows(A: NDArray[np.float64], b: NDArray[np.float64], tol: Toleranc
     A row with norm <= ``tol.zero`` is read as ``0 x <= b``: dropped when ``b >= -tol.zero``,
     otherwise the set is empty.
     """
-    norms = np.linalg.norm(A, axis=1)
+    norms = np.sqrt(np.einsum("ij,ij->i", A, A))
     zero = norms <= tol.zero
+    if not zero.any():  # the common case: no row to drop, no mask copies
+        return A / norms[:, None], b / norms, False
     empty = bool(np.any(b[zero] < -tol.zero))
     keep = ~zero
     A = A[keep] / norms[keep, None]

@@ -19,7 +19,16 @@ from selftrig.errors import (
     UnboundedSetError,
 )
 from selftrig.sets import _hv
-from selftrig.sets._lp import lp_chebyshev, lp_feasible_point, lp_has_positive_dual, lp_support
+from selftrig.sets._lp import (
+    BASIS_MAX,
+    bases_support,
+    basis_count,
+    feasible_bases,
+    lp_chebyshev,
+    lp_feasible_point,
+    lp_has_positive_dual,
+    lp_support,
+)
 from selftrig.sets._projection import DEFAULT_ROW_LIMIT, adjacency_eliminate, fm_eliminate
 from selftrig.sets._redundancy import normalise_rows, remove_redundant
 from selftrig.tolerance import Tolerance, resolve
@@ -74,6 +83,14 @@ PREPARE_VERTEX_MAX_DIM = 4
 #: ... and with at most this many rows per dimension
 PREPARE_VERTEX_ROWS = 64
 
+#: a subtrahend of the Pontryagin difference in 3-D+ with at most this many n-row bases
+#: takes the basis route before the LP-free vertex list (:meth:`Polytope._many_supports`)
+BASIS_FIRST = 100
+
+#: a subtrahend of the Pontryagin difference with many directions to evaluate has its
+#: vertices enumerated (and cached) up to this dimension
+DIFF_VERTEX_MAX_DIM = 5
+
 
 @dataclass(frozen=True, slots=True)
 class _Facts:
@@ -98,6 +115,9 @@ class _Facts:
         Bounds when the set was built as an axis-aligned box (closed-form support).
     cheap_tried : bool
         The LP-free vertex route declined this set once (not retried on every support call).
+    bases : (X, Minv_t, b_B) or None
+        The primal-feasible LP bases of a set with few rows
+        (:func:`selftrig.sets._lp.feasible_bases`; read-only), for proven LP-free supports.
     prepared : bool
         :meth:`Polytope.prepare` ran: the support route is fixed.
     """
@@ -109,6 +129,7 @@ class _Facts:
     generators: NDArray[np.float64] | None = None
     box: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
     cheap_tried: bool = False
+    bases: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None = None
     prepared: bool = False
 
     def mapped(self, pts: Callable[[NDArray[np.float64]], NDArray[np.float64]],
@@ -116,8 +137,8 @@ class _Facts:
         """The facts of the image under an affine bijection that maps points by ``pts``.
 
         Emptiness, boundedness, minimality and extreme points are invariant under affine
-        bijections; the box (if any) is given by the caller. ``cheap_tried`` is not carried
-        (a verdict on one row set, cheap to redo).
+        bijections; the box (if any) is given by the caller. ``cheap_tried`` and ``bases``
+        are not carried (they belong to one row set and are cheap to redo).
         """
         return _Facts(empty=self.empty, bounded=self.bounded, minimal=self.minimal,
                       vertices=None if self.vertices is None else freeze(pts(self.vertices)),
@@ -128,10 +149,12 @@ class _Facts:
     def frozen(self) -> _Facts:
         """This record with every array marked read-only (after unpickling)."""
         box = None if self.box is None else (freeze(self.box[0]), freeze(self.box[1]))
+        bases = None if self.bases is None else (
+            freeze(self.bases[0]), freeze(self.bases[1]), freeze(self.bases[2]))
         return replace(self,
                        vertices=None if self.vertices is None else freeze(self.vertices),
                        generators=None if self.generators is None else freeze(self.generators),
-                       box=box)
+                       box=box, bases=bases)
 
 
 #: the undecided value of every fact (``None`` or ``False``; compared by identity)
@@ -236,11 +259,18 @@ class Polytope:
 
     def __init__(self, A: ArrayLike, b: ArrayLike, *, tol: Tolerance | None = None) -> None:
         t = resolve(tol)
-        Am = np.array(A, dtype=np.float64)
+        # one copy and one finiteness test (as_matrix would copy again): the
+        # constructor is part of the fixed cost of every small operation
+        try:
+            Am = np.array(A, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise InvalidInputError(
+                f"`A` must be numeric; got {type(A).__name__}") from exc
         if Am.ndim != 2 or Am.shape[1] < 1:
             raise DimensionMismatchError(
                 f"`A` must be a 2-D array of shape (m, n) with n >= 1; got shape {Am.shape}")
-        Am = as_matrix(Am, "A")
+        if not np.isfinite(Am).all():
+            raise InvalidInputError("`A` contains NaN or inf")
         bv = as_vector(b, "b", size=Am.shape[0]) if Am.shape[0] else np.zeros(0)
         An, bn, trivially_empty = normalise_rows(Am, bv, t)
         if trivially_empty:
@@ -340,7 +370,12 @@ class Polytope:
         Vm = as_matrix(V, "V")
         if Vm.shape[0] == 0:
             raise InvalidInputError("`V` must contain at least one point; use Polytope.empty")
-        A, b, ext = _hv.hrep_of_points(Vm, resolve(tol))
+        return cls._hull(Vm, tol)
+
+    @classmethod
+    def _hull(cls, V: NDArray[np.float64], tol: Tolerance | None = None) -> Polytope:
+        """conv(V) for finite points ``V`` (k >= 1) computed internally (no validation)."""
+        A, b, ext = _hv.hrep_of_points(V, resolve(tol))
         # ext is a fresh array (fancy-indexed from V): no copy needed before freezing
         return cls._raw(A, b, unit_rows=True, empty=False, bounded=True, minimal=True,
                         vertices=freeze(ext))
@@ -1046,9 +1081,13 @@ class Polytope:
         Notes
         -----
         Exact for any H-representation of self: ``A x <= b - h_other(A')``, one support
-        evaluation of ``other`` per row of self (closed form for boxes and vertex sets).
-        ``P ⊖ P = {point}``; a result may be empty (e.g. a disturbance larger than the
-        target). ``other`` unbounded in a row direction makes the result empty.
+        evaluation of ``other`` per row of self. ``P ⊖ P = {point}``; a result may be empty
+        (e.g. a disturbance larger than the target). ``other`` unbounded in a row
+        direction makes the result empty. The supports come from the cheapest exact route
+        (:meth:`_many_supports`): closed form for boxes and known vertices, LP duality on
+        enumerated bases for subtrahends with few rows (no LP, each value proven), one
+        cached vertex enumeration when self has many rows, else warm-started LPs. No
+        emptiness LP: the support evaluation decides it.
 
         Parameters
         ----------
@@ -1061,18 +1100,87 @@ class Polytope:
             self ⊖ other, not minimal; R^n when ``other`` is empty.
         """
         self._check_dim(other, "other")
-        # a small subtrahend's LP-free vertices prove it non-empty and give h at once
-        if other._small_vertices() is None and other.is_empty():
+        if other._facts.empty is True:
             return Polytope.universe(self.dim)
-        if self._facts.empty is True:
+        if self._facts.empty is True or self.n_constraints == 0:
+            # ∅ ⊖ Q = ∅ for non-empty Q, R^n ⊖ Q = R^n for any Q (also when Q is empty)
+            if self._facts.empty is True and other.is_empty():
+                return Polytope.universe(self.dim)
             return self
-        if self.n_constraints == 0:
-            return self
-        h = other._support(self._A)
+        h = other._many_supports(self._A)
+        if h is None:  # other is empty: every x qualifies
+            return Polytope.universe(self.dim)
         if np.any(np.isinf(h)):
             return Polytope.empty(self.dim)
         return Polytope._raw(self._A, self._b - h, unit_rows=True,
                              bounded=True if self._facts.bounded is True else None)
+
+    def _many_supports(self, D: NDArray[np.float64]) -> NDArray[np.float64] | None:
+        """``h(d)`` for the rows of ``D`` by the cheapest exact route; ``None`` if empty.
+
+        Routes, in order: the facts (box, known vertices or generators: exact max); the
+        proven LP-free vertex list of small sets (:meth:`_small_vertices`) in 2-D or with
+        more than ``BASIS_FIRST`` n-row bases; for few rows (at most ``BASIS_MAX`` bases),
+        :func:`selftrig.sets._lp.bases_support` (LP duality per direction, no solver; the
+        bases are cached on the set through :meth:`_learn`; undecided directions get an
+        LP); else the LP-free vertex list; when there are many
+        directions (at least ``max(8, m / 4)`` for m rows, measured: one vertex
+        enumeration costs about as much as ``m / 4`` warm-started support LPs), one
+        verified vertex enumeration, cached on the set through :meth:`_learn` (compact
+        sets of dimension <= ``DIFF_VERTEX_MAX_DIM`` with at most ``PREPARE_VERTEX_ROWS``
+        rows per dimension, not prepared); otherwise one warm-started LP batch. Each
+        route is exact (the LP route to HiGHS's 1e-7).
+        """
+        f = self._facts
+        if f.empty is True:
+            return None
+        if f.box is not None or f.vertices is not None or f.generators is not None:
+            return self._support(D)
+        m, n = self._A.shape
+        count = basis_count(m, n)
+        bases = f.bases
+        V = None
+        if bases is None and (n == 2 or count > BASIS_FIRST):
+            # the 2-D sweep and, beyond BASIS_FIRST bases, cdd with its completeness proof
+            # cost less than the batched basis solves (measured, vertex list vs bases:
+            # 0.11 vs 0.28 ms for 6 rows in 2-D; in 3-D 1.1 vs 1.0 ms at 8 rows = 56
+            # bases, 1.3 vs 2.1 ms at 16 rows = 560 bases)
+            V = self._small_vertices()
+            if V is not None:
+                return support_of_vertices(V, D)
+        if bases is None and count <= BASIS_MAX:
+            bases = feasible_bases(self._A, self._b)
+            if bases is not None:  # a primal-feasible basic point: non-empty
+                X, Minv_t, bB = bases
+                bases = (freeze(X), freeze(Minv_t), freeze(bB))
+                self._learn(bases=bases, empty=False)
+        got = None if bases is None else bases_support(bases, D)
+        if got is not None:
+            h, ok = got
+            if not ok.all():
+                todo = np.flatnonzero(~ok)
+                h[todo], _ = lp_support(self._A, self._b, D[todo])
+            return h
+        if V is None and (n != 2 and count <= BASIS_FIRST):
+            V = self._small_vertices()
+        if V is None and not f.prepared and n <= DIFF_VERTEX_MAX_DIM \
+                and m <= PREPARE_VERTEX_ROWS * n and D.shape[0] >= max(8, m // 4):
+            try:
+                if not self.is_empty() and self.is_bounded():
+                    V = self.vertices()
+            except SolverError as exc:  # a failed enumeration: the LPs below stay exact
+                _LOG.debug("support route: vertex enumeration failed (%s); LPs", exc)
+        if self._facts.empty is True:
+            return None
+        if V is not None and V.shape[0] > 0:
+            return support_of_vertices(V, D)
+        try:
+            h, _ = lp_support(self._A, self._b, D)
+        except EmptySetError:
+            self._learn(empty=True)
+            return None
+        self._learn(empty=False)
+        return h
 
     def __sub__(self, other: object) -> Polytope:
         if isinstance(other, Polytope):
@@ -1091,7 +1199,9 @@ class Polytope:
         with the product of the vertex counts, so meant for low dimensions). Vertices
         already known, of a box, or of a small set enumerated without LP
         (:func:`selftrig.sets._hv.vertices_small`) skip the emptiness and boundedness LPs,
-        so the sum costs about one hull of the pairwise sums. Unbounded
+        so the sum costs about one hull of the pairwise sums (in 2-D too: the hull is
+        cheaper than merging edge normals and checking every vertex against the pairwise
+        sums). A single-point summand is a translation (the other operand's rows). Unbounded
         operands: lift to {(x, y) : y in self, x - y in other} and eliminate y by
         Fourier-Motzkin (exact). For support values only, prefer summing supports:
         h_{P⊕Q} = h_P + h_Q costs no set construction.
@@ -1118,15 +1228,15 @@ class Polytope:
             if self.is_bounded() and other.is_bounded():
                 V1, V2 = self.vertices(), other.vertices()
         if V1 is not None and V2 is not None:
-            if self.dim == 2:
-                # merge the edge normals, no hull of the k1 k2 pairwise sums
-                summed = _hv.polygon_sum(self._A, V1, other._A, V2)
-                if summed is not None:
-                    G, g, W = summed
-                    return Polytope._raw(G, g, unit_rows=True, empty=False, bounded=True,
-                                         minimal=True, vertices=freeze(W))
-            S = (V1[:, None, :] + V2[None, :, :]).reshape(-1, self.dim)
-            return Polytope.from_vertices(S)
+            # a singleton summand is a translation (exact, keeps the other's rows)
+            if V1.shape[0] == 1:
+                return other.translate(V1[0])
+            if V2.shape[0] == 1:
+                return self.translate(V2[0])
+            # one hull of the pairwise sums (also in 2-D: the edge-merging polygon_sum
+            # route checks every vertex against all k1 k2 sums, measured 1x at 12 x 6
+            # points and 6x slower than this hull at 30 x 30)
+            return Polytope._hull((V1[:, None, :] + V2[None, :, :]).reshape(-1, self.dim))
         n = self.dim
         # variables (x, y): A_self y <= b_self, A_other (x - y) <= b_other
         A_lift = np.vstack([np.hstack([np.zeros((self.n_constraints, n)), self._A]),
@@ -1148,7 +1258,9 @@ class Polytope:
 
         Notes
         -----
-        Invertible square M: the exact H-form {y : A M^{-1} y <= b} (one solve).
+        Invertible square M (condition number below 1e10): the exact H-form
+        {y : A M^{-1} y <= b} (one solve, no LP: it is the image whether P is empty or
+        not, and emptiness, boundedness, minimality and cached vertices carry over).
         Otherwise, bounded P: the hull of the mapped vertices (exact; handles the
         lower-dimensional images of singular M). Unbounded P: lift to
         {(y, x) : y = M x, A x <= b} and eliminate x by Fourier-Motzkin (exact).
@@ -1165,24 +1277,24 @@ class Polytope:
         """
         Mm = as_matrix(M, "M", cols=self.dim)
         p = Mm.shape[0]
-        if p != self.dim:
-            V = self._cheap_vertices()
-            if V is not None:  # no emptiness / boundedness LPs
-                return Polytope.from_vertices(V @ Mm.T)
-        # in 2-D the LP-free sweep proves a small set non-empty for less than the
-        # feasibility LP (in 3-D+ the cdd route costs more than the LP it saves)
-        proved = self.dim == 2 and self._small_vertices() is not None
-        if not proved and self.is_empty():
+        f = self._facts
+        if f.empty is True:
             return Polytope.empty(p)
         if p == self.dim and np.linalg.cond(Mm) < 1e10:
-            f = self._facts
-            gens = f.generators if f.generators is not None else f.vertices
+            # {y : A M^{-1} y <= b} is the image of any H-set, empty or not: no LP, and
+            # every fact (emptiness, boundedness, minimality, vertices) maps with it
+            g = f.mapped(lambda X: X @ Mm.T, None)
             A_img = np.asarray(np.linalg.solve(Mm.T, self._A.T).T, dtype=np.float64)
-            return Polytope._raw(A_img, self._b,
-                                 empty=False, bounded=f.bounded,
-                                 generators=None if gens is None else freeze(gens @ Mm.T))
+            return Polytope._raw(A_img, self._b, empty=g.empty, bounded=g.bounded,
+                                 minimal=g.minimal, vertices=g.vertices,
+                                 generators=g.generators, prepared=g.prepared)
+        V = self._cheap_vertices()
+        if V is not None:  # no emptiness / boundedness LPs
+            return Polytope._hull(V @ Mm.T)
+        if self.is_empty():
+            return Polytope.empty(p)
         if self.is_bounded():
-            return Polytope.from_vertices(self.vertices() @ Mm.T)
+            return Polytope._hull(self.vertices() @ Mm.T)
         n = self.dim
         A_lift = np.vstack([np.hstack([np.eye(p), -Mm]), np.hstack([-np.eye(p), Mm]),
                             np.hstack([np.zeros((self.n_constraints, p)), self._A])])
