@@ -141,6 +141,13 @@ def test_tube_flags(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     report = json.loads(out)
     assert report["tube_options"] == {"method": "exact", "budget_facets": 5000}
     assert report["tube_method"] == "exact"
+    assert report["inner_from"] is None and report["switch_reason"] == ""
+    code, out, err = run_cli(capsys, "check", str(path), "--json", "--tube-method", "inner",
+                             "-q")
+    assert code == 0, err
+    report = json.loads(out)
+    assert report["inner_from"] == len(report["tube_steps"]) - 1  # every step, from X*_N
+    assert "inner" in report["switch_reason"]
     code, _, err = run_cli(capsys, "check", str(path), "--complexity", "0")
     assert code == 2 and "--complexity" in err
     code, _, err = run_cli(capsys, "run", str(path), "--budget-seconds", "-3")
