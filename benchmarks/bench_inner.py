@@ -24,7 +24,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from bench_suite import random_problem
+from bench_suite import invariant_box_problem, random_problem
 
 from selftrig.errors import EmptySetError, SelfTrigError
 from selftrig.reachability import compute_tube
@@ -50,27 +50,6 @@ def example2() -> Problem:
 
     problem: Problem = build_problem(load("example2")).problem
     return problem
-
-
-def invariant_box_problem(nx: int, nu: int, N: int, seed: int) -> Problem:
-    """A random system with a known robust control invariant box Ω ⊆ X_N.
-
-    ``A = A_cl - B K`` with ``||A_cl||_inf = 0.9``; Ω = [-r, r]^nx with r = 0.4 and
-    W = [-0.02, 0.02]^nx satisfy ``A_cl Ω ⊕ W ⊆ Ω`` and ``K Ω ⊆ U = [-1, 1]^nu``, hence
-    Ω ⊆ X*_k for every k (X = [-5, 5]^nx, X_N = [-1, 1]^nx).
-    """
-    rng = np.random.default_rng([seed, nx, nu, 7])
-    B = rng.normal(size=(nx, nu))
-    K = rng.normal(size=(nu, nx))
-    K *= 0.5 / (0.4 * np.abs(K).sum(axis=1).max())  # ||K||_inf r = 0.5
-    Acl = rng.normal(size=(nx, nx))
-    Acl *= 0.9 / np.abs(Acl).sum(axis=1).max()
-    return Problem.time_invariant(
-        Acl - B @ K, B, U=Polytope.box(-np.ones(nu), np.ones(nu)),
-        W=Polytope.box(-0.02 * np.ones(nx), 0.02 * np.ones(nx)),
-        X=Polytope.box(-5 * np.ones(nx), 5 * np.ones(nx)),
-        terminal=Polytope.box(-np.ones(nx), np.ones(nx)), horizon=N,
-        name=f"invbox{nx}x{nu}")
 
 
 @dataclass(frozen=True)

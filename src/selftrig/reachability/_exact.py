@@ -26,6 +26,7 @@ from scipy.spatial import ConvexHull, QhullError
 from selftrig.errors import EmptySetError, SelfTrigError, SolverError, UnboundedSetError
 from selftrig.optim import LPModel, Status, solve_lp
 from selftrig.sets import Polytope, ProjectionBudgetError, ProjectionTooLargeError
+from selftrig.sets._hv import _facets_matched
 from selftrig.sets._projection import (
     _DeclineError,
     _elapsed,
@@ -652,19 +653,10 @@ def _matched(G: NDArray[np.float64], g: NDArray[np.float64], A: NDArray[np.float
     bound on ``|x|_2`` over the set (``radius``, from its bounding box: rigorous, not
     first order), so ``b_i + |g_j - a_i| R <= γ_j + feas (1 + |γ_j|)`` proves the facet
     to the same tolerance as its LP would (joggled hulls tilt normals by ~1e-9, so the
-    redundancy tolerance ``abs`` would send most facets to an LP). Cost: one
-    (facets x rows) product in blocks.
+    redundancy tolerance ``abs`` would send most facets to an LP). The test is the
+    vertex backends' own (:func:`selftrig.sets._hv._facets_matched`) with slack ``feas``.
     """
-    out = np.zeros(G.shape[0], dtype=bool)
-    step = max(1, _BLOCK // max(1, A.shape[0]))
-    for s0 in range(0, G.shape[0], step):
-        Gs, gs = G[s0:s0 + step], g[s0:s0 + step]
-        lim = gs + tol.feas * (1.0 + np.abs(gs))
-        jj, ii = np.nonzero((Gs @ A.T >= 1.0 - 1e-9) & (b[None, :] <= lim[:, None]))
-        if jj.size:
-            gap = b[ii] + np.linalg.norm(Gs[jj] - A[ii], axis=1) * radius
-            out[s0 + jj[gap <= lim[jj]]] = True
-    return out
+    return _facets_matched(G, g, A, b, tol, radius=radius, slack=tol.feas)
 
 
 def certify_set(  # noqa: PLR0917 - the step's data in the order of Lemma 4.1

@@ -422,8 +422,8 @@ def _certified(V: NDArray[np.float64], A: NDArray[np.float64], b: NDArray[np.flo
 
 
 def _facets_matched(G: NDArray[np.float64], g: NDArray[np.float64], A: NDArray[np.float64],
-                    b: NDArray[np.float64], tol: Tolerance, *, radius: float
-                    ) -> NDArray[np.bool_]:
+                    b: NDArray[np.float64], tol: Tolerance, *, radius: float,
+                    slack: float | None = None) -> NDArray[np.bool_]:
     """Mask of the facets ``g_j'x <= γ_j`` of conv(V) implied by a parallel row of ``A x <= b``.
 
     A matched facet needs no LP: for ``x`` in P, ``g_j'x = a_i'x + (g_j - a_i)'x <= b_i +
@@ -431,13 +431,15 @@ def _facets_matched(G: NDArray[np.float64], g: NDArray[np.float64], A: NDArray[n
     with ``R = 1 + max |v|`` (``radius``; first order: if P reached much farther than V,
     some facet would fail the test or its LP). A cosine test alone (``cos >= 1 - 1e-9``,
     an angle of 4e-5) would accept tilted facets of thin hulls and hide missing vertices
-    by up to 4e-5 R. Cost: one (facets x rows) product, in chunks of facets.
+    by up to 4e-5 R. ``slack`` replaces ``tol.abs`` in that bound (the exact path's
+    certificate uses ``tol.feas`` with a rigorous ``radius``). Cost: one (facets x rows)
+    product, in chunks of facets.
     """
     out = np.zeros(G.shape[0], dtype=bool)
     step = max(1, 2_000_000 // max(1, A.shape[0]))
     for s in range(0, G.shape[0], step):
         Gs, gs = G[s:s + step], g[s:s + step]
-        lim = gs + tol.abs * (1.0 + np.abs(gs))
+        lim = gs + (tol.abs if slack is None else slack) * (1.0 + np.abs(gs))
         jj, ii = np.nonzero((Gs @ A.T >= 1.0 - 1e-9) & (b[None, :] <= lim[:, None]))
         if jj.size:
             gap = b[ii] + np.linalg.norm(Gs[jj] - A[ii], axis=1) * radius
