@@ -15,13 +15,20 @@ Usage::
     python benchmarks/bench_inner.py            # conservatism + n_x = 6, 10 scaling
     python benchmarks/bench_inner.py --n20      # also n_x = 20, N = 20 (minutes)
     python benchmarks/bench_inner.py --data 0   # the fixed template only (session 2)
+    python benchmarks/bench_inner.py --part systems [--nx 2,3] [--kind random] \
+        [--complexity M] [--cache DIR]   # the 24 N = 10 systems of `selftrig bench`:
+                                         # per-system vol(Y_0)/vol(X*_0), CPU, medians
+    git show HEAD:src/selftrig/reachability/inner_tube.py > /tmp/old.py
+    python benchmarks/bench_inner.py --part ab --old /tmp/old.py   # CPU A/B, n_x = 2, 3, 4, 6
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from bench_suite import invariant_box_problem, random_problem
@@ -172,14 +179,142 @@ def scaling_grid(n20: bool = False, data: int | None = None) -> list[Scaling]:
     return scal
 
 
+def bench_systems(nxs: tuple[int, ...] = (2, 3, 4), kinds: tuple[str, ...] = ("random", "invbox"),
+                  complexity: int | None = None, cache: str | None = None,
+                  seeds: tuple[int, ...] = (0, 1, 2, 3)) -> list[dict[str, object]]:
+    """The conservatism systems of ``selftrig bench`` (N = 10), inner via ``compute_tube``.
+
+    ``random_problem`` / ``invariant_box_problem(n_x, n_u, 10, 20261215 + s)`` with
+    ``n_u = 2`` for ``n_x = 4`` else 1. Exact volumes (``Polytope.volume``) of X*_0; the exact
+    tube's sets are cached in ``cache`` (an ``.npz`` per system) since the 4-D ones take
+    minutes. CPU = process seconds of the inner tube alone (robust to a loaded machine).
+    """
+    out: list[dict[str, object]] = []
+    for nx in nxs:
+        nu = 2 if nx == 4 else 1
+        for s in seeds:
+            for kind in kinds:
+                make = random_problem if kind == "random" else invariant_box_problem
+                pb = make(nx, nu, 10, SEED + s)
+                row: dict[str, object] = {"kind": kind, "nx": nx, "seed": s}
+                fn = None if cache is None else os.path.join(cache, f"{kind}{nx}_{s}.npz")
+                if fn is not None and os.path.exists(fn + ".fail"):
+                    row["status"] = "exact failed (cached)"
+                    out.append(row)
+                    continue
+                if fn is not None and os.path.exists(fn):
+                    z = np.load(fn)
+                    X0 = Polytope(z["A0"], z["b0"])
+                    vx = float(z["vols"][0])
+                else:
+                    try:
+                        ex = compute_tube(pb)
+                    except Exception as exc:  # qhull errors of the exact path are not ours
+                        row["status"] = f"exact failed: {type(exc).__name__}"
+                        print(f"{kind:7} nx={nx} s={s} {row['status']}", flush=True)
+                        if fn is not None:
+                            with open(fn + ".fail", "w") as fh:
+                                fh.write(f"{type(exc).__name__}: {exc}"[:300])
+                        out.append(row)
+                        continue
+                    X0, vx = ex.sets[0], ex.sets[0].volume()
+                    if fn is not None:
+                        d: dict[str, Any] = {f"A{k}": np.asarray(S.A)
+                                             for k, S in enumerate(ex.sets)}
+                        d.update({f"b{k}": np.asarray(S.b) for k, S in enumerate(ex.sets)})
+                        d["vols"] = np.array([S.volume() for S in ex.sets])
+                        np.savez(fn, **d)
+                c0 = time.process_time()
+                try:
+                    tube = compute_tube(pb, method="inner", complexity=complexity)
+                except SelfTrigError as exc:
+                    row["status"] = f"inner failed: {type(exc).__name__}"
+                    out.append(row)
+                    continue
+                cpu = time.process_time() - c0
+                Y0 = tube.sets[0]
+                cov = radial_coverage(Y0, X0)
+                row.update(status="ok", ratio=Y0.volume() / vx, cpu=cpu,
+                           rows=max(S.n_constraints for S in tube.sets[:-1]),
+                           facets_exact=X0.n_constraints, cov_med=float(np.median(cov)),
+                           cov_min=float(cov.min()))
+                out.append(row)
+                print(f"{kind:7} nx={nx} s={s} ratio {row['ratio']:.3f} cpu {cpu:6.2f} s "
+                      f"rows {row['rows']:3d} (X*_0 {X0.n_constraints:3d}) cov "
+                      f"{row['cov_med']:.3f}/{row['cov_min']:.3f}", flush=True)
+    for name, sel in (("random", ("random",)), ("invbox", ("invbox",)),
+                      ("all", ("random", "invbox"))):
+        r = [float(x["ratio"]) for x in out if x.get("status") == "ok"  # type: ignore[arg-type]
+             and x["kind"] in sel]
+        if r:
+            print(f"median {name:7} ({len(r):2d}): {np.median(r):.3f}")
+    return out
+
+
+def bench_ab(old_path: str, rounds: int = 1, n6: bool = True) -> None:
+    """CPU of ``inner_chain``: another ``inner_tube.py`` (e.g. git HEAD's) against the tree's.
+
+    Interleaved in one process, each side with its own default complexity (ratios are
+    robust to a loaded machine, absolute seconds are not). Systems: ``random_problem``
+    n_x = 2, 3 (seed 2), ``invariant_box_problem(4, 2, 10, SEED)`` and, with ``n6``,
+    ``random_problem(6, 2, 50, 20240611)``. Volumes are not compared here.
+    """
+    import importlib.util
+    import sys
+
+    from selftrig.reachability import inner_tube as new
+
+    spec = importlib.util.spec_from_file_location("inner_tube_old", old_path)
+    assert spec is not None and spec.loader is not None
+    old = importlib.util.module_from_spec(spec)
+    sys.modules["inner_tube_old"] = old  # dataclasses look their module up
+    spec.loader.exec_module(old)
+    pbs = [("random 2x1 s2", random_problem(2, 1, 10, SEED + 2)),
+           ("random 3x1 s2", random_problem(3, 1, 10, SEED + 2)),
+           ("invbox 4x2 s0", invariant_box_problem(4, 2, 10, SEED))]
+    if n6:
+        pbs.append(("random 6x2 N50", random_problem(6, 2, 50, 20240611)))
+    for name, pb in pbs:
+        cpu: dict[str, list[float]] = {"old": [], "new": []}
+        for _ in range(rounds):
+            for side, mod in (("old", old), ("new", new)):
+                c0 = time.process_time()
+                ch = mod.inner_chain(pb)
+                cpu[side].append(time.process_time() - c0)
+                rows = max(s.set.n_constraints for s in ch[:-1])
+                print(f"{name:16} {side}: cpu {cpu[side][-1]:7.2f} s, rows {rows}", flush=True)
+        print(f"{name:16} new/old CPU {min(cpu['new']) / min(cpu['old']):.2f} "
+              f"(best of {rounds})", flush=True)
+
+
 def main() -> None:  # pragma: no cover - command line
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n20", action="store_true", help="also n_x = 20, N = 20")
-    ap.add_argument("--part", choices=("all", "conservatism", "scaling"), default="all")
+    ap.add_argument("--part", choices=("all", "conservatism", "scaling", "systems", "ab"),
+                    default="all")
     ap.add_argument("--data", type=int, default=None,
                     help="data-driven template rounds per step (default: the module's, "
                          "2 for n_x <= 4, 0 above; 0 = the fixed template only)")
+    ap.add_argument("--nx", default="2,3,4", help="--part systems: state dimensions")
+    ap.add_argument("--kind", default="random,invbox", help="--part systems: kinds")
+    ap.add_argument("--seeds", default="0,1,2,3", help="--part systems: seeds")
+    ap.add_argument("--complexity", type=int, default=None,
+                    help="--part systems: rows per set (default: the module's)")
+    ap.add_argument("--cache", default=None, help="--part systems: exact-tube cache directory")
+    ap.add_argument("--old", default=None,
+                    help="--part ab: path of the other inner_tube.py (e.g. git show HEAD:...)")
+    ap.add_argument("--rounds", type=int, default=1, help="--part ab: repetitions")
     args = ap.parse_args()
+    if args.part == "ab":
+        if args.old is None:
+            ap.error("--part ab needs --old PATH")
+        bench_ab(args.old, args.rounds)
+        return
+    if args.part == "systems":
+        bench_systems(tuple(int(a) for a in args.nx.split(",")),
+                      tuple(args.kind.split(",")), args.complexity, args.cache,
+                      tuple(int(a) for a in args.seeds.split(",")))
+        return
     cons = conservatism_grid(args.data) if args.part in ("all", "conservatism") else []
     scal = scaling_grid(args.n20, args.data) if args.part in ("all", "scaling") else []
     if cons:

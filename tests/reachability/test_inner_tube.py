@@ -233,6 +233,7 @@ def test_tampered_certificate_is_rejected():
 
 
 # --------------------------------------------------------------------------- examples
+@pytest.mark.slow  # > 5 s since the 2-D default complexity is 16 rows
 def test_example2_runs_and_is_inside_exact():
     """Example 2 (singular A_k, scenario file) gives a certified chain inside X*_k."""
     from selftrig.scenarios import build_problem, load
@@ -344,6 +345,7 @@ def _scenario(name: str) -> Problem:
     return problem
 
 
+@pytest.mark.slow  # > 5 s since the 2-D default complexity is 16 rows
 def test_example1_scenario_chain_survives_its_horizon():
     """Regression: Example 1 (RPI terminal, N = 6) died at k = 4; now a sound chain to k = 0."""
     problem = _scenario("example1")
@@ -375,6 +377,7 @@ def test_terminal_without_next_w_is_the_volume_fit():
     assert kept.set is XN
 
 
+@pytest.mark.slow  # > 5 s since the 2-D default complexity is 16 rows
 def test_compute_tube_inner_example1_scenario():
     """compute_tube(method='inner') on Example 1: succeeds, chain inclusion at the vertices."""
     problem = _scenario("example1")
@@ -418,7 +421,7 @@ def test_contain_puts_x0_inside_y0(monkeypatch):
     base = _scenario("example1")
     p = Problem.time_invariant(base.A[0], base.B[0], U=base.U[0], W=base.W[0], X=base.X[0],
                                terminal=base.X[base.N], horizon=10, x0=base.x0)
-    steps = inner_chain(p)
+    steps = inner_chain(p, complexity=8)
     Y0 = steps[0].set
     assert np.max(Y0.A @ p.x0 - Y0.b) < 0.0
     plain = inner_step(steps[1].set, p.A[0], p.B[0], p.U[0], p.W[0], p.X[0], k=0,
@@ -587,7 +590,9 @@ def test_outer_template_rounds_do_not_lose_volume(monkeypatch):
 
 def test_piecewise_certificate_rechecks_and_catches_tampering():
     """A piecewise certificate re-checks from its data; a wrong piece input is refused."""
-    problem = _random_problem(8, 2, 3, singular=True, varying=True)
+    # seed 9: steps 1 and 2 take the piecewise input (seed 8 no longer does: since session 5
+    # its data-driven single-policy sets are already the largest the pieces LP finds)
+    problem = _random_problem(9, 2, 3, singular=True, varying=True)
     steps = inner_chain(problem, complexity=8)
     ks = [k for k in range(problem.N) if steps[k].certificate.cover is not None]
     assert ks, "no piecewise certificate: the test would not exercise it"
@@ -604,3 +609,89 @@ def test_piecewise_certificate_rechecks_and_catches_tampering():
     with pytest.raises(SolverError, match="certificate of step"):
         check_certificate(dataclasses.replace(cert, h=cert.h + 0.5), *data, margin=EPS)
     assert _worst_violation(problem, steps, EPS, np.random.default_rng(8)) <= 1e-7
+
+
+# --------------------------------------------------------------------------- session 5
+def _bench_random2(seed: int) -> Problem:
+    """``random_problem(2, 1, 10, 20261215 + seed)`` of the benchmark suite (same data)."""
+    rng = np.random.default_rng([20261215 + seed, 2, 1])
+    while True:
+        A = rng.normal(size=(2, 2))
+        A *= 1.05 / max(abs(np.linalg.eigvals(A)))
+        B = rng.normal(size=(2, 1))
+        if np.linalg.matrix_rank(np.hstack([B, A @ B])) == 2:
+            break
+    return Problem.time_invariant(
+        A, B, U=Polytope.box([-1.0], [1.0]), W=Polytope.box([-0.02] * 2, [0.02] * 2),
+        X=Polytope.box([-10.0] * 2, [10.0] * 2), terminal=Polytope.box([-1.0] * 2, [1.0] * 2),
+        horizon=10, name="random2x1")
+
+
+def _one_step_exact(target: Polytope, problem: Problem, k: int) -> Polytope:
+    """X_k ∩ Pre(target ⊖ W_k) by projection (the test's oracle only, never the method)."""
+    import selftrig.reachability.inner_tube as it
+
+    rows = it._lifted_rows(target, problem.A[k], problem.B[k], problem.U[k], problem.W[k],
+                           problem.X[k], EPS)
+    L = Polytope(np.hstack([rows.a_x, rows.a_u]), rows.b)
+    return L.project(list(range(problem.nx))).minimal()
+
+
+def test_active_set_rows_are_valid_and_tight():
+    """Every row of _outer_rows bounds the one-step set (LP) and touches it (tight)."""
+    import selftrig.reachability.inner_tube as it
+
+    problem = _bench_random2(2)
+    N = problem.N
+    Y1 = inner_terminal(problem.X[N], complexity=8, margin=EPS, k=N).set
+    rows = it._lifted_rows(Y1, problem.A[N - 1], problem.B[N - 1], problem.U[N - 1],
+                           problem.W[N - 1], problem.X[N - 1], EPS)
+    D = it._unit_rows(np.random.default_rng(4).normal(size=(24, 2)))
+    G, o = it._outer_rows(rows, D)
+    assert G.shape[0] > D.shape[0], "no active-set rows: the test would not exercise them"
+    L = np.hstack([rows.a_x, rows.a_u])
+    for g, off in zip(G, o, strict=True):
+        res = linprog(-np.concatenate([g, [0.0]]), A_ub=L, b_ub=rows.b,
+                      bounds=[(None, None)] * 3, method="highs")
+        assert res.status == 0
+        assert -res.fun <= off + 1e-7 * (1.0 + abs(off))  # valid: the set lies below
+        assert -res.fun >= off - 1e-6 * (1.0 + abs(off))  # tight: it touches the row
+
+
+def test_one_step_from_a_box_reaches_the_exact_one_step_set():
+    """The piecewise fit on active-set templates fills the one-step set (was 0.937)."""
+    problem = _bench_random2(2)
+    N = problem.N
+    Y1 = inner_terminal(problem.X[N], complexity=8, margin=EPS, k=N).set
+    k = N - 1
+    args = (Y1, problem.A[k], problem.B[k], problem.U[k], problem.W[k], problem.X[k])
+    st_ = inner_step(*args, k=k, complexity=8, margin=EPS)
+    S1 = _one_step_exact(Y1, problem, k)
+    assert S1.n_constraints <= 8  # the exact set fits the row budget
+    assert st_.set.volume() >= 0.99 * S1.volume()
+    assert st_.set.n_constraints <= 8
+    cert = st_.certificate
+    assert cert.cover is not None and cert.template is not None
+    check_certificate(cert, *args, margin=EPS)
+    bad_u0 = cert.u0.copy()
+    bad_u0[0] += 5.0
+    with pytest.raises(SolverError, match="certificate of step"):
+        check_certificate(dataclasses.replace(cert, u0=bad_u0), *args, margin=EPS)
+    with pytest.raises(SolverError, match="certificate of step"):
+        check_certificate(dataclasses.replace(cert, h=cert.h * 1.05 + 0.01), *args,
+                          margin=EPS)
+
+
+def test_default_complexity_formula_and_row_bound():
+    """Default rows: 8 n_x for n_x <= 2, else 4 n_x; a default chain keeps to it."""
+    assert [default_complexity(n) for n in (1, 2, 3, 4, 6, 10)] == [8, 16, 12, 16, 24, 40]
+    problem = _bench_random2(3)
+    tube = compute_tube(_short(problem, 2), method="inner")
+    m = default_complexity(2)
+    assert all(S.n_constraints <= m for S in tube.sets[:-1])
+    assert max(S.n_constraints for S in tube.sets[:-1]) > 8  # the larger default is used
+
+
+def _short(problem: Problem, N: int) -> Problem:
+    return Problem.time_invariant(problem.A[0], problem.B[0], U=problem.U[0], W=problem.W[0],
+                                  X=problem.X[0], terminal=problem.X[problem.N], horizon=N)

@@ -23,8 +23,9 @@ diagonal; a step is accepted only if the true ``log |det E|`` grows).
 For ``n_x <= 3`` (:func:`default_pieces`) the input may instead be piecewise affine:
 one affine input per facet cone of the template (in 2-D as rich as a vertex control law,
 without the vertices), with the template rows chosen from support LPs of the one-step
-set (an outer bound, never a projection); the certificate then proves every lifted row
-on every cone.
+set (an outer bound, never a projection) and, for one input, from the rows active at each
+LP's optimum (the one-step set's own facets through that point, see :func:`_outer_rows`);
+the certificate then proves every lifted row on every cone.
 
 The returned H-representation is re-checked *without the LP*: the multipliers are
 polished to machine-precision residuals and every lifted row's worst case over the
@@ -124,6 +125,8 @@ _PIECES_GAIN = 1e-3
 #: Outer-template rounds (_outer_refine) and random directions per n^2 of their support LPs.
 _OUTER_ROUNDS = 2
 _OUTER_DIRS = 8
+#: A lifted row is active at a support LP's optimum if its slack is below this (1 + |b|).
+_ACTIVE = 1e-7
 
 
 def _gamma(k: int) -> float:
@@ -132,7 +135,7 @@ def _gamma(k: int) -> float:
 
 
 def default_complexity(n_x: int) -> int:
-    """Return the default number of rows per set, ``4 n_x``.
+    """Return the default number of rows per set: ``8 n_x`` for ``n_x <= 2``, else ``4 n_x``.
 
     Parameters
     ----------
@@ -142,8 +145,20 @@ def default_complexity(n_x: int) -> int:
     Returns
     -------
     int
-        ``4 n_x`` (the row bound of every set but possibly ``Y_N``, see docs/inner-tubes.md).
+        ``8 n_x`` if ``n_x <= 2`` (16 rows in 2-D), else ``4 n_x`` (the row bound of every
+        set but possibly ``Y_N``, see docs/inner-tubes.md). Measured (session 5, the
+        benchmark's random 2-state systems, N = 10): ``m = 8 / 12 / 16`` give median
+        vol(Y_0)/vol(X*_0) 0.842 / 0.889 / 0.922, the two systems whose X*_0 has 24
+        facets 0.750-0.771 / 0.817-0.819 / 0.838-0.870, for 1.0 / 1.7 / 2.3x the CPU time of
+        ``m = 8`` (2-5 s per tube); in 3-D ``m = 18`` instead of 12 cost 3.5x and lost
+        volume on one system of four (0.929 -> 0.775), so larger systems keep ``4 n_x``.
     """
+    n = int(n_x)
+    return 8 * n if n <= 2 else 4 * n
+
+
+def _start_rows(n_x: int) -> int:
+    """Rows of the fixed start template when data-driven rounds follow: ``4 n_x``."""
     return 4 * int(n_x)
 
 
@@ -939,6 +954,11 @@ def _fit_pieces(rows: _Rows, T: Array, E_ref: Array, *, iters: int,
             break
         logger.debug("inner step %d pieces LP %d (tau %.3g): log-volume gain %.4g", k, it,
                      tau, fit.gain)
+        if not np.isfinite(fit.gain):  # a singular shape: no set, retry in a smaller region
+            tau *= 0.25
+            if tau < 1e-3:
+                break
+            continue
         if best is None or fit.gain > 0.0:
             small = best is not None and fit.gain < _GAIN_TOL
             best = fit
@@ -985,6 +1005,10 @@ def _certify_pieces(rows: _Rows, T: Array, fit: _PFit, *, k: int,
     nu = rows.a_u.shape[1]
     p = T.shape[0]
     required = _DELTA * (1.0 + np.abs(rows.b))
+    cond = np.linalg.cond(fit.E)
+    if not np.isfinite(cond) or cond > _MAX_COND:
+        raise SolverError(f"inner step {k}: the shape matrix E is ill-conditioned "
+                          f"(cond {cond:.3g})", backend="highspy")
     Einv = np.linalg.inv(fit.E)
     Q = T @ Einv
     e = 1.0 + Q @ fit.c
@@ -1790,7 +1814,7 @@ def inner_step(  # noqa: PLR0917 - positional order fixed by the session contrac
     # is the start, the data-driven rounds follow. With data rounds the start has at most
     # default_complexity rows: a larger fixed template is rounder and its fit a worse start
     # (2-D, m = 16: 0.44 of X*_0 against 0.80 at m = 8; capped: 0.80)
-    T = template(n, min(m, default_complexity(n)) if rounds else m)
+    T = template(n, min(m, _start_rows(n)) if rounds else m)
     if ref is not None and ref.shape.shape == (n, n) and (
             ref.template is None or ref.warm_shape is not None):
         # a data-driven set's own shape belongs to its template: use the default one's
@@ -1826,23 +1850,61 @@ def inner_step(  # noqa: PLR0917 - positional order fixed by the session contrac
 
 
 def _outer_rows(rows: _Rows, D: Array) -> tuple[Array, Array]:
-    """Support values of the one-step set ``{x : exists u, (x, u) in L_k}`` along unit rows D.
+    """Valid rows of the one-step set ``{x : exists u, (x, u) in L_k}``, tight at support points.
 
     ``h(d) = max {d x : a_x x + a_u u <= b}`` (one LP in ``(x, u)`` per direction): the
     polytope ``{d_j x <= h(d_j)}`` *contains* the one-step set ``X_k ∩ Pre(Y_{k+1} ⊖ W_k)``
-    (an outer bound, never projected). Only a template choice: directions whose LP fails
-    or is unbounded are dropped. Cost: one LP with ``n_x + n_u`` variables per direction.
+    (an outer bound, never projected). With one input (``n_u = 1``) the rows active at
+    each LP's optimum ``(x*, u*)`` also give the one-step set's own facet normals through
+    ``x*``: every supporting row of the one-step set at ``x*`` is a non-negative
+    combination of active lifted rows with no ``u`` term, and the extreme ones are the
+    active rows with ``a_u = 0`` and the pairs with opposite signs of ``a_u``
+    (``-a_u,j (a_x,i x <= b_i) + a_u,i (a_x,j x <= b_j)``, one Fourier-Motzkin step *on the
+    active set only*; measured, session 5: with the exact facet normals as template the
+    piecewise fit reaches 1.000 of the one-step set, with the support rows alone 0.94).
+    Those rows are valid (outer) and tight at ``x*``. Only a template choice: directions
+    whose LP fails or is unbounded are dropped; nothing here enters a proof. Cost: one LP
+    with ``n_x + n_u`` variables per direction, plus ``O(active^2)`` row combinations.
     """
     n, nu = rows.a_x.shape[1], rows.a_u.shape[1]
-    lp = LPModel(np.hstack([rows.a_x, rows.a_u]), rows.b,
-                 bounds=(np.full(n + nu, -np.inf), np.full(n + nu, np.inf)))
+    L = np.hstack([rows.a_x, rows.a_u])
+    lp = LPModel(L, rows.b, bounds=(np.full(n + nu, -np.inf), np.full(n + nu, np.inf)))
     keep, h = [], []
+    extra_g: list[Array] = []
+    extra_o: list[float] = []
+    scale = 1.0 + np.abs(rows.b)
     for j, d in enumerate(D):
         res = lp.minimize(-np.concatenate([d, np.zeros(nu)]))
-        if res.status is Status.OPTIMAL and res.x is not None:
-            keep.append(j)
-            h.append(float(d @ res.x[:n]))
-    return D[keep], np.asarray(h)
+        if res.status is not Status.OPTIMAL or res.x is None:
+            continue
+        keep.append(j)
+        h.append(float(d @ res.x[:n]))
+        if nu != 1:
+            continue
+        act = np.flatnonzero(rows.b - L @ res.x <= _ACTIVE * scale)
+        au = rows.a_u[act, 0]
+        tiny = 1e-12 * max(1.0, float(np.abs(rows.a_u).max(initial=0.0)))
+        for i in act[np.abs(au) <= tiny]:
+            extra_g.append(rows.a_x[i])
+            extra_o.append(float(rows.b[i]))
+        pos, neg = act[au > tiny], act[au < -tiny]
+        for i in pos:
+            for jj in neg:
+                wi, wj = -rows.a_u[jj, 0], rows.a_u[i, 0]
+                extra_g.append(wi * rows.a_x[i] + wj * rows.a_x[jj])
+                extra_o.append(float(wi * rows.b[i] + wj * rows.b[jj]))
+    Do, ho = D[keep], np.asarray(h)
+    if extra_g:
+        G, o = np.asarray(extra_g), np.asarray(extra_o)
+        nrm = np.linalg.norm(G, axis=1)
+        ok = nrm > 1e-12 * max(1.0, float(nrm.max()))
+        G, o = G[ok] / nrm[ok, None], o[ok] / nrm[ok]
+        # one row per normal (the tightest): the same facet is found from both its ends
+        key = np.round(G, 9)
+        _, first = np.unique(key, axis=0, return_index=True)
+        G, o = G[first], o[first]
+        Do, ho = np.vstack([Do, G]), np.concatenate([ho, o])
+    return Do, ho
 
 
 def _outer_refine(rows: _Rows, Y: Polytope, cert: InnerCertificate, *, m: int, k: int,
@@ -1851,8 +1913,9 @@ def _outer_refine(rows: _Rows, Y: Polytope, cert: InnerCertificate, *, m: int, k
     """``(Y, cert)`` or a larger certified set whose template comes from the one-step set.
 
     Round: support LPs of the one-step set ``X_k ∩ Pre(Y_{k+1} ⊖ W_k)`` (:func:`_outer_rows`)
-    along the unit normals of Y and ``_OUTER_DIRS n^2`` seeded random directions give an
-    outer polytope O; ``_select_rows`` keeps at most ``m`` of its rows (compact), which,
+    along the unit normals of Y and ``_OUTER_DIRS n^2`` seeded random directions, plus
+    (``n_u = 1``) the combinations of the rows active at their optima, give an outer
+    polytope O; ``_select_rows`` keeps at most ``m`` of its rows (compact), which,
     written about Y's ``(c, E)``, are the template of a piecewise-input fit
     (:func:`_fit_pieces`); the result is certified like any other set. It replaces Y when
     its volume, estimated by sampling the selected polytope S (``S ⊇ O ⊇ Y``: ratio
@@ -1954,7 +2017,8 @@ def inner_chain(problem: Problem, *, complexity: int | None = None, margin: floa
     problem : Problem
         The problem (any horizon, time-varying data allowed).
     complexity : int, optional
-        Rows per set (default :func:`default_complexity`, ``4 n_x``).
+        Rows per set (default :func:`default_complexity`: ``8 n_x`` for ``n_x <= 2``,
+        else ``4 n_x``).
     margin : float
         Tube margin ε (contract #14.1).
     iters : int
