@@ -2,7 +2,9 @@
 
 ``hold_search`` (cached Gram matrix, scalar reads without numpy calls) must return every
 field of ``hold_search_reference`` unchanged, and the controller's public ``decide`` with
-either kernel must return the same hold, input, inputs, certificate and info.
+either kernel must return the same hold, input, inputs, certificate and info (backend
+``SmallHold(fast=False)``; the fused kernel, equal up to rounding, is checked in
+``test_hold_fast.py``).
 """
 
 from __future__ import annotations
@@ -105,7 +107,13 @@ def _decisions(ctrl, states):
 
 
 def _assert_same_decisions(ctrl, states, monkeypatch):
-    """decide with the fast kernel and with the reference kernel: identical decisions."""
+    """decide with the fast kernel and with the reference kernel: identical decisions.
+
+    Both runs use the backend without the fused kernel (``SmallHold(fast=False)``): this
+    file checks the bit-identical pair; ``test_hold_fast.py`` checks the fused one.
+    """
+    if isinstance(ctrl.backend, small_backend.SmallHold):
+        ctrl.backend = small_backend.SmallHold(ctrl.backend.K, fast=False)
     fast = _decisions(ctrl, states)
     monkeypatch.setattr(small_backend, "hold_search", hold_search_reference)
     plain = _decisions(ctrl, states)

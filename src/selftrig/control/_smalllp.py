@@ -12,6 +12,12 @@ in per-call overhead on such LPs; the kernels here avoid it.
   enter the active set (<= nu rows). An empty prefix ends with a Farkas certificate
   (``y >= 0`` on <= nu + 1 rows, ``y'A = 0``, ``y'b < 0``) that :func:`farkas_margin`
   re-checks on the original rows with a rounding bound.
+* :func:`hold_search_fast` -- the same pass on a named :class:`HoldInput`, with one fused
+  product per active-set change (rows pre-scaled and stacked with their right-hand sides,
+  the next step checked before the rest, the ``nu <= 3`` algebra written out): same
+  verdicts and hold as the reference, its point equal up to rounding; every answer is
+  re-checked with the reference's arithmetic before it is returned, anything else is
+  UNSURE (the backend then runs :func:`hold_search`).
 * :func:`qp_point` / :func:`chebyshev_point` -- the input rules' QP and the Chebyshev
   centre LP through DAQP (dense dual active set, microsecond overhead). Floating point
   with tolerances: their points are always checked by the caller against the exact rows.
@@ -25,6 +31,7 @@ fall back to HiGHS.
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,10 +43,12 @@ __all__ = [
     "HOLD_FEASIBLE",
     "HOLD_INFEASIBLE",
     "HOLD_UNSURE",
+    "HoldInput",
     "HoldResult",
     "chebyshev_point",
     "farkas_margin",
     "hold_search",
+    "hold_search_fast",
     "hold_search_reference",
     "qp_point",
 ]
@@ -477,6 +486,304 @@ def _unsure(t_pref: int, u_ok: list[float] | None, it: int) -> HoldResult:
     return HoldResult(M=t_pref, u=None if u_ok is None else np.array(u_ok), status=HOLD_UNSURE,
                       iterations=it)
 
+
+
+# ------------------------------------------------------------ the fused hold kernel
+@dataclass(frozen=True, slots=True)
+class HoldInput:
+    """The data of one hold search (the arguments of :func:`hold_search`, named).
+
+    Attributes
+    ----------
+    A : ndarray, shape (R, nu)
+        Rows of all steps, in step order (the rows of ``U_k`` first: they bound u).
+    b : ndarray, shape (R,)
+        Right-hand sides ``b(x)``.
+    ends : ndarray of int, shape (T,)
+        ``ends[t-1]`` = number of rows of the first t steps.
+    step_of_row : ndarray of int, shape (R,)
+        0-based step index of every row (non-decreasing).
+    u_ref : ndarray, shape (nu,)
+        Reference point of the projection.
+    u_bound : float
+        Bound of ``||u||_inf`` on the first step's set (box of ``U_k``), for the certificate.
+    row_scale : ndarray, shape (R,)
+        ``1 + ||a_r||_1 u_bound``; the violation threshold of row r is
+        ``1e-11 (row_scale_r + |b_r|)``.
+    A_T : ndarray, shape (nu, R), optional
+        ``A.T`` C-contiguous (offline, :class:`~selftrig.control.plan.InstantPlan`);
+        formed per call when missing.
+    max_iter : int, optional
+        Cap on the active-set changes (then UNSURE); default ``200 + 8 T``.
+    """
+
+    A: NDArray[np.float64]
+    b: NDArray[np.float64]
+    ends: NDArray[np.int64]
+    step_of_row: NDArray[np.int64]
+    u_ref: NDArray[np.float64]
+    u_bound: float
+    row_scale: NDArray[np.float64]
+    A_T: NDArray[np.float64] | None = None
+    max_iter: int | None = None
+
+
+def _solve_gram(G: list[list[float]], rhs: list[float]) -> list[float] | None:
+    """``G r = rhs`` for k <= 3 (unrolled; partial pivoting for k = 3), None if singular."""
+    k = len(rhs)
+    if k == 1:
+        g = G[0][0]
+        return [rhs[0] / g] if g != 0.0 else None
+    if k == 2:
+        (a, c), (d, e) = G
+        det = a * e - c * d
+        if det == 0.0:
+            return None
+        return [(rhs[0] * e - c * rhs[1]) / det, (a * rhs[1] - d * rhs[0]) / det]
+    if k != 3:
+        return _solve_small(G, rhs)
+    r0, r1, r2 = [*G[0], rhs[0]], [*G[1], rhs[1]], [*G[2], rhs[2]]
+    if abs(r1[0]) > abs(r0[0]):
+        r0, r1 = r1, r0
+    if abs(r2[0]) > abs(r0[0]):
+        r0, r2 = r2, r0
+    p = r0[0]
+    if p == 0.0:
+        return None
+    f1, f2 = r1[0] / p, r2[0] / p
+    a11, a12, c1 = r1[1] - f1 * r0[1], r1[2] - f1 * r0[2], r1[3] - f1 * r0[3]
+    a21, a22, c2 = r2[1] - f2 * r0[1], r2[2] - f2 * r0[2], r2[3] - f2 * r0[3]
+    if abs(a21) > abs(a11):
+        a11, a12, c1, a21, a22, c2 = a21, a22, c2, a11, a12, c1
+    if a11 == 0.0:
+        return None
+    f = a21 / a11
+    a22 -= f * a12
+    c2 -= f * c1
+    if a22 == 0.0:
+        return None
+    x2 = c2 / a22
+    x1 = (c1 - a12 * x2) / a11
+    return [(r0[3] - r0[1] * x1 - r0[2] * x2) / p, x1, x2]
+
+
+def hold_search_fast(inp: HoldInput) -> HoldResult:
+    """:func:`hold_search_reference`'s pass with one fused product per active-set change.
+
+    The same Goldfarb-Idnani path over the growing prefix of rows (so the same number of
+    active-set changes and, up to rounding, the same points and the same hold), with the
+    cost of each change cut: the reference point is tested first with the reference's
+    own arithmetic (feasible for the whole table: the answer, with no further work; else
+    the pass starts at the first step that cuts it); the rows are scaled once by
+    ``1 / tol_r`` and stacked with their right-hand sides into one ``(nu + 1, R)``
+    array, so that the scaled residual ``(b_r - a_r u) / tol_r`` of a whole prefix is
+    one product with ``[-u, 1]``; the extension looks at the next step's rows first (a
+    step that cuts the point is usually the next one) and at the rest only when that
+    step is clean; the algebra of ``nu <= 3`` is written out on Python floats (vectors
+    padded to 3 components with exact zeros). Equivalence is relaxed from "bit for bit"
+    to "same verdict and hold, point within rounding" (the sums are formed in another
+    order; the tests bound the point's difference by 1e-9).
+
+    Parameters
+    ----------
+    inp : HoldInput
+        The rows, right-hand sides, steps, reference point and scales.
+
+    Returns
+    -------
+    HoldResult
+        As :func:`hold_search_reference`: ``M``, the projection ``u`` of ``u_ref`` onto
+        ``U_M`` (the kernel's tolerance), the status and, for INFEASIBLE, the certificate
+        of step ``M + 1``. The answer is checked before it is returned, with the
+        reference's own arithmetic: the point against every row of the first M steps
+        (violation at most ``1e-11`` of the row scale), the certificate by
+        :func:`farkas_margin` above ``_CERT`` of the row scale. A failed check, the
+        iteration cap, a blow-up or a singular active set give UNSURE: the caller then
+        runs another kernel. ``nu`` outside 2..3: :func:`hold_search` answers.
+
+    Notes
+    -----
+    Cost per active-set change: one ``(nu + 1) x e`` product over the current prefix
+    (``e`` rows), one over the next step's rows and ``O(nu^3)`` scalar work; plus
+    ``O(R nu)`` once per call (the scaling and the final check) and once per clean prefix
+    whose next step is clean too. Approximation direction: that of the reference
+    (FEASIBLE / INFEASIBLE need a point violating no row by more than ``1e-11`` of its
+    scale and a certificate whose verified margin exceeds the rounding of the exact
+    check).
+    """
+    A, b, ends, step = inp.A, inp.b, inp.ends, inp.step_of_row
+    R, nu = A.shape
+    if nu not in (2, 3):
+        return hold_search(A, b, ends, step, inp.u_ref, u_bound=inp.u_bound,
+                           row_scale=inp.row_scale, max_iter=inp.max_iter)
+    T = int(ends.size)
+    budget = inp.max_iter if inp.max_iter is not None else (
+        _MAX_ITER_BASE + _MAX_ITER_PER_STEP * T)
+    three = nu == 3
+    u0, u1 = float(inp.u_ref[0]), float(inp.u_ref[1])
+    u2 = float(inp.u_ref[2]) if three else 0.0
+    big = _U_BLOWUP
+    if not (abs(u0) <= big and abs(u1) <= big and abs(u2) <= big):  # also NaN
+        return _unsure(0, None, 0)
+    inv = np.abs(b)
+    inv += inp.row_scale
+    inv *= _VIOL
+    np.divide(1.0, inv, out=inv)
+    # The reference point first, in the reference's arithmetic: a point feasible for every
+    # step is answered at once (checked as it is found); otherwise the pass starts at the
+    # first step that cuts it, with that step's most violated row.
+    un = np.array(inp.u_ref, dtype=np.float64)
+    rel0 = b - A @ un
+    rel0 *= inv
+    if rel0.min() >= -1.0:
+        return HoldResult(M=T, u=un, status=HOLD_FEASIBLE, iterations=0)
+    viol0 = rel0 < -1.0
+    first0 = int(viol0.argmax())
+    if not viol0.item(first0):  # NaN residuals: no verdict
+        return _unsure(0, None, 0)
+    t_pref = int(step.item(first0))
+    e = int(ends[t_pref])
+    p = first0 + int(rel0[first0:e].argmin())
+    u_ok: tuple[float, float, float] | None = (u0, u1, u2) if t_pref > 0 else None
+    # column r of S is [a_r, b_r] / tol_r with tol_r = 1e-11 (scale_r + |b_r|)
+    S = np.empty((nu + 1, R))
+    np.multiply(A.T if inp.A_T is None else inp.A_T, inv, out=S[:nu])
+    np.multiply(b, inv, out=S[nu])
+    v = np.empty(nu + 1)
+    v[nu] = 1.0
+    W: list[int] = []
+    Wn: list[tuple[float, float, float]] = []
+    gram: list[list[float]] = []
+    lam: list[float] = []
+    it = 0
+    pending = True  # the first row to add is known: no product before it
+    while True:
+        if pending:
+            pending = False
+        elif not (abs(u0) <= big and abs(u1) <= big and abs(u2) <= big):  # also NaN
+            return _unsure(t_pref, _vec(u_ok, nu), it)
+        else:
+            if three:
+                v[0], v[1], v[2] = -u0, -u1, -u2
+            else:
+                v[0], v[1] = -u0, -u1
+            if e == R:
+                rel = v @ S
+                nxt = R
+            else:  # the prefix and the next step's rows in one product
+                s_next = int(step.item(e))
+                nxt = int(ends[s_next])
+                rel = v @ S[:, :nxt]
+            p = int(rel[:e].argmin())  # e > 0: the pass starts with a non-empty prefix
+            if rel.item(p) >= -1.0:  # clean prefix: the first violated step, next one first
+                if e == R:
+                    return _checked(inp, inv, T, (u0, u1, u2), it)
+                q = e + int(rel[e:].argmin())
+                if rel.item(q) < -1.0:
+                    t_pref, p = s_next, q
+                    u_ok = (u0, u1, u2)
+                    e = nxt
+                else:
+                    relr = v @ S[:, nxt:]
+                    viol = relr < -1.0
+                    first = int(viol.argmax()) if viol.size else 0
+                    if not (viol.size and viol.item(first)):
+                        return _checked(inp, inv, T, (u0, u1, u2), it)
+                    i = nxt + first
+                    t_pref = int(step.item(i))
+                    u_ok = (u0, u1, u2)
+                    e_new = int(ends[t_pref])
+                    p = i + int(relr[first: e_new - nxt].argmin())
+                    e = e_new
+        row = A[p].tolist()
+        a0, a1 = row[0], row[1]
+        a2 = row[2] if three else 0.0
+        bp = b.item(p)
+        lam_p = 0.0
+        na = [n[0] * a0 + n[1] * a1 + n[2] * a2 for n in Wn]
+        aa = a0 * a0 + a1 * a1 + a2 * a2
+        while True:  # add row p (partial steps drop active rows)
+            it += 1
+            if it > budget:
+                return _unsure(t_pref, _vec(u_ok, nu), it)
+            k = len(W)
+            z0, z1, z2 = a0, a1, a2
+            r: list[float] = []
+            if k:
+                sol = _solve_gram(gram, na)
+                if sol is None:
+                    return _unsure(t_pref, _vec(u_ok, nu), it)
+                r = sol
+                for ri, n in zip(r, Wn, strict=True):
+                    z0 -= ri * n[0]
+                    z1 -= ri * n[1]
+                    z2 -= ri * n[2]
+            zz = z0 * z0 + z1 * z1 + z2 * z2
+            dependent = k == nu or zz <= _DEP * aa
+            t1 = math.inf if dependent else (a0 * u0 + a1 * u1 + a2 * u2 - bp) / zz
+            t2, j = math.inf, -1
+            for idx in range(k):
+                if r[idx] > _RATIO_EPS:
+                    qq = lam[idx] / r[idx]
+                    if qq < t2:
+                        t2, j = qq, idx
+            if dependent and j < 0:
+                crow = np.asarray([p, *W], dtype=np.int64)
+                y = np.maximum(np.array([1.0, *(-ri for ri in r)]), 0.0)
+                m = farkas_margin(A, b, crow, y, inp.u_bound)
+                need = _CERT * float((inp.row_scale[crow] + np.abs(b[crow])).max())
+                if not m > need:
+                    _LOG.debug("hold_search_fast: certificate margin %.3g below %.3g", m, need)
+                    return _unsure(t_pref, _vec(u_ok, nu), it)
+                return _checked(inp, inv, t_pref, u_ok, it, margin=m, rows=crow, y=y)
+            t = t1 if t1 <= t2 else t2
+            u0, u1, u2 = u0 - t * z0, u1 - t * z1, u2 - t * z2
+            lam = [li - t * ri for li, ri in zip(lam, r, strict=True)]
+            lam_p += t
+            if t1 <= t2:
+                for gi, g in enumerate(gram):
+                    g.append(na[gi])
+                gram.append([*na, aa])
+                W.append(p)
+                Wn.append((a0, a1, a2))
+                lam.append(lam_p)
+                break
+            del W[j], Wn[j], lam[j], na[j], gram[j]
+            for g in gram:
+                del g[j]
+
+
+def _vec(u: tuple[float, float, float] | None, nu: int) -> list[float] | None:
+    return None if u is None else list(u[:nu])
+
+
+def _checked(inp: HoldInput, inv: NDArray[np.float64], M: int,
+             u: tuple[float, float, float] | None, it: int, *, margin: float = math.nan,
+             rows: NDArray[np.int64] | None = None,
+             y: NDArray[np.float64] | None = None) -> HoldResult:
+    """The result of M steps after the reference's test of its point, else UNSURE.
+
+    The point must violate no row of the first M steps by more than ``1e-11`` of the
+    row's scale, computed as :func:`hold_search_reference` computes it (``b - A u`` on
+    the prefix slice, then scaled). FEASIBLE when ``M`` is the horizon, else INFEASIBLE
+    with the (already verified) certificate.
+    """
+    T = int(inp.ends.size)
+    status = HOLD_FEASIBLE if M == T else HOLD_INFEASIBLE
+    if M == 0 or u is None:
+        if M:
+            return _unsure(M, None, it)
+        return HoldResult(M=0, u=None, status=status, margin=margin, rows=rows, y=y,
+                          iterations=it)
+    un = np.array(u[: inp.A.shape[1]])
+    e = int(inp.ends[M - 1])
+    rel = inp.b[:e] - inp.A[:e] @ un
+    rel *= inv[:e]
+    if not bool(rel.min() >= -1.0):  # also NaN
+        _LOG.debug("hold_search_fast: the point fails the check of %d steps", M)
+        return _unsure(M, None, it)
+    return HoldResult(M=M, u=un, status=status, margin=margin, rows=rows, y=y,
+                      iterations=it)
 
 # ---------------------------------------------------------------------- DAQP wrappers
 _DAQP_OPTIMAL = 1

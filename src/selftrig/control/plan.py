@@ -41,6 +41,10 @@ class InstantPlan:
         for the rule ``"cost-to-go"``).
     small : SmallRows or None
         The small kernel's scales (``2 <= nu <= 3``, solver ``"exact"``).
+    small_AT : ndarray or None
+        ``table.A_u.T`` C-contiguous, shape ``(nu, R)`` (with ``small``): the fused hold
+        kernel scales it per call instead of transposing the rows
+        (:func:`selftrig.control._smalllp.hold_search_fast`).
     scalar_u : ndarray or None
         ``A_u[:, 0]`` contiguous (scalar input): the reference path's exact check.
     target : ScalarTarget or None
@@ -57,6 +61,7 @@ class InstantPlan:
     cost: CostData | None = None
     hold_cost: CostData | None = None
     small: SmallRows | None = None
+    small_AT: NDArray[np.float64] | None = None  # noqa: N815 - the matrix A_u transposed
     scalar_u: NDArray[np.float64] | None = None
     target: ScalarTarget | None = None
     fused: FusedScalarInput | None = None
@@ -114,6 +119,7 @@ def _plan(tab: StepTable, X: Polytope, opt: PlanOptions) -> InstantPlan:
         table=tab, member_A=A, member_b=b, member_threshold=thr,
         certificates=CertificateRows.build(tab, opt.N), cost=cost, hold_cost=hold_cost,
         small=SmallRows.build(tab) if opt.small else None,
+        small_AT=np.ascontiguousarray(tab.A_u.T) if opt.small else None,
         scalar_u=np.ascontiguousarray(tab.A_u[:, 0]) if opt.scalar else None,
         target=target, fused=fused)
 
