@@ -1,11 +1,15 @@
 """Side-by-side geometry benchmark against peer libraries (issue #16), with correctness checks.
 
 Usage: ``python benchmarks/bench_peers.py [--repeats 7] [--dims 2 3 4 5] [--seed 0]
-[--threads] [--campaign 200] [--no-table]`` (``pip install selftrig[bench]`` installs the
-BSD-licensed tulip-control ``polytope``; rows of a missing peer say "missing").
+[--ops NAME ...] [--threads] [--rounds 8] [--campaign 200] [--no-table]``
+(``pip install selftrig[bench]`` installs the BSD-licensed tulip-control ``polytope``;
+rows of a missing peer say "missing"). ``--ops`` keeps the operations whose name contains
+one of the given substrings (e.g. ``--ops pontryagin --repeats 301`` for a steadier ratio).
 ``--threads`` compares default BLAS threads with one thread while a spinning process keeps
-a core busy; ``--campaign RUNS`` times a 2-worker Example 1 campaign with and without the
-BLAS cap of ``selftrig.campaign`` (both print lines ready for BENCHMARKS.md).
+a core busy (``--rounds`` subprocess pairs; it also reports the cost of entering
+``single_blas()`` and the native thread counts of both processes); ``--campaign RUNS``
+times a 2-worker Example 1 campaign with and without the BLAS cap of ``selftrig.campaign``
+(both print lines ready for BENCHMARKS.md).
 
 Every operation runs on the same seeded inputs for every route, built fresh from arrays in
 each repetition (no cached vertices or flags leak between calls). Routes:
@@ -415,6 +419,9 @@ def _operations(n: int, rng: np.random.Generator, tulip: Any, cdd: Any) -> list[
     return ops
 
 
+_PRESET_NAMES = ("backward reachable set (Ex. 1)", "backward reachable set (3 states)")
+
+
 def _presets(tulip: Any) -> list[tuple[str, int, list[Route], Callable[[Arr], Arr]]]:
     """One backward reachable set of Example 1 and of a seeded random 3-state system."""
     from selftrig.reachability._step import predecessor, robust_target
@@ -496,11 +503,16 @@ def _run_op(name: str, n: int, p: int, rep: str, routes: list[Route],
 
 
 def run_peer_benchmark(dims: tuple[int, ...] = (2, 3, 4, 5), repeats: int = 7,
-                       seed: int = 0) -> PeerBenchmark:
+                       seed: int = 0, ops: tuple[str, ...] = ()) -> PeerBenchmark:
     """Run every operation on every route; return typed results (see :class:`PeerBenchmark`).
 
     Peers that are not installed are reported in ``peers`` as "missing" and left out.
+    ``ops`` (substrings of operation names) keeps only the matching rows, e.g. to time
+    one operation with many repeats (``--ops pontryagin --repeats 301``).
     """
+    def wanted(name: str) -> bool:
+        return not ops or any(o in name for o in ops)
+
     tulip, cdd = _load_tulip(), _load_cdd()
     peers = {"polytope": getattr(tulip, "__version__", "?") if tulip else "missing",
              "cdd": getattr(cdd, "__version__", "installed") if cdd else "missing"}
@@ -508,20 +520,22 @@ def run_peer_benchmark(dims: tuple[int, ...] = (2, 3, 4, 5), repeats: int = 7,
     for n in dims:
         rng = np.random.default_rng(seed + 1000 * n)
         for name, rep, routes, truth, p in _operations(n, rng, tulip, cdd):
-            results.append(_run_op(name, n, p, rep, routes, truth, repeats, rng))
+            if wanted(name):
+                results.append(_run_op(name, n, p, rep, routes, truth, repeats, rng))
     rng = np.random.default_rng(seed)
     try:
-        presets = _presets(tulip)
+        presets = _presets(tulip) if not ops or any(wanted(n) for n in _PRESET_NAMES) else []
     except ImportError as exc:  # the reachability layer is mid-edit: keep the geometry rows
         logging.getLogger(__name__).warning("backward reachable rows skipped: %s", exc)
         presets = []
     for name, nx, routes, truth in presets:
-        results.append(_run_op(name, nx, nx, "H", routes, truth, repeats, rng))
+        if wanted(name):
+            results.append(_run_op(name, nx, nx, "H", routes, truth, repeats, rng))
     return PeerBenchmark(tuple(results), repeats, seed, peers)
 
 
 _THREAD_PROBE = """
-import statistics, sys, time
+import os, statistics, sys, time
 import numpy as np
 from selftrig.sets import Polytope
 from selftrig.sets._hv import _blas_libs, single_blas
@@ -533,11 +547,8 @@ rng = np.random.default_rng(0)
 def pts(n, k):
     U = rng.normal(size=(k, n)); return U / np.linalg.norm(U, axis=1, keepdims=True)
 P, Q = Polytope.from_vertices(pts(4, 40)), Polytope.from_vertices(0.3 * pts(4, 20))
-def tube_limited():
-    with single_blas():  # what a one-line wrapper in compute_tube would do
-        compute_tube(prob)
-fns = [lambda: compute_tube(prob), lambda: P + Q, tube_limited]
-reps = [{r}, {r2}, {r}]
+fns = [lambda: compute_tube(prob), lambda: P + Q]
+reps = [{r}, {r2}]
 for f in fns:  # warm-up: imports, caches, first-call costs are not timed
     f()
 times = [[] for _ in fns]
@@ -545,8 +556,16 @@ for i in range(max(reps)):  # round-robin inside the process too
     for j, f in enumerate(fns):
         if i < reps[j]:
             t0 = time.perf_counter(); f(); times[j].append(time.perf_counter() - t0)
+entry = []
+for _ in range(200):  # what compute_tube's one single_blas() scope costs to enter and leave
+    t0 = time.perf_counter()
+    with single_blas():
+        pass
+    entry.append(time.perf_counter() - t0)
 threads = max([c.get_num_threads() for c in _blas_libs()] or [0])
-print(*[1e3 * statistics.median(t) for t in times], threads)
+tasks = len(os.listdir("/proc/self/task")) if os.path.isdir("/proc/self/task") else 0
+print(*[1e3 * statistics.median(t) for t in times], threads, 1e6 * statistics.median(entry),
+      tasks)
 """
 
 _SPIN = "while True: pass"
@@ -594,7 +613,9 @@ class ThreadCheck:
     tube_ms_one: float
     sum_ms_default: float
     sum_ms_one: float
-    tube_ms_limited: float  # default threads, compute_tube wrapped in ``single_blas()``
+    entry_us: float  # one entry and exit of single_blas() (default threads)
+    tasks_default: int = 0  # native threads of the default-setting process after the calls
+    tasks_one: int = 0  # ... and of the one-thread process (BLAS workers are the difference)
     rounds: int = 0
     default_threads: int = 0  # BLAS threads the default-setting subprocess had
     tube_ratios: tuple[float, ...] = ()  # per round, default / one
@@ -619,15 +640,16 @@ class ThreadCheck:
             f"default = {self.default_threads} BLAS threads",
             f"  compute_tube(example1): default {self.tube_ms_default:.1f} ms, one thread "
             f"{self.tube_ms_one:.1f} ms, ratio {self.ratio_tube:.2f} (rounds "
-            f"{span(self.tube_ratios)}); in single_blas(): {self.tube_ms_limited:.1f} ms, "
-            f"ratio {self.tube_ms_limited / self.tube_ms_one:.2f}",
+            f"{span(self.tube_ratios)}); compute_tube runs in one single_blas() scope, "
+            f"{self.entry_us:.1f} us to enter and leave; native threads {self.tasks_default} "
+            f"(default) vs {self.tasks_one} (one thread)",
             f"  4-D minkowski sum (40 + 20 vertices): default {self.sum_ms_default:.2f} ms, "
             f"one thread {self.sum_ms_one:.2f} ms, ratio {self.ratio_sum:.2f} (rounds "
             f"{span(self.sum_ratios)})",
         ]
 
 
-def run_thread_check(rounds: int = 4, repeats: int = 3) -> ThreadCheck:
+def run_thread_check(rounds: int = 8, repeats: int = 3) -> ThreadCheck:
     """Measure :class:`ThreadCheck` (subprocesses; BLAS thread count set by environment).
 
     Parameters
@@ -664,7 +686,8 @@ def run_thread_check(rounds: int = 4, repeats: int = 3) -> ThreadCheck:
 
     d, o = res["default"], res["one"]
     return ThreadCheck(med("default", 0), med("one", 0), med("default", 1), med("one", 1),
-                       med("default", 2), rounds=rounds, default_threads=int(d[0][3]),
+                       med("default", 3), tasks_default=int(d[0][4]), tasks_one=int(o[0][4]),
+                       rounds=rounds, default_threads=int(d[0][2]),
                        tube_ratios=tuple(a[0] / b[0] for a, b in zip(d, o, strict=True)),
                        sum_ratios=tuple(a[1] / b[1] for a, b in zip(d, o, strict=True)))
 
@@ -780,6 +803,10 @@ def main() -> None:
     ap.add_argument("--campaign", type=int, default=0, metavar="RUNS",
                     help="also time a 2-worker Example 1 campaign of RUNS runs with and "
                          "without the BLAS cap (e.g. 200)")
+    ap.add_argument("--rounds", type=int, default=8,
+                    help="subprocess pairs (A/B, B/A) of the --threads check (default 8)")
+    ap.add_argument("--ops", nargs="+", default=[], metavar="NAME",
+                    help="only the operations whose name contains one of these substrings")
     ap.add_argument("--no-table", action="store_true", help="skip the peer table")
     ap.add_argument("--clock", choices=["wall", "cpu"], default="wall",
                     help="wall time (default) or process CPU time (steadier under load)")
@@ -787,12 +814,12 @@ def main() -> None:
     if args.clock == "cpu":
         CLOCK[0] = time.process_time
     if args.threads:
-        print("\n".join(run_thread_check().lines()), flush=True)
+        print("\n".join(run_thread_check(args.rounds).lines()), flush=True)
     if args.campaign:
         print("\n".join(run_campaign_check(args.campaign).lines()), flush=True)
     if args.no_table:
         return
-    bench = run_peer_benchmark(tuple(args.dims), args.repeats, args.seed)
+    bench = run_peer_benchmark(tuple(args.dims), args.repeats, args.seed, tuple(args.ops))
     for name, ver in bench.peers.items():
         if ver == "missing":
             hint = " (pip install selftrig[bench])" if name == "polytope" else ""

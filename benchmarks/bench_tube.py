@@ -10,13 +10,24 @@ Usage::
     python benchmarks/bench_tube.py            # default grid (a few minutes)
     python benchmarks/bench_tube.py --quick    # N in {10}, n_x <= 4
     python benchmarks/bench_tube.py --full     # N in {10, 25, 50}, n_x 2..6, n_u 1..3
+    # A/B against another source tree (e.g. the session-2 code), interleaved, one child
+    # process per run, sets compared by mutual inclusion:
+    mkdir -p /tmp/old_s2 && git archive 1d483a3 src benchmarks | tar -x -C /tmp/old_s2
+    python benchmarks/bench_tube.py --ab /tmp/old_s2/src --configs 4x1x10,4x2x10 --rounds 2
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import multiprocessing as mp
+import os
+import pickle
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 from bench_suite import random_problem
@@ -91,15 +102,116 @@ def per_step_table(name: str, problem: Problem) -> None:
         print(f"{k:>3} {f:>7} {s:>9.4f}")
 
 
+#: the child of an A/B run: the source tree first on sys.path, then one exact tube
+_AB_CHILD = r"""
+import json, os, pickle, sys, time
+src, bench, nx, nu, N, out = sys.argv[1:7]
+sys.path.insert(0, src)
+try:  # the session-2 tree kept random_problem inside the package
+    from selftrig.experiments.benchmarks import random_problem
+except ImportError:
+    sys.path.insert(1, bench)
+    from bench_suite import random_problem
+from selftrig.reachability import compute_tube
+pb = random_problem(int(nx), int(nu), int(N), 20240611)
+t0, c0 = time.perf_counter(), time.process_time()
+tube = compute_tube(pb)
+wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+with open(out, "wb") as f:
+    pickle.dump([(s.A, s.b) for s in tube.sets], f)
+print(json.dumps({"wall": wall, "cpu": cpu, "load": os.getloadavg()[0],
+                  "facets": [int(s.facets) for s in tube.stats],
+                  "seconds": [round(float(s.seconds), 3) for s in tube.stats],
+                  "projection": [s.projection for s in tube.stats]}))
+"""
+
+
+def _ab_run(src: str, config: tuple[int, int, int], out: Path, timeout: float
+            ) -> dict[str, object]:
+    """One exact tube of ``random_problem(*config, SEED)`` with the tree ``src`` (child)."""
+    bench = str(Path(__file__).resolve().parent)
+    env = {**os.environ, "PYTHONPATH": ""}
+    try:
+        res = subprocess.run([sys.executable, "-c", _AB_CHILD, src, bench,
+                              *map(str, config), str(out)], capture_output=True, text=True,
+                             timeout=timeout, env=env, check=False)
+    except subprocess.TimeoutExpired:
+        return {"status": f">{timeout:.0f} s"}
+    if res.returncode != 0:
+        return {"status": f"error: {res.stderr.strip().splitlines()[-1:]}"}
+    rec: dict[str, object] = json.loads(res.stdout.strip().splitlines()[-1])
+    rec["status"] = "ok"
+    return rec
+
+
+def _inclusion(a: Path, b: Path) -> float:
+    """Largest relative excess of either tube's sets over the other's (mutual inclusion)."""
+    with open(a, "rb") as f:
+        sa = pickle.load(f)
+    with open(b, "rb") as f:
+        sb = pickle.load(f)
+    worst = 0.0
+    for (A1, b1), (A2, b2) in zip(sa, sb, strict=True):
+        P, R = Polytope(A1, b1), Polytope(A2, b2)
+        for X, Y in ((P, R), (R, P)):
+            e = (X.support(Y.A) - Y.b) / (1.0 + np.abs(Y.b))
+            worst = max(worst, float(np.max(e)))
+    return worst
+
+
+def ab_compare(other: str, configs: list[tuple[int, int, int]], rounds: int,
+               timeout: float) -> None:
+    """Print exact-tube CPU/wall of this tree vs ``other`` per config, interleaved A/B B/A.
+
+    Each run is a fresh child process (no cached facts), the two trees alternate (A/B,
+    then B/A in the next round) so that a change of load hits both; the sets of the last
+    runs are compared by mutual inclusion (largest relative excess, 1e-8 = the margin).
+    """
+    here = str(Path(__file__).resolve().parents[1] / "src")
+    trees = {"this": here, "other": other}
+    print(f"A/B: this = {here}, other = {other}; {rounds} rounds, timeout {timeout:.0f} s")
+    print(f"{'config':>8} {'round':>5} {'tree':>6} {'status':>8} {'cpu s':>7} {'wall s':>7} "
+          f"{'load':>5}  facets per step (k = 0..N)")
+    with tempfile.TemporaryDirectory() as tmp:
+        for nx, nu, N in configs:
+            name = f"{nx}x{nu}x{N}"
+            cpu: dict[str, list[float]] = {"this": [], "other": []}
+            for r in range(rounds):
+                order = ("this", "other") if r % 2 == 0 else ("other", "this")
+                for tree in order:
+                    rec = _ab_run(trees[tree], (nx, nu, N), Path(tmp) / f"{tree}.pkl",
+                                  timeout)
+                    if rec["status"] != "ok":
+                        print(f"{name:>8} {r:>5} {tree:>6} {rec['status']!s:>8}", flush=True)
+                        continue
+                    cpu[tree].append(float(rec["cpu"]))  # type: ignore[arg-type]
+                    print(f"{name:>8} {r:>5} {tree:>6} {'ok':>8} {rec['cpu']:>7.2f} "
+                          f"{rec['wall']:>7.2f} {rec['load']:>5.1f}  {rec['facets']}",
+                          flush=True)
+            if cpu["this"] and cpu["other"]:
+                exc = _inclusion(Path(tmp) / "this.pkl", Path(tmp) / "other.pkl")
+                ratio = float(np.median(cpu["this"]) / np.median(cpu["other"]))
+                print(f"{name:>8}: median CPU this / other = {ratio:.2f}; sets agree to "
+                      f"{exc:.2e} (relative excess, mutual inclusion)", flush=True)
+
+
 def main() -> None:
     """Run the benchmark grid and print the tables."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--ab", metavar="SRC", help="A/B against the source tree SRC (its src/)")
+    ap.add_argument("--configs", default="4x1x10,4x2x10,4x3x10",
+                    help="with --ab: nx x nu x N, comma-separated")
+    ap.add_argument("--rounds", type=int, default=2, help="with --ab: rounds (A/B, B/A)")
     g = ap.add_mutually_exclusive_group()
     g.add_argument("--quick", action="store_true")
     g.add_argument("--full", action="store_true")
     ap.add_argument("--budget", type=float, default=60.0,
                     help="seconds per random case before it is killed (default 60)")
     args = ap.parse_args()
+    if args.ab:
+        configs = [tuple(int(v) for v in c.split("x")) for c in args.configs.split(",")]
+        ab_compare(args.ab, configs, args.rounds, max(args.budget, 600.0))  # type: ignore[arg-type]
+        return
     per_step_table("Example 1 (terminal box ±2)", example1())
     per_step_table("Example 2 (runnable, terminal box ±0.1)", example2())
     if args.quick:

@@ -216,9 +216,11 @@ def _fit_growth(rows: Sequence[ScalingRow], key: str) -> Growth:
 def bench_scaling(*, quick: bool, total_budget: float) -> ScalingSection:
     """Random systems over the grid, each configuration with its own time budget.
 
-    A configuration is not started when one with n_x, n_u and N all no larger failed
+    A configuration is not started when one with the same n_u and n_x, N no larger failed
     (timeout, out of memory, error), since it could only be slower, or when the section's
-    total budget is spent; such rows say why.
+    total budget is spent; such rows say why. More inputs are not assumed slower: the
+    seeded systems differ per (n_x, n_u), and the 4-D ones with one input have 15x the
+    facets of those with two or three (4x1x10: 523 facets per step, 4x2x10: 32).
 
     Parameters
     ----------
@@ -243,7 +245,7 @@ def bench_scaling(*, quick: bool, total_budget: float) -> ScalingSection:
         configs.remove(_TARGET_CONFIG)
         configs.insert(0, _TARGET_CONFIG)
     for nx, nu, N in configs:
-        dominated = [c for c in timed_out if c[0] <= nx and c[1] <= nu and c[2] <= N]
+        dominated = [c for c in timed_out if c[0] <= nx and c[1] == nu and c[2] <= N]
         spent = time.perf_counter() - t_start
         if dominated:
             c = min(dominated)

@@ -6,6 +6,7 @@ that every guarded qhull call is over any budget, so the verdicts are determinis
 
 from __future__ import annotations
 
+import itertools
 import logging
 import pickle
 import re
@@ -229,3 +230,170 @@ def test_slow_completeness_check_goes_to_the_interruptible_repair(monkeypatch):
         V = _exact._vertices(box, DEFAULT_TOL, k=0)
     corners = {tuple(c) for c in np.array(np.meshgrid(*[[-1.0, 1.0]] * 4)).reshape(4, -1).T}
     assert {tuple(np.round(v, 9)) for v in V} == corners
+
+
+# ---------------------------------------------------------------- facet budget (issue #11)
+# example1(3): X*_3..X*_0 have 4, 6, 8, 8 facets
+
+
+def test_exact_with_facet_budget_raises_typed_error_naming_step_and_facets():
+    """method='exact' + budget_facets: the first set over it is a one-line typed error."""
+    with pytest.raises(ProjectionBudgetError) as info:
+        compute_tube(example1(3), method="exact", budget_facets=6)
+    err = info.value
+    msg = str(err)
+    assert "\n" not in msg
+    assert msg.startswith("X*_1 has 8 facets > budget_facets = 6; method='exact' does not "
+                          "fall back"), msg
+    assert "--tube-method auto" in msg
+    assert (err.step, err.facets, err.budget_facets, err.budget) == (1, 8, 6, None)
+    assert err.estimate is None and err.seconds >= 0.0
+    back = pickle.loads(pickle.dumps(err))
+    assert (str(back), back.step, back.facets, back.budget_facets) == (msg, 1, 8, 6)
+
+
+def test_exact_facet_budget_on_the_terminal_set():
+    """A terminal set over the facet budget stops exact at step N, before any step."""
+    with pytest.raises(ProjectionBudgetError, match=r"^X\*_3 has 4 facets > budget_facets "
+                       r"= 3") as info:
+        compute_tube(example1(3), method="exact", budget_facets=3)
+    assert (info.value.step, info.value.facets) == (3, 4)
+
+
+def test_exact_facet_budget_met_changes_nothing():
+    """A facet budget every set meets (8 = the largest): the same exact sets, bit for bit."""
+    ref = compute_tube(example1(3))
+    tube = compute_tube(example1(3), method="exact", budget_facets=8)
+    assert tube.inner_from is None and tube.switch_reason == ""
+    for S, R in zip(tube.sets, ref.sets, strict=True):
+        assert np.array_equal(S.A, R.A) and np.array_equal(S.b, R.b)
+
+
+def test_auto_switches_at_the_step_over_the_facet_budget(monkeypatch):
+    """method='auto' + budget_facets: inner sets from the first step over it, reason says so."""
+    calls = []
+    monkeypatch.setattr(tube_mod, "_inner_module", lambda: _stand_in(calls))
+    tube = compute_tube(example1(3), method="auto", budget_facets=6)
+    assert [s.method for s in tube.stats] == ["inner", "inner", "exact", "exact"]
+    assert tube.inner_from == 1 and calls[0] == ("step", 1)
+    assert tube.switch_reason == "X*_1 has 8 facets > budget_facets = 6"
+
+
+def test_facet_budget_checked_again_after_a_recomputation(monkeypatch):
+    """A set recomputed after a failed certificate is held to the facet budget too."""
+    ang = 2 * np.pi * np.arange(12) / 12
+    twelve = Polytope(np.c_[np.cos(ang), np.sin(ang)], np.full(12, 3.0))  # 12 facets
+
+    def recompute(self, k, Q, cert):
+        return twelve, "vertices", cert
+    monkeypatch.setattr(tube_mod._TubeRun, "_recompute", recompute)
+    monkeypatch.setattr(_exact.ExactCertificate, "ok", property(lambda self: False))
+    with pytest.raises(ProjectionBudgetError, match=r"^X\*_2 has 12 facets > budget_facets "
+                       r"= 10") as info:
+        compute_tube(example1(3), method="exact", budget_facets=10)
+    assert (info.value.step, info.value.facets) == (2, 12)
+
+
+# ------------------------------------------- estimates of the calls sized since session 5
+
+
+def _no_call(what):
+    def fail(*a, **k):
+        raise AssertionError(f"{what} ran although its estimate was over the budget")
+    return fail
+
+
+def test_raw_halfspace_intersection_is_refused_before_qhull(expensive_qhull, monkeypatch):
+    """The raw vertex count (qhull halfspace intersection) is sized in time first."""
+    monkeypatch.setattr(proj, "HalfspaceIntersection", _no_call("the intersection"))
+    box = Polytope.box(-np.ones(4), np.ones(4))
+    with time_budget(5.0, clock=_Clock(0.0)), pytest.raises(ProjectionBudgetError) as info:
+        proj._vertices_full_dim(np.asarray(box.A), np.asarray(box.b), DEFAULT_TOL)
+    assert "a raw halfspace intersection of 8 rows in 4-D is estimated at" in str(info.value)
+    assert info.value.estimate > 5.0
+    assert proj.estimate_halfspace_seconds(8, 4) == pytest.approx(
+        proj.estimate_qhull_seconds(8, 4))
+
+
+def test_candidates_skip_both_intersections_when_over_budget(expensive_qhull, monkeypatch):
+    """The repair's candidates: neither the exact nor the joggled intersection starts."""
+    import scipy.spatial
+
+    monkeypatch.setattr(proj, "HalfspaceIntersection", _no_call("the intersection"))
+    monkeypatch.setattr(scipy.spatial, "HalfspaceIntersection", _no_call("the QJ one"))
+    box = Polytope.box(-np.ones(3), np.ones(3))
+    with time_budget(5.0, clock=_Clock(0.0)):
+        Z = _exact._candidates(np.asarray(box.A), np.asarray(box.b), DEFAULT_TOL)
+    assert Z.shape == (0, 3)
+    # the repair then finds the 8 corners by its LPs (no time budget on the LPs here)
+    V = _exact.repair_vertices(np.asarray(box.A), np.asarray(box.b), DEFAULT_TOL, start=Z)
+    assert {tuple(np.round(v, 9)) for v in V} == set(
+        itertools.product([-1.0, 1.0], repeat=3))
+
+
+def _cut_cube():
+    """The 3-cube with its corner (1, 1, 1) cut off by x + y + z <= 2.5 (10 vertices)."""
+    A = np.vstack([np.eye(3), -np.eye(3), np.ones((1, 3)) / np.sqrt(3.0)])
+    b = np.concatenate([np.ones(6), [2.5 / np.sqrt(3.0)]])
+    return Polytope(A, b)
+
+
+def test_cdd_fallback_is_sized_and_replaced_by_the_repair(monkeypatch):
+    """An incomplete list (cut facet untouched): cdd is refused by its estimate, the repair
+    completes the list instead."""
+    S = _cut_cube()
+    corners = [v for v in itertools.product([-1.0, 1.0], repeat=3) if sum(v) < 2.5]
+    partial = np.array(corners)  # the 7 corners, none of the cut triangle's 3 vertices
+
+    def fake_vertices(self, backend="auto", tol=None):
+        if backend == "cdd":
+            raise AssertionError("cdd ran although its estimate was over the budget")
+        return partial
+    monkeypatch.setattr(Polytope, "vertices", fake_vertices)
+    monkeypatch.setattr(proj, "CDD_SECONDS_PER_VERTEX_ROW", 1e3)  # 7 x 7 x 1e3 s
+    assert proj.estimate_cdd_seconds(7, 7) == pytest.approx(49e3)
+    with time_budget(100.0, clock=_Clock(0.0)):
+        V = _exact._vertices(S, DEFAULT_TOL, k=0)
+    assert V.shape[0] == 10
+    assert np.allclose(np.sort(V.sum(axis=1))[-3:], 2.5)
+
+
+def _many_rows(m: int = 80):
+    """m tangent planes of the unit sphere in 3-D (all irredundant), the LP path forced."""
+    rng = np.random.default_rng(3)
+    D = rng.normal(size=(m, 3))
+    D /= np.linalg.norm(D, axis=1, keepdims=True)
+    return D, np.ones(m)
+
+
+def test_redundancy_lp_loop_is_refused_by_its_estimate(monkeypatch):
+    """remove_redundant's LP loop: refused before its first LP by a planted per-LP cost."""
+    from selftrig.sets import _redundancy
+
+    monkeypatch.setattr(proj, "LP_SECONDS_MIN", 1e3)
+    assert proj.estimate_lp_seconds(80, 80) == pytest.approx(8e4)
+    A, b = _many_rows()
+    with time_budget(100.0, clock=_Clock(0.0)), pytest.raises(
+            ProjectionBudgetError, match=r"^the redundancy LPs of 80 rows in 3-D is "
+                                         r"estimated at .*; so the loop was not started$"):
+        _redundancy.remove_redundant(A, b, DEFAULT_TOL, method="lp")
+    keep = _redundancy.remove_redundant(A, b, DEFAULT_TOL, method="lp")  # no budget: runs
+    assert keep is not None and keep[0].shape[0] == 80
+
+
+def test_redundancy_lp_loop_stops_between_lps_when_time_runs_out(monkeypatch):
+    """The loop is checked every 64 LPs: a clock past the deadline stops it there."""
+    from selftrig.sets import _redundancy
+
+    A, b = _many_rows()
+    clock = _Clock(0.0)
+    guard = proj.guard_time
+
+    def guard_then_late(*a, **k):  # the estimate passes; then the time runs out
+        guard(*a, **k)
+        clock.t = 1e5
+    monkeypatch.setattr(proj, "guard_time", guard_then_late)
+    with time_budget(1e4, clock=clock, cpu_clock=_Clock(0.0)), pytest.raises(
+            ProjectionBudgetError, match=r"^the redundancy LPs of 80 rows in 3-D passed its "
+                                         r"time budget \(10000 s, 1e\+05 s spent\)"):
+        _redundancy.remove_redundant(A, b, DEFAULT_TOL, method="lp")

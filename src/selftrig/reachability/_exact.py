@@ -26,15 +26,20 @@ from scipy.spatial import ConvexHull, QhullError
 from selftrig.errors import EmptySetError, SelfTrigError, SolverError, UnboundedSetError
 from selftrig.optim import LPModel, Status, solve_lp
 from selftrig.sets import Polytope, ProjectionBudgetError, ProjectionTooLargeError
-from selftrig.sets._hv import _facets_matched
+from selftrig.sets._hv import _facets_matched, _facets_on_rows, _well_rounded
 from selftrig.sets._projection import (
+    LP_SECONDS_MIN,
+    LP_SECONDS_PER_ROW,
     _DeclineError,
     _elapsed,
     _vertices_full_dim,
     check_time,
+    estimate_cdd_seconds,
+    estimate_halfspace_seconds,
     estimate_hull_facets,
     estimate_qhull_seconds,
     guard_hull,
+    guard_time,
     guard_vertex_hull,
     load_factor,
     max_vertices,
@@ -245,13 +250,6 @@ def _polish(G: NDArray[np.float64], rhs: NDArray[np.float64], y: NDArray[np.floa
     return z if np.all(np.isfinite(z)) and score(z) > score(y) else y
 
 
-#: CPU seconds of one support LP per row of the set (HiGHS, warm model): measured 1.35 ms
-#: (162 rows, 6-D), 1.9 ms (356 rows, 4-D), 5.1 ms (1,000 rows, 6-D) on the project machine
-LP_SECONDS_PER_ROW = 5e-6
-#: the least CPU seconds of one such LP
-LP_SECONDS_MIN = 1.5e-3
-
-
 def completeness_seconds(count: int, m: int, d: int) -> float:
     """Worst-case CPU seconds of a backend's completeness check of ``count`` vertices.
 
@@ -314,9 +312,10 @@ def _vertices(S: Polytope, tol: Tolerance, *, k: int, deadline: float | None = N
             try:  # the upper bound is far above most sets: count them (one raw qhull call)
                 n_v = _vertices_full_dim(A, b, tol).shape[0]
                 worst = completeness_seconds(n_v, m, d) * load_factor()
-            except (_DeclineError, EmptySetError):
-                # qhull cannot even count them (a degenerate set, the slow case): keep the
-                # bound's verdict, i.e. the interruptible route
+            except (_DeclineError, EmptySetError, ProjectionBudgetError):
+                # qhull cannot even count them (a degenerate set, the slow case), or the
+                # count itself would not fit the time left: keep the bound's verdict,
+                # i.e. the interruptible route
                 pass
         if worst > left:
             logger.info("X*_%d: the completeness check of up to %d vertices could take up to "
@@ -336,7 +335,16 @@ def _vertices(S: Polytope, tol: Tolerance, *, k: int, deadline: float | None = N
         return V
     gap = (b - _max_dot(A, V)) / (1.0 + np.abs(b))
     if np.any(gap > 1e-7):
-        # some facet is touched by no vertex: the enumeration is incomplete; use cdd
+        # some facet is touched by no vertex: the enumeration is incomplete; use cdd, if
+        # its (uninterruptible) double description fits the time left, else the repair
+        try:
+            guard_time(estimate_cdd_seconds(m, V.shape[0]),
+                       f"cdd's double description of X*_{k} ({m:,} rows)",
+                       why="cdd cannot be interrupted, so it was not started")
+        except ProjectionBudgetError as exc:
+            logger.info("X*_%d: %s; completing the list by the interruptible vertex repair",
+                        k, exc)
+            return repair_vertices(A, b, tol, start=V, deadline=deadline, what=f"X*_{k}")
         try:
             V = np.asarray(S.vertices(backend="cdd"))
         except (ProjectionTooLargeError, ProjectionBudgetError):
@@ -397,7 +405,15 @@ def _polish_vertex(A: NDArray[np.float64], b: NDArray[np.float64], x: NDArray[np
 
 def _hull_rows(V: NDArray[np.float64], what: str = "a hull of candidate vertices"
                ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Supporting half-spaces ``G x <= g`` of conv(V), offsets ``g = max_v G v`` (exact rows).
+    """Supporting half-spaces ``G x <= g`` of conv(V) (:func:`_hull_facets` without simplices)."""
+    G, g, _ = _hull_facets(V, what)
+    return G, g
+
+
+def _hull_facets(V: NDArray[np.float64], what: str = "a hull of candidate vertices"
+                 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]]:
+    """Supporting half-spaces ``G x <= g`` of conv(V), offsets ``g = max_v G v`` (exact rows),
+    and each facet's simplex (indices into V; qhull's triangulation, merged or joggled).
 
     qhull on the centred points, joggled (``QJ``) when the exact hull fails; every offset
     is recomputed from V itself, so each row is a valid supporting half-space of conv(V)
@@ -423,7 +439,7 @@ def _hull_rows(V: NDArray[np.float64], what: str = "a hull of candidate vertices
         raise SolverError(f"qhull failed on {V.shape[0]} candidate vertices", backend="qhull")
     G = hull.equations[:, :-1]
     G = G / np.linalg.norm(G, axis=1, keepdims=True)
-    return G, _max_dot(G, V)
+    return G, _max_dot(G, V), np.asarray(hull.simplices, dtype=np.int64)
 
 
 def repair_vertices(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance, *,
@@ -458,7 +474,9 @@ def repair_vertices(A: NDArray[np.float64], b: NDArray[np.float64], tol: Toleran
     ndarray
         Points of the set (each satisfies every row to ``1e-9 (1 + |b|)``) whose hull
         contains the set: for every facet ``g'x <= γ`` of the hull, ``max_{A x <= b} g'x
-        <= γ + feas (1 + |γ|)``, proven by a row of A parallel to g (no LP) or by an LP.
+        <= γ + feas (1 + |γ|)``, proven by a row of A parallel to g (no LP), by the
+        facet's simplex lying on one row of A (no LP; well-rounded lists, the first-order
+        bound of :func:`selftrig.sets._hv._facets_on_rows`) or by an LP.
 
     Raises
     ------
@@ -511,15 +529,21 @@ def repair_vertices(A: NDArray[np.float64], b: NDArray[np.float64], tol: Toleran
                               f"support LPs", backend="highspy")
         res = models[0].maximize(g)
         if res.status is Status.OPTIMAL and res.x is not None:
-            return _polish_vertex(A, b, res.x)
-        # a numerical failure of the warm model: cold HiGHS, then SciPy, then a new model
+            z = _polish_vertex(A, b, res.x)
+            if float(((A @ z - b) / scale_b).max()) <= 1e-9:
+                return z
+        # a numerical failure of the warm model, or an "optimal" point outside the set (seen:
+        # 1.7e-6 relative on random4_seed2's X*_6): cold HiGHS, then SciPy, then a new model
         for backend in ("highspy", "scipy"):
             r2 = solve_lp(-g, A, b, backend=backend)
             if r2.status is Status.OPTIMAL and r2.x is not None:
                 fresh()
-                return _polish_vertex(A, b, np.asarray(r2.x, dtype=np.float64))
-        raise SolverError(f"vertex repair: support LP failed ({res.status.value}, also cold "
-                          f"and with SciPy)", status=res.status, backend=res.backend)
+                z = _polish_vertex(A, b, np.asarray(r2.x, dtype=np.float64))
+                if float(((A @ z - b) / scale_b).max()) <= 1e-9:
+                    return z
+        raise SolverError(f"vertex repair: support LP failed ({res.status.value}; no point "
+                          f"feasible to 1e-9 (1 + |b|), also cold and with SciPy)",
+                          status=res.status, backend=res.backend)
 
     if start is None:
         start = _candidates(A, b, tol)
@@ -538,8 +562,13 @@ def repair_vertices(A: NDArray[np.float64], b: NDArray[np.float64], tol: Toleran
     radius = float(np.linalg.norm(np.maximum(np.abs(box[0]), np.abs(box[1])))) + 1e-9
     for r in range(rounds):
         _past(deadline, f"the vertex repair of {what}")
-        G, g = _hull_rows(V, f"the vertex repair's hull (round {r}) of {what}")
+        G, g, simp = _hull_facets(V, f"the vertex repair's hull (round {r}) of {what}")
         todo = np.flatnonzero(~_matched(G, g, A, b, tol, radius=radius))
+        if todo.size and _well_rounded(V):
+            # sliver simplices whose points all lie on one row of the set need no LP (the
+            # backends' criterion, _hv._facets_on_rows; a joggled hull tilts the normals
+            # of nearly every facet, not its points)
+            todo = todo[~_facets_on_rows(V, simp[todo], A, b)]
         new: list[NDArray[np.float64]] = []
         worst = -np.inf
         for i, j in enumerate(todo):
@@ -571,13 +600,21 @@ def _candidates(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance
     Joggled intersections (``QJ``) are vertices of slightly moved halfspaces; each is
     re-solved on its active rows (:func:`_polish_vertex`) and kept only if it then
     satisfies every row to ``1e-9 (1 + |b|)``. Only a start for :func:`repair_vertices`,
-    which proves (or completes) the list; empty when qhull fails altogether.
+    which proves (or completes) the list; empty when qhull fails altogether, or inside a
+    time budget when the intersection is estimated beyond the time left
+    (:func:`selftrig.sets._projection.estimate_halfspace_seconds`; qhull cannot be
+    interrupted, the repair's LPs can).
     """
     n = A.shape[1]
     try:
         return _vertices_full_dim(A, b, tol)
     except (_DeclineError, EmptySetError):
         pass
+    except ProjectionBudgetError as exc:
+        # no time for an intersection (the joggled one costs the same): the repair starts
+        # from no candidate and finds the vertices by its (interruptible) LPs
+        logger.info("vertex candidates skipped: %s", exc)
+        return np.zeros((0, n))
     from scipy.spatial import HalfspaceIntersection
 
     from selftrig.sets._lp import lp_chebyshev
@@ -586,7 +623,13 @@ def _candidates(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance
         c, r = lp_chebyshev(A, b)
         if not (np.isfinite(r) and r > 0.0):
             return np.zeros((0, n))
+        # sized like the exact call (QJ is not a merging option): refused before it starts
+        guard_time(estimate_halfspace_seconds(A.shape[0], n, options="QJ"),
+                   f"the joggled halfspace intersection of {A.shape[0]:,} rows in {n}-D")
         hs = HalfspaceIntersection(np.hstack([A, -b[:, None]]), c, qhull_options="QJ")
+    except ProjectionBudgetError as exc:
+        logger.info("vertex candidates skipped: %s", exc)
+        return np.zeros((0, n))
     except (QhullError, ValueError, EmptySetError):
         return np.zeros((0, n))
     P = np.asarray(hs.intersections, dtype=np.float64)

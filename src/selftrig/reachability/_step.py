@@ -242,7 +242,15 @@ class SumWitness:
     simplices: NDArray[np.intp]
 
     def __call__(self, V: NDArray[np.float64], A: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Return one candidate input per row of V (nan where none was found)."""
+        """Return one candidate input per row of V (nan where none was found).
+
+        Cost: one nearest-point query per row (a vertex of P_k off the boundary of X_k
+        maps onto a summed point, whose input is the witness), then for the others one
+        (rows x facets) product and a batched (n_x-1)-square solve per row and per tied
+        facet (:func:`_barycentric`; no SVD).
+        """
+        from scipy.spatial import cKDTree
+
         c = self.points.mean(axis=0)
         uc = self.inputs.mean(axis=0)
         Y = V @ A.T
@@ -250,38 +258,46 @@ class SumWitness:
         denom = self.g - self.G @ c
         if np.any(denom <= 0):
             return out
+        # the image of a vertex of P_k not on X_k's boundary is a vertex of M, i.e. one of
+        # the summed points: its own input is the witness (most vertices, no facet search)
+        dist, near = cKDTree(self.points).query(Y)
+        hit = dist <= 1e-12 * (1.0 + np.abs(Y).max(axis=1))
+        out[hit] = self.inputs[near[hit]]
+        rest = np.flatnonzero(~hit)
         step = max(1, 4_000_000 // max(1, self.G.shape[0]))
-        for s0 in range(0, V.shape[0], step):
-            Yb = Y[s0:s0 + step]
+        for s0 in range(0, rest.size, step):
+            rows = rest[s0:s0 + step]
+            Yb = Y[rows]
             D = ((Yb - c) @ self.G.T) / denom
             f = np.argmax(D, axis=1)
             th = D[np.arange(D.shape[0]), f]
             good = np.isfinite(th) & (th <= 1.0 + 1e-9)
             inner = good & (th <= 1e-15)
-            out[s0:s0 + step][inner] = uc
+            out[rows[inner]] = uc
             sel = np.flatnonzero(good & ~inner)
             if sel.size == 0:
                 continue
             idx = self.simplices[f[sel]]                      # (r, nx)
-            Pf = self.points[idx]                             # (r, nx, nx): rows = points
             yf = c + (Yb[sel] - c) / th[sel, None]
-            # barycentric weights: least-squares solution of [Pf'; 1] lam = [yf; 1]
-            M = np.concatenate([np.swapaxes(Pf, 1, 2), np.ones((sel.size, 1, idx.shape[1]))],
-                               axis=1)                        # (r, nx + 1, nx)
-            rhs = np.concatenate([yf, np.ones((sel.size, 1))], axis=1)[:, :, None]
-            lam = (np.linalg.pinv(M) @ rhs)[:, :, 0]  # stacked least squares
+            lam = _barycentric(self.points[idx], self.G[f[sel]], yf)
             # coplanar triangles of a merged facet tie in D: the first may not contain
-            # y_f (a negative weight); try the tied triangles for those vertices
-            for r in np.flatnonzero(lam.min(axis=1) < -1e-9):
-                i = sel[r]
-                cand = np.flatnonzero(D[i] >= th[i] - 1e-12 * (1.0 + abs(th[i])))[:256]
-                ic = self.simplices[cand]                                  # (c, nx)
-                Mc = np.concatenate([np.swapaxes(self.points[ic], 1, 2),
-                                     np.ones((cand.size, 1, ic.shape[1]))], axis=1)
-                lc = (np.linalg.pinv(Mc) @ np.append(yf[r], 1.0))          # (c, nx)
-                best = int(np.argmax(lc.min(axis=1)))
-                if lc[best].min() > lam[r].min():
-                    lam[r], idx[r] = lc[best], ic[best]
+            # y_f (a negative weight); try the tied triangles (up to 256) of those rows
+            neg = np.flatnonzero(lam.min(axis=1) < -1e-9)
+            if neg.size:
+                Dn, tn = D[sel[neg]], th[sel[neg]]
+                tied = Dn >= (tn - 1e-12 * (1.0 + np.abs(tn)))[:, None]
+                tied &= np.cumsum(tied, axis=1) <= 256
+                rr, ff = np.nonzero(tied)
+                lc = _barycentric(self.points[self.simplices[ff]], self.G[ff], yf[neg[rr]])
+                score = lc.min(axis=1)
+                # the best tied triangle of each row: sort by (row, -score), first of each
+                order = np.lexsort((-score, rr))
+                first = order[np.r_[True, rr[order][1:] != rr[order][:-1]]]
+                r_best, f_best = rr[first], ff[first]
+                better = score[first] > lam[neg[r_best]].min(axis=1)
+                tgt = neg[r_best[better]]
+                lam[tgt] = lc[first[better]]
+                idx[tgt] = self.simplices[f_best[better]]
             lam = np.clip(lam, 0.0, None)
             tot = lam.sum(axis=1)
             okl = tot > 0
@@ -289,8 +305,40 @@ class SumWitness:
             t = np.minimum(th[sel], 1.0)[:, None]
             u = (1.0 - t) * uc + t * np.einsum("rk,rkj->rj", lam, self.inputs[idx])
             u[~okl] = np.nan
-            out[s0 + sel] = u
+            out[rows[sel]] = u
         return out
+
+
+def _barycentric(P: NDArray[np.float64], G: NDArray[np.float64], y: NDArray[np.float64]
+                 ) -> NDArray[np.float64]:
+    """Barycentric weights of y (r, n) in the facet simplices P (r, n, n; rows = points).
+
+    ``y = sum_i lam_i p_i`` with ``sum lam = 1``: the edge system ``y - p_0 = E' mu``
+    restricted to the n-1 coordinates other than the largest component of the facet
+    normal G (an oblique projection of the facet plane onto a coordinate plane, which
+    keeps the system square and its conditioning within sqrt(n) of the facet's), solved
+    as one stacked ``solve``; singular simplices (flat triangles of a merged facet) fall
+    back to least squares. Only a candidate: the certificate re-evaluates the input.
+    """
+    r, n, _ = P.shape
+    if r == 0:
+        return np.zeros((0, n))
+    E = P[:, 1:, :] - P[:, :1, :]                                 # (r, n-1, n)
+    d = y - P[:, 0, :]                                            # (r, n)
+    j = np.argmax(np.abs(G), axis=1)
+    keep = np.ones((r, n), dtype=bool)
+    keep[np.arange(r), j] = False
+    Ek = E.transpose(0, 2, 1)[keep].reshape(r, n - 1, n - 1)      # (r, coords, edges)
+    dk = d[keep].reshape(r, n - 1)
+    mu = np.zeros((r, n - 1))
+    det = np.linalg.det(Ek)
+    scale = np.abs(Ek).max(axis=(1, 2)) ** (n - 1)
+    ok = np.abs(det) > 1e-12 * np.maximum(scale, 1e-300)
+    if ok.any():
+        mu[ok] = np.linalg.solve(Ek[ok], dk[ok][:, :, None])[:, :, 0]
+    if not ok.all():
+        mu[~ok] = (np.linalg.pinv(Ek[~ok]) @ dk[~ok][:, :, None])[:, :, 0]
+    return np.concatenate([1.0 - mu.sum(axis=1, keepdims=True), mu], axis=1)
 
 
 def _hull(pts: NDArray[np.float64]

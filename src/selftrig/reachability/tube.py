@@ -338,7 +338,12 @@ def compute_tube(problem: Problem, *, method: TubeMethod = "exact",
     budget_seconds : float, optional
         Largest wall-clock time of one exact step for ``method="auto"`` (no limit if None).
     budget_facets : int, optional
-        Largest facet count of an exact X*_k for ``method="auto"`` (no limit if None).
+        Largest facet count of an exact X*_k (no limit if None): ``method="auto"``
+        switches to inner sets at the first step over it (``switch_reason`` names the
+        facet count); ``method="exact"`` raises :class:`ProjectionBudgetError` there
+        (``step``, ``facets``, ``budget_facets``). Checked on the minimal H-form of each
+        exact set, before its certificate; ``"inner"`` ignores it (its sets have
+        ``complexity`` facets).
     margin : float, optional
         Tube margin ε (default :data:`DEFAULT_MARGIN` = 1e-8): every row of every robust
         target Q_{k+1} = X*_{k+1} ⊖ W_k and of every U_k is tightened by ``ε (1 + |b|)``,
@@ -379,6 +384,11 @@ def compute_tube(problem: Problem, *, method: TubeMethod = "exact",
     CertificationError
         When an exact set fails its vertex certificate with every exact method
         (``method="exact"``; ``"auto"`` switches to inner sets instead).
+    ProjectionBudgetError
+        ``method="exact"`` only (``"auto"`` switches to inner sets instead): with
+        ``step=k`` when step k passed ``budget_seconds`` or refused an uninterruptible
+        call estimated beyond it (``seconds``, ``estimate``, ``budget``), or when X*_k
+        has more than ``budget_facets`` facets (``facets``, ``budget_facets``).
 
     Notes
     -----
@@ -416,8 +426,11 @@ def compute_tube(problem: Problem, *, method: TubeMethod = "exact",
     (``"exact"``) or a switch to inner steps (``"auto"``, logged at WARNING and recorded
     in ``TargetTube.inner_from`` / ``switch_reason``), when it would exceed the memory
     budget or the time left. A refusal never changes an exact set: it only replaces it
-    by the inner fallback. Not sized: the raw vertex count itself (output-sensitive)
-    and cdd's double description (a fallback after a qhull failure). A vertex list no
+    by the inner fallback. The raw qhull vertex counts and halfspace intersections
+    (:func:`selftrig.sets._projection.estimate_halfspace_seconds`), cdd's double
+    description in the certificate (:func:`selftrig.sets._projection.estimate_cdd_seconds`)
+    and the redundancy LP loops (:func:`selftrig.sets._projection.estimate_lp_seconds`,
+    also stopped between LPs) are sized the same way. A vertex list no
     backend can prove complete is completed by LP maximisers
     (:func:`selftrig.reachability._exact.repair_vertices`) before the certificate; a list
     that cannot be proven complete is never used (``CertificationError``).
@@ -601,6 +614,9 @@ class _TubeRun:
                                       f"= {self.budget_facets}")
                 logger.warning("method='auto': %s; inner sets from X*_%d on",
                                self.switch_reason, N)
+        if self.method == "exact" and self.budget_facets is not None:
+            S = _minimal_terminal(X_N, N, self.t)
+            self._facet_budget(N, S, t0)
         if use_inner:
             # W_{N-1}: the terminal fit must leave room for the disturbance of step N-1
             res = self._inner().inner_terminal(
@@ -656,6 +672,20 @@ class _TubeRun:
             f"raise budget_seconds", seconds=spent, estimate=exc.estimate,
             remaining=exc.remaining, step=k, budget=self.budget_seconds)
 
+    def _facet_budget(self, k: int, S: Polytope, t0: float) -> None:
+        """Stop at an exact X*_k with more than ``budget_facets`` facets (auto: switch)."""
+        if self.budget_facets is None or S.n_constraints <= self.budget_facets:
+            return
+        msg = f"X*_{k} has {S.n_constraints} facets > budget_facets = {self.budget_facets}"
+        if self.method == "auto":
+            raise _BudgetExceededError(msg)
+        raise ProjectionBudgetError(
+            f"{msg}; method='exact' does not fall back: set `[tube] method = \"auto\"` "
+            f"(CLI: --tube-method auto) for certified inner sets from this step on, or "
+            f"raise budget_facets", seconds=time.perf_counter() - t0, step=k,
+            budget=self.budget_seconds, facets=S.n_constraints,
+            budget_facets=self.budget_facets)
+
     def _exact_body(self, k: int, t0: float) -> None:
         p, t, eps = self.p, self.t, self.eps
         A, B, U, X = p.A[k], p.B[k], p.U[k], p.X[k]
@@ -690,11 +720,9 @@ class _TubeRun:
         cell: int | None = None
         if self.cells is not None:
             S, cell = self.cells.select(k, S, X, t)
+        self._facet_budget(k, S, t0)
         if auto:
             secs = time.perf_counter() - t0
-            if self.budget_facets is not None and S.n_constraints > self.budget_facets:
-                raise _BudgetExceededError(f"X*_{k} has {S.n_constraints} facets > budget_facets"
-                                      f" = {self.budget_facets}")
             if self.budget_seconds is not None and secs > self.budget_seconds:
                 raise _BudgetExceededError(f"X*_{k} took {secs:.2f} s > budget_seconds = "
                                       f"{self.budget_seconds}")
@@ -718,6 +746,7 @@ class _TubeRun:
                     nbytes=exc.nbytes) from exc
             if not cert.ok:
                 S, method, cert = self._recompute(k, Q, cert)
+                self._facet_budget(k, S, t0)  # another method: another H-form
         if (self.cells is None and k + 1 < p.N and _exact.same_step_data(p, k, k + 1)
                 and _exact.same_rows(S, self.sets[k + 1])):
             # X*_k equals X*_{k+1}: keep the *same* object (shared by every earlier step

@@ -352,6 +352,13 @@ def _beyond(V: NDArray[np.float64], A: NDArray[np.float64], b: NDArray[np.float6
     and ``tol.feas`` (1e-6) is therefore still reported whenever its LP maximiser
     polishes to a clean vertex beyond the hull; only a gap that no clean vertex confirms
     is read as LP noise (HiGHS's primal tolerance is 1e-7) up to ``tol.feas``.
+
+    Facets proven without an LP: a parallel row (:func:`_facets_matched`), or all of the
+    facet simplex's points on one row (:func:`_facets_on_rows`), also when the exact hull
+    fails and a joggled one is taken (its simplices are points of V; only its normals
+    are tilted). A batch LP that fails is solved again cold (HiGHS, then SciPy) before
+    the check gives up. Cost: one hull of V, one (facets x rows) product, one LP per
+    facet proven neither way.
     """
     n = V.shape[1]
     none = np.zeros((0, n))
@@ -361,7 +368,27 @@ def _beyond(V: NDArray[np.float64], A: NDArray[np.float64], b: NDArray[np.float6
     try:
         G, g, S = _point_hull(V, tol)
     except SolverError:
-        G, g = _joggled_hull_rows(V)
+        # the exact hull failed (near-duplicate points of a degenerate vertex: "dupridge").
+        # The joggled hull's normals are tilted (no facet matches a row), but its
+        # simplices are points of V: keeping them lets the sliver test below prove the
+        # facets lying on a row without LPs (the 4x1x10 tube's X*_4: 16,608 of 17,594
+        # facets, 15 s of LPs before). Offsets from the facet's own points of V (a joggle
+        # of ~1e-11 may leave other points that far outside): never above the support of
+        # conv(V), so a facet proven at this offset only proves more; O(f n^2), where the
+        # support over all of V (f x k) took 34 s on a 6-D list of 1,740 points.
+        hull = None
+        if _well_rounded(V):
+            try:
+                hull = ConvexHull(V - V.mean(axis=0), qhull_options="QJ")
+            except (QhullError, ValueError):
+                hull = None
+        if hull is None:
+            G, g = _joggled_hull_rows(V)
+        else:
+            G = hull.equations[:, :-1]
+            G = G / np.linalg.norm(G, axis=1, keepdims=True)
+            S = np.asarray(hull.simplices, dtype=np.int64)
+            g = np.einsum("fj,fkj->fk", G, V[S]).max(axis=1)
     matched = _facets_matched(G, g, A, b, tol, radius=1.0 + float(np.abs(V).max()))
     scale = 1.0 + np.abs(g)
     todo = np.flatnonzero(~matched)
@@ -371,10 +398,25 @@ def _beyond(V: NDArray[np.float64], A: NDArray[np.float64], b: NDArray[np.float6
         return none, -np.inf
     model = LPModel(A, b)
     h, statuses = model.maximize_many(G[todo])
-    bad = [st for st in statuses if st is not Status.OPTIMAL]
-    if bad:
-        raise SolverError(f"{backend} vertex check: support LP failed ({bad[0].value})",
-                          backend=backend)
+    fail = [i for i, st in enumerate(statuses) if st is not Status.OPTIMAL]
+    if fail:
+        # a warm-started batch can stall on one facet ("numerical error" on X*_4 of the
+        # 4x1x10 tube, which sent the whole list to cdd and the LP repair, 40 s): solve
+        # those facets again cold, by HiGHS then SciPy; fail only if neither answers
+        from selftrig.optim import solve_lp
+
+        fresh = LPModel(A, b)
+        for i in fail:
+            r = fresh.maximize(G[todo[i]])
+            if r.status is Status.OPTIMAL:
+                h[i] = float(r.fun)
+                continue
+            r2 = solve_lp(-G[todo[i]], A, b, backend="scipy")
+            if r2.status is not Status.OPTIMAL:
+                raise SolverError(f"{backend} vertex check: support LP failed "
+                                  f"({statuses[i].value}, then {r.status.value} cold, "
+                                  f"{r2.status.value} by SciPy)", backend=backend)
+            h[i] = -float(r2.fun)
     ex = h - g[todo]
     pos = np.flatnonzero(ex > tol.abs * scale[todo])
     pts: list[NDArray[np.float64]] = []
@@ -756,13 +798,17 @@ def _polygon_rows(H: NDArray[np.float64]
     """Edge half-planes (unit outward normals) of the convex polygon H (counter-clockwise)."""
     if H.shape[0] < 3:
         return None
-    E = H[np.r_[1:H.shape[0], 0]] - H
-    G = np.column_stack([E[:, 1], -E[:, 0]])
-    norms = np.linalg.norm(G, axis=1)
-    if not np.all(norms > 1e-12 * (1.0 + float(np.abs(H).max()))):
+    E = np.concatenate((H[1:], H[:1])) - H  # (np.r_ and column_stack cost 3x more)
+    G = E[:, ::-1] * _OUTWARD
+    norms = np.sqrt((G * G).sum(axis=1))
+    if not float(norms.min()) > 1e-12 * (1.0 + float(np.abs(H).max())):
         return None
     G = G / norms[:, None]
-    return G, np.einsum("ij,ij->i", G, H)
+    return G, (G * H).sum(axis=1)
+
+
+#: (e_y, -e_x) is the outward normal of a counter-clockwise edge e
+_OUTWARD = np.array([1.0, -1.0])
 
 
 def _point_hull_rows(V: NDArray[np.float64], tol: Tolerance
@@ -886,9 +932,12 @@ def _vertices_small_nd(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tole
     unmatched facet -- returns ``None`` and the caller takes the LP route. Direction: as
     the LP route's completeness check, a facet may be off by ``abs (1 + |γ|)`` (1e-9).
     The LP-free :func:`certify_complete` (simple vertices or simplex facets, no hull) is
-    tried before the hull. Cost: one batched solve or one cdd call, then the certificate's
-    (k x m) product, else one hull of the candidates and one (facets x rows) product; no
-    LP.
+    tried before the hull. From ``POLAR_MIN_DIM`` dimensions (and in any dimension without
+    cdd), sets with the origin inside first take :func:`vertices_polar` (one qhull call on
+    the polar points, its own proof); cdd's points are first offered to the cheaper
+    :func:`radial_certificate`. Cost: one batched solve, one cdd or one qhull call, then
+    the certificate's (k x m) product, else one hull of the candidates and one (facets x
+    rows) product; no LP.
     """
     m, n = A.shape
     if n < 2 or n > 6 or m <= n:
@@ -900,6 +949,12 @@ def _vertices_small_nd(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tole
         return None if poly is None else poly[0]
     from math import comb
 
+    if n >= POLAR_MIN_DIM or not have_cdd():
+        # origin inside (b > 0): one hull of the polar points and its own proof, cheaper
+        # than cdd's double description of degenerate sets from 5-D up
+        polar = vertices_polar(A, b, tol)
+        if polar is not None:
+            return polar
     V: NDArray[np.float64] | None = None
     cdd_ok = m <= SMALL_ROWS_PER_DIM * n and have_cdd()
     if not cdd_ok and comb(m, n) <= SMALL_BASES:
@@ -920,7 +975,10 @@ def _vertices_small_nd(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tole
         # vertex); candidates off by more (cdd's float pivots: 2.4e-9 seen in 4-D) are
         # re-solved on their active rows first; the completeness check decides the rest
         V = _polish(V, A, b)
-        # the LP-free combinatorial proof first (no hull): simple vertices or simplex facets
+        # the LP-free combinatorial proofs first (no hull): the radial one (simplex
+        # facets, fewest operations), then simple vertices or fitted simplex facets
+        if V.shape[0] > n and radial_certificate(V, A, b, tol):
+            return V
         proven = certify_complete(V, A, b, tol) if V.shape[0] > n else None
         if proven is not None:
             return proven
@@ -947,6 +1005,430 @@ def _vertices_small_nd(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tole
     # no _verify here: every point left passed _polish's filter (1e-10 (1 + |b|)), which
     # is tighter than _verify's
     return V
+
+
+# ------------------------------------------------------------------ the polar route (#16)
+
+#: smallest dimension in which :func:`_vertices_small_nd` tries :func:`vertices_polar`
+#: before cdd (any dimension without cdd). Measured round-robin against raw cdd on the
+#: 12-vertex hulls of ``benchmarks/bench_vertex_cdd.py`` (CPU time, load 6-8, three
+#: inputs per n, per-round ratio to raw cdd): polar / cdd route 3.0 / 2.6 at n = 3,
+#: 1.7 / 1.7 at n = 4, 1.2 / 1.3 at n = 5. qhull's polar hull alone costs 0.6-0.8 of a
+#: cdd call on these degenerate sets (each vertex on 5-25 facets); the rest is the
+#: numpy calls of the proof
+POLAR_MIN_DIM = 5
+#: smallest ``min_i b_i / max_i b_i`` of :func:`vertices_polar`: the origin strictly inside,
+#: with polar points ``a_i / b_i`` of comparable size (qhull's precision is relative)
+POLAR_MIN_DEPTH = 1e-3
+#: bound on the rounding of a computed determinant of n <= 6 rows of norm <= 1 + 1e-12
+#: (the Laplace expansion of :func:`_dets`: n! terms of n factors, about 2 n! n eps:
+#: 2.6e-13 at n = 5, 1.9e-12 at n = 6; LU in ``np.linalg.det`` is no worse)
+DET_ROUNDING = 1e-11
+#: |det| above which the proof of :func:`vertices_polar` takes a simplex's orientation as
+#: known (1000 times the rounding bound)
+SIGN_DET = 1e-8
+#: generic weights that turn a row of numbers (a qhull facet equation, a rounded point)
+#: into one sortable number: equal rows give equal keys; a collision of two different
+#: rows merges two groups, which the tightness test of the proof then rejects
+_ROW_KEY = np.array([0.7548776662466927, 0.5698402909980532, 0.4301597090019468,
+                     0.3247179572447460, 0.2451223337533073, 0.1850513765813924,
+                     0.1396904200636648, 0.1054483119540120])
+
+
+@functools.lru_cache(maxsize=8)
+def _laplace_tables(n: int) -> tuple[tuple[NDArray[np.int64], NDArray[np.int64],
+                                           NDArray[np.float64]], ...]:
+    """Index tables of the row-by-row Laplace expansion of an n x n determinant.
+
+    Step r (r = 2..n) maps the minors of the first r - 1 rows (one per (r-1)-subset of
+    columns, in ``itertools.combinations`` order) to those of the first r rows:
+    ``minor(C) = sum_k (-1)^k M[r-1, C_k] minor(C without C_k)``, C sorted. Returns per
+    step ``(J, Ic, sign)``, each of shape (C(n, r), r). Read-only, cached.
+    """
+    out = []
+    prev = {c: i for i, c in enumerate(itertools.combinations(range(n), 1))}
+    for r in range(2, n + 1):
+        combos = list(itertools.combinations(range(n), r))
+        J = np.array(combos, dtype=np.int64)
+        Ic = np.array([[prev[c[:k] + c[k + 1:]] for k in range(r)] for c in combos],
+                     dtype=np.int64)
+        # expansion along the last row r-1: its entry in column C_k has cofactor sign
+        # (-1)^((r-1) + k) in the r x r minor on columns C
+        sign = np.array([[(-1.0) ** (r - 1 + k) for k in range(r)]] * len(combos))
+        for a in (J, Ic, sign):
+            a.setflags(write=False)
+        out.append((J, Ic, sign))
+        prev = {c: i for i, c in enumerate(combos)}
+    return tuple(out)
+
+
+def _dets(M: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Determinants of a stack of small square matrices (f, n, n), n <= 8.
+
+    Closed forms for n <= 3; for n >= 4 the row-by-row Laplace expansion (minors of the
+    first r rows for every column subset, vectorised over the stack): one LAPACK call per
+    matrix (``np.linalg.det``) costs 0.5 us each, 10x this. Rounding: about ``n! n eps``
+    times the product of the row norms (:data:`DET_ROUNDING` bounds it for unit rows).
+    """
+    n = M.shape[1]
+    if n == 1:
+        return np.asarray(M[:, 0, 0])
+    if n == 2:
+        return np.asarray(M[:, 0, 0] * M[:, 1, 1] - M[:, 0, 1] * M[:, 1, 0])
+    if n == 3:
+        a, c, d = M[:, 0], M[:, 1], M[:, 2]
+        return np.asarray(a[:, 0] * (c[:, 1] * d[:, 2] - c[:, 2] * d[:, 1])
+                          - a[:, 1] * (c[:, 0] * d[:, 2] - c[:, 2] * d[:, 0])
+                          + a[:, 2] * (c[:, 0] * d[:, 1] - c[:, 1] * d[:, 0]))
+    minor = M[:, 0, :]
+    for r, (J, Ic, sign) in enumerate(_laplace_tables(n), start=1):
+        minor = np.einsum("fck,fck,ck->fc", M[:, r, :][:, J], minor[:, Ic], sign)
+    return np.asarray(minor[:, 0])
+
+
+def _hull_facets(P: NDArray[np.float64]) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+    """qhull's triangulated facets of conv(P): simplices (f, n) and equations (f, n + 1).
+
+    Merged facets (degenerate polar facets) come back as runs of simplices with equal
+    equations (qhull's ``Qt``; ``QJ`` was measured faster on 20 points in 3-D, slower from
+    4-D, and leaves flat simplices in the true data). Calls scipy's ``_Qhull`` directly
+    when its private interface is there (skipping the area, volume and extreme-point passes of
+    ``ConvexHull``: 30-40 us of a 60-120 us hull of 12-60 points), else ``ConvexHull``.
+    Raises QhullError or ValueError on failure.
+    """
+    try:
+        from scipy.spatial._qhull import _Qhull
+    except ImportError:  # pragma: no cover - a scipy without the private class
+        _Qhull = None
+    if _Qhull is not None:
+        try:
+            q = _Qhull(b"i", np.ascontiguousarray(P), b"", required_options=b"Qt")
+        except TypeError:  # pragma: no cover - another private signature
+            q = None
+        if q is not None:
+            try:
+                q.triangulate()
+                S, _, eq, _, _ = q.get_simplex_facet_array()
+            finally:
+                q.close()
+            return np.asarray(S, dtype=np.int64), np.asarray(eq, dtype=np.float64)
+    hull = ConvexHull(P)  # pragma: no cover - fallback of the private path
+    return np.asarray(hull.simplices, dtype=np.int64), np.asarray(hull.equations)
+
+
+@functools.lru_cache(maxsize=16)
+def _alternating(d: int) -> NDArray[np.int64]:
+    """``(-1)^k`` for k < d as a read-only (1, d) array (face signs of an ordered simplex)."""
+    out = np.array([[1 - 2 * (k % 2) for k in range(d)]], dtype=np.int64)
+    out.setflags(write=False)
+    return out
+
+
+def _oriented_closure(S: NDArray[np.int64], sgn: NDArray[np.int64], base: int) -> bool:
+    """Whether signs ``eps`` (+-1), equal to ``sgn`` where ``sgn != 0``, make the chain
+    ``sum_j eps_j [S_j]`` a cycle (no boundary), each face in exactly two simplices.
+
+    ``S`` (f, d) holds sorted index sets (< ``base``); face k of ``S_j`` (``S_j`` without
+    its k-th entry) carries ``(-1)^k`` in the boundary of the ordered simplex, so the two
+    occurrences of a face must have opposite signs ``eps_j (-1)^k``. Free signs (``sgn ==
+    0``: orientation not known) are propagated across shared faces from the known ones (a
+    component with none is oriented from one member). One sort of int64 codes; with every
+    sign known, the sign rides in the code's last bit and the check is one comparison.
+    """
+    f, d = S.shape
+    code = _keys(S[:, _drop_one(d)].reshape(-1, d - 1), base)
+    if code is None or code.size % 2:
+        return False
+    if sgn.all():
+        # a face c occurs as 2c (negative) and 2c + 1 (positive): sorted, the codes must
+        # be the pairs (2c, 2c + 1) of distinct faces (2c + 1 < 2c' for c < c')
+        c2 = 2 * code + ((sgn[:, None] * _alternating(d)).reshape(-1) > 0)
+        c2.sort()
+        # y ^ 1 == x with x <= y (sorted) forces y odd and x = y - 1
+        return bool(np.array_equal(c2[1::2] ^ 1, c2[0::2]))
+    order = np.argsort(code)
+    c = code[order]
+    if not (np.all(c[0::2] == c[1::2]) and np.all(c[2::2] != c[1:-1:2])):
+        return False
+    occ = np.broadcast_to(_alternating(d), (f, d)).reshape(-1)[order]
+    j1, j2 = order[0::2] // d, order[1::2] // d
+    # eps_j1 s1 + eps_j2 s2 = 0  <=>  eps_j2 = rel eps_j1 (s = +-1)
+    rel = -occ[0::2] * occ[1::2]
+    eps = sgn.astype(np.int64)
+    for _ in range(f + 1):
+        # one pass sets every free sign next to a known one (last write wins: the final
+        # test catches a conflict); usually no second pass is needed
+        e1, e2 = eps[j1], eps[j2]
+        to2 = (e2 == 0) & (e1 != 0)
+        to1 = (e1 == 0) & (e2 != 0)
+        eps[j2[to2]] = rel[to2] * e1[to2]
+        eps[j1[to1]] = rel[to1] * e2[to1]
+        if eps.all():
+            break
+        if not (to2.any() or to1.any()):
+            eps[np.flatnonzero(eps == 0)[0]] = 1  # a component without any known sign
+    return bool(eps.all() and np.all(eps[j2] == rel * eps[j1]))
+
+
+def radial_certificate(V: NDArray[np.float64], A: NDArray[np.float64], b: NDArray[np.float64],
+                       tol: Tolerance, R: NDArray[np.float64] | None = None) -> bool:
+    """Prove without LP or hull that ``V`` lists every vertex of a set with simplex facets.
+
+    Parameters
+    ----------
+    V : ndarray, shape (k, n)
+        Candidate vertices, n >= 2.
+    A : ndarray, shape (m, n)
+        Unit constraint rows (norms within 1e-12 of 1).
+    b : ndarray, shape (m,)
+        Right-hand sides.
+    tol : Tolerance
+        ``tol.abs`` bounds how far P may reach beyond conv(V) (see Notes).
+    R : ndarray, shape (k, m), optional
+        ``V A' - b`` when the caller has it.
+
+    Returns
+    -------
+    bool
+        True when proven: every listed point is feasible to ``1e-10`` and
+        ``P ⊆ c + (1 + η) (conv(V) - c)`` with ``η max |v - c| <= tol.abs / 2``, ``c``
+        the mean of V. False when the proof does not apply (a facet of conv(V) that is
+        not a simplex on a row, a point that is not a vertex, thin or ill-conditioned
+        sets): the caller then takes another proof.
+
+    Notes
+    -----
+    Each row touching exactly n listed points (within ``INC_ACTIVE (1 + |b_i|)``) gives a
+    simplex ``σ_i`` of those points, oriented by ``sign det(V_{F_i} - c)`` (kept only when
+    ``|det|`` is far above its rounding). If the simplices form a cycle (every (n-1)-face
+    in exactly two, with opposite orientations; :func:`_oriented_closure`), the radial map
+    from c has degree 1: every ray from c meets some ``σ_i`` at q, a point of conv(V) with
+    ``a_i'q >= b_i - δ_i`` (``δ_i`` the largest slack of its points on row i). As
+    ``a_i'x <= b_i`` on P and ``a_i'c = b_i - D_i``, the ray leaves P before ``c + (q -
+    c) D_i / (D_i - δ_i)``, so ``P ⊆ c + (1 + η)(conv(V) - c)`` with ``η = max δ_i / (D_i
+    - δ_i)``. This is the facet-ridge proof of :func:`certify_complete` without fitted
+    normals or separation tests (the orientation does their work), on the rows of the
+    set (the bench's hulls of points: 20-60 simplices where the polar hull has 36-800).
+    Direction: P may reach ``η max |v - c| <= tol.abs / 2`` beyond conv(V) (unsafe side,
+    below the facet matching's ``tol.abs (1 + |γ|)``); the listed points are inside P up
+    to ``1e-10`` (safe side). Cost: one (k x m) product (or R), one
+    determinant per row touching n points, one sort of their faces.
+    """
+    k, n = V.shape
+    m = A.shape[0]
+    if n < 2 or k <= n or m <= n:
+        return False
+    if R is None:
+        R = V @ A.T - b
+    bmax = float(np.abs(b).max())
+    vmax = float(np.abs(V).max())
+    # feasible to 1e-10, stricter than 1e-10 (1 + |b_i|) row by row (fewer operations)
+    if not float(R.max()) <= 1e-10:
+        return False
+    # incidence: a looser threshold than INC_ACTIVE (1 + |b_i|) can only add points to a
+    # row (which then no longer counts), never weaken the bound, which uses the slacks
+    inc = -INC_ACTIVE * (1.0 + bmax) <= R
+    rows = np.flatnonzero(inc.sum(axis=0) == n)
+    if rows.size <= n:
+        return False
+    F = np.nonzero(inc.T[rows])[1].reshape(-1, n)  # point indices, sorted per row
+    Y = V - V.sum(axis=0) * (1.0 / k)  # about the mean c of V
+    # D_i = b_i - a_i'c is minus the mean of R's column i (c is the mean of V)
+    D = R[:, rows].sum(axis=0) * (-1.0 / k)
+    rv = math.sqrt(n) * float(np.abs(Y).max())  # >= max |v - c|
+    X = Y[F]
+    det = np.linalg.det(X) if F.shape[0] <= 64 else _dets(X)
+    # the largest slack of a simplex's points on its row, rounded up (product errors)
+    delta = (max(-float(R[F, rows[:, None]].min()), 0.0)
+             + 1e-15 * (1.0 + bmax + n * vmax))
+    dlo = float(D.min()) - delta  # a lower bound of min D_i (D rounds like R)
+    if not dlo > delta:
+        return False
+    eta = delta / (dlo - delta)
+    if not eta * rv <= 0.5 * tol.abs:
+        return False
+    # the determinant of n vectors of length <= rv rounds by at most DET_ROUNDING rv^n;
+    # a degenerate simplex (a row through n points of a lower face) is left out and the
+    # cycle test decides (a proof from fewer simplices is still a proof)
+    known = np.abs(det) >= SIGN_DET * rv ** n
+    if not known.all():
+        F, det = F[known], det[known]
+        if F.shape[0] <= n:
+            return False
+    # every listed point a vertex of the cycle (no stray point in the list)
+    if not np.bincount(F.ravel(), minlength=k).all():
+        return False
+    return _oriented_closure(F, np.sign(det).astype(np.int64), k)
+
+
+def _polar_certificate(S: NDArray[np.int64], g: NDArray[np.int64], V: NDArray[np.float64],
+                       A: NDArray[np.float64], b: NDArray[np.float64], *, tol: Tolerance,
+                       det: NDArray[np.float64] | None = None,
+                       R: NDArray[np.float64] | None = None) -> bool:
+    """Whether the simplices ``S`` (f, n) of polar points prove ``V`` (k, n) complete for
+    ``{A x <= b}`` (the proof of :func:`vertices_polar`); ``g[j]`` is simplex j's vertex.
+
+    Parameters
+    ----------
+    S : ndarray of int, shape (f, n)
+        Row indices of each simplex, sorted per row.
+    g : ndarray of int, shape (f,)
+        Index into V of the vertex each simplex stands for.
+    V : ndarray, shape (k, n)
+        The candidate vertex list.
+    A, b : ndarray
+        Unit rows (norms within 1e-12 of 1) and right-hand sides; ``b > 0`` is required.
+    tol : Tolerance
+        ``tol.abs / 2`` bounds the relative slack of the simplices' rows at their vertex.
+    det : ndarray, optional
+        ``det A[S]`` (rows in the order of S) when the caller has it.
+    R : ndarray, shape (k, m), optional
+        ``V A' - b`` when the caller has it.
+
+    Returns
+    -------
+    bool
+        True when proven: every listed point feasible to ``1e-10 (1 + min b)``, every row
+        of simplex j tight at ``V[g[j]]`` to the relative slack ``η <= tol.abs / 2``, the
+        oriented cycle of :func:`_oriented_closure` with ``eps_j = sign det A_{S_j}``
+        wherever ``|det| >= SIGN_DET`` (1000 times the rounding bound ``DET_ROUNDING``),
+        and (if some sign is unknown) the known simplices' solid angle larger than all
+        the others could cancel.
+    """
+    f, n = S.shape
+    bmin = float(b.min())
+    if f <= n or not bmin > 0.0:
+        return False
+    if R is None:
+        R = V @ A.T - b
+    # feasible to 1e-10 (1 + b_min): stricter than 1e-10 (1 + |b_i|) row by row
+    if not float(R.max()) <= 1e-10 * (1.0 + bmin):
+        return False
+    # the largest slack b_i - a_i'v of a simplex row at its vertex, rounded up by the
+    # error of the product (eps (|b| + |a| |v|) per term), over the smallest b
+    vmax = float(np.abs(V).max())
+    eta = (max(-float(R[g[:, None], S].min()), 0.0)
+           + 1e-15 * (1.0 + float(b.max()) + n * vmax)) / bmin
+    if not eta <= 0.5 * tol.abs:
+        return False
+    if det is None:
+        det = _dets(A[S])
+    ad = np.abs(det)
+    known = ad >= SIGN_DET
+    sgn = np.sign(det).astype(np.int64)
+    every = bool(known.all())
+    if not every:
+        if not known.any():
+            return False
+        sgn[~known] = 0
+    if not _oriented_closure(S, sgn, A.shape[0]):
+        return False
+    if not every:
+        # deg |S^(n-1)| >= (solid angle of the known simplices) - (that of the others):
+        # a known one covers >= |det p_S| / D^n, any other <= |det p_S| / dist^n (both
+        # over (n-1)!), with |det p_S| = |det A_S| / prod b_S, D = max |p_i| <= (1 +
+        # 1e-12) / min b_S and dist >= (1 - η) / |v| (each point p of the simplex has
+        # v'p >= 1 - η)
+        bS = b[S]
+        pb = bS.prod(axis=1)
+        dmax = (1.0 + 1e-12) / bS.min(axis=1)
+        lo = (ad[known] - DET_ROUNDING) / pb[known] / dmax[known] ** n
+        vr = np.sqrt(np.einsum("ij,ij->i", V, V))[g[~known]] / (1.0 - eta)
+        hi = (ad[~known] + DET_ROUNDING) / pb[~known] * vr ** n
+        if not float(lo.sum()) > float(hi.sum()):
+            return False
+    return True
+
+
+@blas1
+def vertices_polar(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance
+                   ) -> NDArray[np.float64] | None:
+    """Vertices of ``{A x <= b}`` with the origin strictly inside, by one hull of the polar
+    points ``a_i / b_i``, proven complete; ``None`` when the route declines.
+
+    Parameters
+    ----------
+    A : ndarray, shape (m, n)
+        Unit constraint rows (norms within 1e-12 of 1), n >= 3.
+    b : ndarray, shape (m,)
+        Right-hand sides; the route needs ``min b > POLAR_MIN_DEPTH max b`` (so ``b > 0``:
+        the origin is an interior point).
+    tol : Tolerance
+        ``tol.abs`` bounds the relative slack of a hull simplex's rows at its vertex.
+
+    Returns
+    -------
+    ndarray, shape (k, n), or None
+        The vertices (one per facet of the polar hull) when proven complete; ``None``
+        when the origin is not clearly inside, qhull fails, or a check fails (the caller
+        then takes another route).
+
+    Notes
+    -----
+    Polarity: with 0 interior, the vertices of P are the facets ``{p : v'p = 1}`` of
+    ``P° = conv{a_i / b_i}``: qhull's facet ``w'p + c = 0`` gives ``v = -w / c``.
+    qhull triangulates the boundary of P°; each simplex is a basis (n rows) of a vertex,
+    and the simplices of a degenerate (non-simple) vertex form one merged facet (bitwise
+    equal equations), listed once. When the hull has more simplices than P has rows
+    (degenerate vertices, as in hulls of points) the list is proven by the primal
+    :func:`radial_certificate` (one simplex per row); otherwise, or when that declines, by
+    the polar proof below, which uses only the rows, the listed points, the signs of
+    ``det A_S`` and the combinatorics -- qhull's geometry is a proposal either way:
+
+    *Proof.* Let ``σ_j = conv{p_i : i in S_j}`` (``p_i = a_i / b_i`` exactly). If the
+    chain ``sum_j eps_j σ_j`` is a cycle whose simplices of known orientation all map
+    with the same orientation onto the sphere under ``p -> p / |p|`` (``eps_j = sign det
+    A_{S_j}``, as ``b > 0``) and cover more solid angle than the others could cancel, the
+    radial map has degree >= 1, so every ray from 0 meets some ``σ_j`` at a point
+    ``q``. ``q`` is in P° (a mean of polar points) and ``v_j'q >= 1 - η`` (the rows of
+    ``S_j`` are tight at the listed ``v_j`` up to the relative slack ``η``). So a point
+    p with ``v'p <= 1`` for every listed v lies on ``[0, q / (1 - η)]``: ``{p : V p <= 1}
+    ⊆ P° / (1 - η)``, and by polarity ``P ⊆ conv(V) / (1 - η)`` (scaled about the
+    origin). Direction: with ``η <= tol.abs / 2`` the set reaches at most ``tol.abs |γ|``
+    beyond a facet ``γ`` of conv(V) (the slack of the hull route's facet matching, on
+    the unsafe side); every listed point is feasible to ``1e-10 (1 + min b)``, so conv(V)
+    is inside P up to that (the safe side). No LP and no hull of the vertices.
+
+    Cost: one qhull call on m points in n-D, one (k x m) product, then the radial proof
+    (one determinant per row touching n vertices) or one determinant per polar simplex
+    (vectorised Laplace expansion) and one sort of the simplices' faces.
+    """
+    m, n = A.shape
+    if n < 3 or m <= n:
+        return None
+    if not float(b.min()) > POLAR_MIN_DEPTH * float(b.max()):
+        return None
+    try:
+        S, eq = _hull_facets(A / b[:, None])
+    except (QhullError, ValueError):
+        return None
+    if S.shape[0] <= n:
+        return None
+    # the simplices of one merged facet (a degenerate vertex) share qhull's equation
+    # bitwise and come in one run; v = -w / c from the equation w'p + c = 0 (its
+    # tightness on every row of the facet is part of either proof)
+    X = eq[:, :n] / -eq[:, n:]
+    key = eq @ _ROW_KEY[: n + 1]
+    new = np.empty(key.shape[0], dtype=bool)
+    new[0] = True
+    np.not_equal(key[1:], key[:-1], out=new[1:])
+    first = np.flatnonzero(new)
+    kf = np.sort(key[first])
+    if np.all(kf[1:] > kf[:-1]):
+        g = np.cumsum(new) - 1
+    else:  # a facet in two runs: group by value
+        _, first, g = np.unique(key, return_index=True, return_inverse=True)
+        g = g.reshape(-1)
+    V = X[first]
+    R = V @ A.T - b
+    # degenerate vertices (more polar simplices than rows): the primal proof on the rows
+    # is the smaller one; simple vertices: the polar proof (one simplex per vertex)
+    if S.shape[0] > m and radial_certificate(V, A, b, tol, R):
+        return np.asarray(V, dtype=np.float64)
+    S.sort(axis=1)
+    if not _polar_certificate(S, g, V, A, b, tol=tol, R=R):
+        return None
+    return np.asarray(V, dtype=np.float64)
 
 
 #: smallest sine of the turn between consecutive edges of the LP-free polygon route (a
@@ -1103,7 +1585,8 @@ def _polygon_certify(A: NDArray[np.float64], b: NDArray[np.float64], rows: list[
             return None
         x0, y0 = x1, y1
     V = np.array(verts)
-    if bool(((V @ A.T - b) > 1e-10 * (1.0 + np.abs(b))).any()):
+    # feasible to 1e-10 (1 + min |b|): stricter than row by row, three numpy calls
+    if not float((V @ A.T - b).max()) <= 1e-10 * (1.0 + min(map(abs, b_all))):
         return None
     return V
 
@@ -1131,25 +1614,35 @@ def polygon_sum(A1: NDArray[np.float64], V1: NDArray[np.float64], A2: NDArray[np
     -----
     No hull of the k1 k2 pairwise sums: every edge of a sum of polygons is parallel to
     an edge of an operand, and every H-representation of an operand has a row along
-    each of its edge normals, so the stacked rows with ``g = h_1 + h_2`` (exact supports
-    from the vertices) describe the sum; :func:`polygon_of_halfplanes` then drops the
-    redundant ones and proves its vertices. The result is accepted only when every
-    vertex is within ``1e-9 (1 + |x|)`` of a pairwise sum ``v_i + w_j`` (so the rows
-    cut nothing off and add nothing: the set is the sum up to that distance, outward).
-    Cost: O((m1 + m2)(k1 + k2)) for the supports, O(m log m) for the sweep,
-    O(k k1 k2) for the final check.
+    each of its edge normals, so the stacked rows with ``g = h_1 + h_2`` (supports from
+    the vertices, rounded outward by ``4 eps`` of the terms' size) describe the sum;
+    every row is a supporting half-plane of the sum whatever the rows are, so the result
+    contains the sum. :func:`polygon_of_halfplanes` then drops the redundant rows and
+    proves its vertices. The result is accepted only when every vertex is within
+    ``1e-9 (1 + max |W|)`` of the pairwise sum ``v_i + w_j`` that maximises the bisector
+    of its two rows (the vertex of the sum in that normal cone), so the rows add nothing
+    beyond that distance. Cost: O((m1 + m2)(k1 + k2)) for the supports and the check
+    (the earlier check against all k1 k2 sums cost as much as a hull), O(m log m) for
+    the sweep.
     """
-    G = np.vstack([A1, A2])
-    g = (G @ V1.T).max(axis=1) + (G @ V2.T).max(axis=1)
+    G = np.concatenate((A1, A2))
+    pad = 4.0 * _EPS * (2.0 + max(float(np.abs(V1).max()), float(np.abs(V2).max())))
+    g = (G @ V1.T).max(axis=1) + (G @ V2.T).max(axis=1) + pad
     res = polygon_of_halfplanes(G, g)
     if res is None:
         return None
     W, rows = res
-    S = (V1[:, None, :] + V2[None, :, :]).reshape(-1, 2)
-    gap = np.abs(W[:, None, :] - S[None, :, :]).max(axis=2).min(axis=1)
-    if np.any(gap > 1e-9 * (1.0 + np.abs(W).max(axis=1))):
+    Gr = G[rows]
+    # W[i] lies on rows[i] and rows[i + 1]: their bisector is interior to its normal cone
+    Dv = Gr + np.concatenate((Gr[1:], Gr[:1]))
+    S = V1[(Dv @ V1.T).argmax(axis=1)] + V2[(Dv @ V2.T).argmax(axis=1)]
+    if float(np.abs(W - S).max()) > 1e-9 * (1.0 + float(np.abs(W).max())):
         return None
-    return G[rows], g[rows], W
+    return Gr, g[rows], W
+
+
+#: float64 unit roundoff
+_EPS = float(np.finfo(np.float64).eps)
 
 
 def _joggled_hull_rows(V: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -1331,12 +1824,14 @@ def vertices_cdd(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance
     Notes
     -----
     One double description; the raw points are polished (:func:`_polish`) and proven
-    complete LP-free by :func:`certify_complete` when it applies, else by the hull and
-    LP check of :func:`_complete_list`.
+    complete LP-free by :func:`radial_certificate` or :func:`certify_complete` when one
+    applies, else by the hull and LP check of :func:`_complete_list`.
     """
     gen = _cdd_points(A, b)
     V = _polish(gen, A, b)
     if V.shape[0] > A.shape[1]:
+        if radial_certificate(V, A, b, tol):
+            return V
         proven = certify_complete(V, A, b, tol)
         if proven is not None:
             return proven
@@ -1397,14 +1892,41 @@ def generators_cdd(A: NDArray[np.float64], b: NDArray[np.float64], tol: Toleranc
     return V, R
 
 
+def _gram_round(Vc: NDArray[np.float64], k: int, n: int, scale: float) -> bool:
+    """Whether the centred points ``Vc`` are well rounded: the smallest eigenvalue of their
+    Gram matrix exceeds ``1e-6 max(largest, 1e-12 scale^2)`` (and 0).
+
+    In 3-D a sufficient test in Python floats first, with no LAPACK call: the smallest
+    eigenvalue is at least ``det / tr^2`` (the other two are at most the trace) and the
+    largest at most ``tr``; only when that bound is not conclusive is ``eigvalsh`` asked
+    (the same answer, 15-30 us more on the small sums this route is for).
+    """
+    if not k > n >= 2:
+        return False
+    G = Vc.T @ Vc
+    floor = scale * scale * 1e-12
+    if n == 3:
+        (a, b, c), (_, d, e), (_, _, f) = G.tolist()
+        tr = a + d + f
+        det = a * (d * f - e * e) - b * (b * f - e * c) + c * (b * e - d * c)
+        if det > 0.0 and tr > 0.0 and det > 1e-6 * max(tr, floor) * tr * tr:
+            return True
+    ev = np.linalg.eigvalsh(G)
+    return bool(ev[0] > 1e-6 * max(ev[-1], floor) and ev[0] > 0.0)
+
+
 @blas1
 def hrep_of_points(V: NDArray[np.float64], tol: Tolerance
                    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Return ``(A, b, extreme)``: an H-representation of conv(V) and its extreme points.
 
     Degenerate point sets get equality rows (as pairs of inequalities) for their affine hull.
-    Cost: one SVD (economy size: only the n x n factor is formed) and one qhull call in the
-    intrinsic dimension, whose vertices are the extreme points (no second hull).
+    Cost: a few planar points take the monotone chain; a well-rounded cloud (Gram test,
+    :func:`_gram_round`: Python floats in 3-D, ``eigvalsh`` otherwise) one qhull call in
+    the ambient coordinates, its triangulated facets merged by their bit-identical
+    equations (:func:`_merge_parallel` with ``exact``); anything else one economy SVD
+    (only the n x n factor is formed) and one qhull call in the intrinsic dimension.
+    The hull's vertices are the extreme points (no second hull).
 
     Parameters
     ----------
@@ -1434,14 +1956,13 @@ def hrep_of_points(V: NDArray[np.float64], tol: Tolerance
             edges = _polygon_rows(ext)
             if edges is not None:
                 A2, _ = edges
-                return A2, _max_dot(A2, V), ext
-    c = V.mean(axis=0)
+                return A2, (A2 @ V.T).max(axis=1), ext
+    c = V.sum(axis=0) / k
     scale = max(1.0, float(np.abs(V).max()))
     # a well-rounded cloud (the n x n Gram matrix's eigenvalues, s^2, far from 0) needs no
     # SVD and no rotation; the Gram test cannot resolve s below ~1e-8 scale, so anything
     # less clear-cut goes through the SVD
-    ev = np.linalg.eigvalsh((V - c).T @ (V - c)) if k > n >= 2 else np.zeros(n)
-    if ev[0] > 1e-6 * max(ev[-1], scale * scale * 1e-12) and ev[0] > 0.0:
+    if _gram_round(V - c, k, n, scale):
         # full-dimensional: one hull in the ambient coordinates; its facet normals are
         # unit already (no rotation, no renormalisation: the fixed cost of small sums)
         try:
@@ -1449,12 +1970,20 @@ def hrep_of_points(V: NDArray[np.float64], tol: Tolerance
         except QhullError:
             hull = None
         if hull is not None:
-            A = hull.equations[:, :-1]
-            ext = V[np.sort(hull.vertices)]
-            b = np.maximum(-hull.equations[:, -1], _max_dot(A, ext))  # outward rounding
+            A, b = hull.equations[:, :-1], -hull.equations[:, -1]
             if n >= 3:
-                A, b = _merge_parallel(A, b)
-            return A, b, ext
+                # qhull triangulates non-simplicial facets: bit-identical rows, merged
+                # before the rounding below (which then runs on the facets only)
+                A, b = _merge_parallel(A, b, exact=True)
+            # the extreme points in input order (np.unique of the simplices, as
+            # hull.vertices does, costs more than a mask)
+            used = np.zeros(k, dtype=bool)
+            used[hull.simplices] = True
+            ext = V[used]
+            # outward rounding: no point of V beyond a row
+            hx = (A @ ext.T).max(axis=1) if A.shape[0] * ext.shape[0] <= 2_000_000 \
+                else _max_dot(A, ext)
+            return A, np.maximum(b, hx), ext
     # only vt (n x n) is needed: full U would be k x k (0.14 GB for 4,000 points)
     _, s, vt = np.linalg.svd(V - c, full_matrices=k < n)
     r = int(np.sum(s > 1e-10 * scale))
@@ -1499,19 +2028,38 @@ def hrep_of_points(V: NDArray[np.float64], tol: Tolerance
     return A, b, ext
 
 
-def _merge_parallel(A: NDArray[np.float64], b: NDArray[np.float64]
+def _merge_parallel(A: NDArray[np.float64], b: NDArray[np.float64], *, exact: bool = False
                     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """:func:`dedupe_rows` (same 1e-12 grid, smallest b kept) by one lexsort, no np.unique.
 
     np.unique(axis=0) cost 0.17 ms on a 30-row hull, as much as the hull itself. Exact:
-    of two rows with the same normal only the tighter one binds.
+    of two rows with the same normal only the tighter one binds. With ``exact`` (qhull's
+    triangulated facets, whose simplices of one merged facet carry bit-identical
+    equations), identical rows ``(a, b)`` are grouped by one sort of a scalar key and
+    every group is checked to be bit-identical (a key collision of different rows falls
+    back to the grid): 4x cheaper than the lexsort of n + 1 rounded keys.
     """
     m, n = A.shape
     if m <= 1:
         return A, b
+    if exact:
+        key = A @ _ROW_KEY[:n] + b * _ROW_KEY[n]
+        order = np.argsort(key, kind="stable")
+        ks = key[order]
+        new = np.empty(m, dtype=bool)
+        new[0] = True
+        np.not_equal(ks[1:], ks[:-1], out=new[1:])
+        rep = order[new][np.cumsum(new) - 1]  # each sorted row's group representative
+        if bool((A[order] == A[rep]).all() and (b[order] == b[rep]).all()):
+            first = np.sort(order[new])
+            return A[first], b[first]
     key = np.round(A * 1e12).astype(np.int64)
     order = np.lexsort((b, *(key[:, j] for j in range(n - 1, -1, -1))))
     ks = key[order]
     first = order[np.concatenate([[True], np.any(ks[1:] != ks[:-1], axis=1)])]
     first.sort()
     return A[first], b[first]
+
+
+#: a fixed generic direction: equal keys of different rows are a coincidence (and checked)
+_ROW_KEY = np.sqrt(np.arange(2.0, 40.0))

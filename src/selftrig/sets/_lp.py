@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import functools
 import itertools
+import math
 
 import numpy as np
 from numpy.typing import NDArray
@@ -135,12 +136,56 @@ def _bases(m: int, n: int) -> NDArray[np.int64]:
 
 def basis_count(m: int, n: int) -> int:
     """Return ``C(m, n)``, the number of n-row bases of an (m, n) system (0 if m < n)."""
-    from math import comb
-
-    return comb(m, n) if m >= n else 0
+    return math.comb(m, n) if m >= n else 0
 
 
-Bases = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
+def _cyc(n: int, j: int, k: int) -> int:
+    """Flat index of entry (j mod n, k mod n) of an n x n matrix stored row by row."""
+    return (j % n) * n + (k % n)
+
+
+#: gather orders of the closed-form 3 x 3 adjugate: for a matrix with rows r_0, r_1, r_2,
+#: entry (j, l) of adj(M)^T is component l of r_{j+1} x r_{j+2}
+_ADJ3 = tuple(np.array([f(j, c) for j in range(3) for c in range(3)]) for f in (
+    lambda j, c: _cyc(3, j + 1, c + 1), lambda j, c: _cyc(3, j + 2, c + 2),
+    lambda j, c: _cyc(3, j + 1, c + 2), lambda j, c: _cyc(3, j + 2, c + 1)))
+
+
+@functools.lru_cache(maxsize=64)
+def _basis_gather(m: int, n: int) -> NDArray[np.int64]:
+    """Flat indices into ``A.ravel()`` of the entries of every basis matrix, (C, n * n)."""
+    idx = _bases(m, n)
+    T = (n * idx[:, :, None] + np.arange(n)[None, None, :]).reshape(idx.shape[0], n * n)
+    T.setflags(write=False)
+    return T
+
+
+#: signs of the closed-form 2 x 2 adjugate: adj(M)^T = (d, -c; -b, a) for M = (a, b; c, d)
+_ADJ2 = (np.array([3, 2, 1, 0]), np.array([1.0, -1.0, -1.0, 1.0]))
+
+
+def _adjugates(A: NDArray[np.float64], m: int, n: int
+               ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """``(M, det, adj^T)`` of every n-row basis matrix of A, flat (n = 2, 3: closed form).
+
+    ``M`` and ``adj^T`` have shape (C, n * n) (row-major n x n blocks), ``det`` (C,), with
+    ``M^{-T} = adj^T / det``. The closed forms are a few elementwise products (LAPACK's
+    batched solve costs about 0.6 us per matrix in 2-3-D: 37 us for the 56 bases of an
+    8-row 3-D set).
+    """
+    M = A.ravel()[_basis_gather(m, n)]  # (C, n * n)
+    if n == 2:
+        adj = M[:, _ADJ2[0]] * _ADJ2[1]
+        det = M[:, 0] * M[:, 3] - M[:, 1] * M[:, 2]
+    else:  # n == 3
+        p, q, r, s = _ADJ3
+        adj = M[:, p] * M[:, q] - M[:, r] * M[:, s]
+        det = (M[:, :3] * adj[:, :3]).sum(axis=1)
+    return M, det, adj
+
+
+Bases = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
+              NDArray[np.float64]]
 
 
 def feasible_bases(A: NDArray[np.float64], b: NDArray[np.float64]) -> Bases | None:
@@ -155,38 +200,82 @@ def feasible_bases(A: NDArray[np.float64], b: NDArray[np.float64]) -> Bases | No
 
     Returns
     -------
-    (X, Minv_t, b_B) or None
+    (X, Minv_t, b_B, aux) or None
         For every nonsingular n-row subset B (``|det A_B| > 1e-9`` on unit rows) whose
         basic point ``x_B = A_B^{-1} b_B`` satisfies ``A x_B <= b + 1e-10 (1 + |b|)``:
-        ``X[c] = x_B``, ``Minv_t[c] = A_B^{-T}`` and ``b_B[c]``. ``None`` when there are
-        more than ``BASIS_MAX`` subsets or none is feasible (then the caller uses LPs).
+        ``X[c] = x_B``, ``Minv_t[c] = A_B^{-T}`` (as computed: the certificate of
+        :func:`bases_support` bounds its error), ``b_B[c]`` and the constants of that
+        bound, ``aux[c] = (n (e R + rounding), n (R + max |b_B|))`` with
+        ``|d - A_B' (A_B^{-T} d)|_inf <= e |d|_inf`` (the measured residual of the
+        inverse plus rounding) and R the radius of the basic points. ``None`` when there
+        are more than ``BASIS_MAX`` subsets or none is feasible (then the caller uses
+        LPs).
 
     Notes
     -----
     Depends on the set only, so a polytope caches it. Every vertex of the set is the
     basic point of some basis; a vertex whose bases are all ill-conditioned is missed,
     which :func:`bases_support` detects (an undecided direction), so nothing here is a
-    completeness claim. Cost: one batched determinant and one batched solve over the
-    C(m, n) subsets.
+    completeness claim. Cost: closed-form adjugates in 2-D and 3-D (a few elementwise
+    products over the C(m, n) subsets), one batched determinant and solve beyond; one
+    (C, m) feasibility product and one batched (F, n, n) product for the residuals of
+    the F feasible bases.
     """
     m, n = A.shape
     C = basis_count(m, n)
     if C == 0 or C > BASIS_MAX:
         return None
     idx = _bases(m, n)
-    M = A[idx]  # (C, n, n): the rows of each basis
-    good = np.abs(np.linalg.det(M)) > 1e-9
-    idx, M = idx[good], M[good]
-    if idx.shape[0] == 0:
+    if 2 <= n <= 3:
+        Mf, det, adj = _adjugates(A, m, n)
+        good = np.abs(det) > 1e-9
+        # singular bases get a dummy divisor and are dropped with the infeasible ones
+        # below (no division by zero, one pass over all C bases)
+        Minv_t = (adj / np.where(good, det, 1.0)[:, None]).reshape(C, n, n)
+        M = Mf.reshape(C, n, n)
+        bB = b[idx]
+        X = np.einsum("ci,cij->cj", bB, Minv_t)  # x_B = A_B^{-1} b_B = sum_i b_i (A_B^{-T})_i
+    else:
+        M = A[idx]  # (C, n, n): the rows of each basis
+        good = np.abs(np.linalg.det(M)) > 1e-9
+        if not good.any():
+            return None
+        idx, M = idx[good], M[good]
+        good = good[good]
+        bB = b[idx]
+        # one batched LAPACK solve gives each basic point and A_B^{-1}
+        S = np.linalg.solve(M, np.concatenate(
+            (bB[:, :, None], np.broadcast_to(np.eye(n), M.shape)), axis=2))
+        X, Minv_t = S[:, :, 0], S[:, :, 1:].transpose(0, 2, 1)
+    bound = b + BASIS_FEAS * (1.0 + np.abs(b))
+    feas = good & (bound >= X @ A.T).all(axis=1)
+    keep = np.flatnonzero(feas)
+    if keep.size == 0:
         return None
-    # one batched solve gives each basic point x_B and A_B^{-1} (for the multipliers)
-    S = np.linalg.solve(M, np.concatenate(
-        [b[idx][:, :, None], np.broadcast_to(np.eye(n), M.shape)], axis=2))
-    X = S[:, :, 0]
-    feas = (b + BASIS_FEAS * (1.0 + np.abs(b)) >= (X @ A.T)).all(axis=1)
-    if not feas.any():
-        return None
-    return X[feas], S[feas, :, 1:].transpose(0, 2, 1), b[idx[feas]]
+    Minv_t, M = Minv_t[keep], M[keep]
+    # what the certificate needs about each inverse, once per set: the residual of
+    # A_B' (A_B^{-T} d) = d (row-sum norm of I - A_B' A_B^{-T}, plus the rounding of that
+    # norm and of the product y = A_B^{-T} d: 2 n^3 eps |A_B^{-T}|), so that
+    # |d - A_B' y|_inf <= e |d|_inf, and max |A_B^{-T}| for the rounding of d'x_B
+    X, bB = X[keep], bB[keep]
+    size = np.abs(Minv_t).max(axis=(1, 2))
+    R = M.transpose(0, 2, 1) @ Minv_t
+    R -= np.eye(n)
+    # row-sum norm <= n max |entry|, plus the rounding of y = A_B^{-T} d: 2 n^3 eps size
+    E = np.abs(R, out=R).max(axis=(1, 2))
+    # the set's constants of the bound of bases_support, folded in once: R, max |b_B|
+    radius = math.sqrt(n) * (1.0 + float(np.abs(X).max()))
+    bmax = float(np.abs(bB).max())
+    aux = np.empty((keep.size, 2))
+    # per |d|_inf: the residual term n e R and the rounding of d'x_B against y'b_B
+    aux[:, 0] = E * (n * n * radius) + size * (
+        n * radius * 2.0 * n ** 3 * _EPS + 8.0 * (n + 2) * n * n * _EPS * (bmax + radius))
+    aux[:, 1] = n * (bmax + radius)  # per unit of negative multiplier
+    return X, Minv_t, bB, aux
+
+
+#: float64 unit roundoff
+_EPS = float(np.finfo(np.float64).eps)
 
 
 def bases_support(bases: Bases, D: NDArray[np.float64]
@@ -195,7 +284,7 @@ def bases_support(bases: Bases, D: NDArray[np.float64]
 
     Parameters
     ----------
-    bases : (X, Minv_t, b_B)
+    bases : (X, Minv_t, b_B, aux)
         The output of :func:`feasible_bases` for the set {A x <= b}.
     D : ndarray, shape (k, n)
         Directions.
@@ -209,36 +298,40 @@ def bases_support(bases: Bases, D: NDArray[np.float64]
     Notes
     -----
     No solver and no vertex-completeness argument: LP duality per direction. For a
-    direction d, a primal-feasible basis B with multipliers ``y = A_B^{-T} d >= 0`` is
-    also dual feasible: ``d'x = y'A_B x <= y'b_B`` for every x in P (weak duality) and
-    ``d'x_B = y'b_B`` is attained, so ``h_P(d) = y'b_B`` (P is bounded along d). When P
-    is bounded along d, the simplex method's optimal basis is such a B, so a direction
-    stays undecided only if that basis was ill-conditioned (dropped by
-    :func:`feasible_bases`) or P is unbounded along d. Direction: the value returned is
-    the dual bound, on the larger side: rounding can leave multipliers slightly
-    negative, so with ``y = y^+ + y^-`` (``|y^-|_1 <= 1e-10 max(1, |d|_1)``, else the
-    basis is not dual feasible) the value is ``d'x_B + |y^-|_1 (R + max |b_B|)`` with R =
-    1 + the largest basic point coordinate (a first-order bound on the set's radius, as
-    in the facet matching of ``_hv``). A value is accepted only when it is within
-    ``1e-9 (1 + |h|)`` of the best basic point ``max d'x_B`` (those may be infeasible by
-    1e-10 (1 + |b|)).
-    Cost: one (bases x directions x n) product; about 0.05 ms for the 50 feasible
-    bases of an 8-row 4-D set and 36 directions.
+    basis B with multipliers ``y = A_B^{-T} d`` (as computed), every x in P satisfies
+    ``d'x = y^+'A_B x + y^-'A_B x + r'x <= y'b_B + n (|r|_inf R + |y^-|_inf (R + |b|))``
+    with the residual ``r = d - A_B' y`` bounded through the *measured* residual of the
+    inverse (``aux``; an inaccurate inverse cannot certify a wrong value) and R a bound
+    on |x| (unit rows); ``y'b_B`` is evaluated as ``d'x_B`` plus the rounding between
+    the two. The least such bound over the bases with ``y >= -1e-10 max(1, n max |d_i|)``
+    (dual feasible up to rounding) is the value returned: an upper bound of
+    ``h_P(d)``, on the larger side (a too-small support makes a Pontryagin difference
+    too large). R = ``sqrt(n) (1 + max |x_B|)``, the basic points' radius, is a
+    first-order bound as in the facet matching of ``_hv``; it enters only through
+    terms of 1e-10 and below. The best basic point ``max d'x_B`` is a lower bound
+    (feasible to 1e-10 (1 + |b|)); a value is accepted only when the two are within
+    ``1e-9 (1 + |h|)``. When P is bounded along d, the simplex method's optimal basis
+    is such a B, so a direction stays undecided only if that basis was ill-conditioned
+    (dropped by :func:`feasible_bases`) or P is unbounded along d.
+    Cost: one (bases x directions x n) product and a few (bases x directions)
+    operations, about 15 numpy calls (their fixed cost dominates on small sets).
     """
-    X, Minv_t, bB = bases
-    F, k = X.shape[0], D.shape[0]
+    X, Minv_t, _, aux = bases  # b_B enters through X and aux
+    F, n = X.shape
+    k = D.shape[0]
     if F * k > BASIS_WORK:
         return None
-    Y = Minv_t @ D.T  # Y[c, :, j] = A_B^{-T} d_j, the multipliers of basis c
-    P = X @ D.T  # P[c, j] = d_j'x_c = b_B'y (the same solve)
+    Dt = D.T
+    dmax = float(np.abs(D).max())
+    tol_neg = BASIS_DUAL * max(1.0, n * dmax)  # |d|_1 <= n max |d_i|
+    Y = Minv_t @ Dt  # (F, n, k): Y[c, :, j] = A_B^{-T} d_j, the multipliers of basis c
+    Ymin = Y.min(axis=1)
+    P = X @ Dt  # d'x_B = y'b_B up to the rounding bounded in aux
+    # per basis: the residual |d - A_B' y|_inf <= e |d|_inf times n R, the rounding of
+    # d'x_B against y'b_B (aux[:, 0], per |d|_inf) and n (R + |b|) per unit of y^-
+    bound = P + (np.maximum(-Ymin, 0.0) * aux[:, 1:] + dmax * aux[:, :1])
+    upper = np.where(Ymin >= -tol_neg, bound, np.inf).min(axis=0)
     lower = P.max(axis=0)
-    # y = y^+ + y^-: for x in P, d'x = y^+'A_B x + y^-'A_B x <= b_B'y^+ + |y^-|_1 R and
-    # b_B'y^+ = d'x_B - b_B'y^- <= d'x_B + |y^-|_1 |b_B|, so h(d) <= d'x_B + |y^-|_1 (R + |b|)
-    # with R = 1 + the largest basic point coordinate (unit rows; first order)
-    neg = np.minimum(Y, 0.0).sum(axis=1)  # -|y^-|_1, shape (F, k)
-    slack = 1.0 + float(np.abs(X).max()) + float(np.abs(bB).max())
-    dual_ok = neg >= -BASIS_DUAL * max(1.0, float(np.abs(D).sum(axis=1).max()))
-    upper = np.where(dual_ok, P - slack * neg, np.inf).min(axis=0)
     ok = upper - lower <= 1e-9 * (1.0 + np.abs(lower))  # False where upper is inf
     return np.where(ok, np.maximum(upper, lower), np.nan), ok
 

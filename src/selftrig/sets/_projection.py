@@ -352,10 +352,11 @@ def guard_vertex_hull(A: NDArray[np.float64], b: NDArray[np.float64], tol: Toler
     completeness check, the count only sizes the estimate) and :func:`guard_hull` on
     ``count x multiplier`` points. The qhull halfspace intersection of the raw count is
     itself output-sensitive (its size is about the vertex count times ``d``), far below
-    the hull of the vertices (``HULL_FACETS_PER_POINT[d]`` facets per point); it is the
-    one qhull call of the guard that is not itself sized in time. The estimate covers
-    one hull of the vertices (a backend's completeness check); cdd's double description,
-    the fallback of a failed qhull enumeration, is not modelled.
+    the hull of the vertices (``HULL_FACETS_PER_POINT[d]`` facets per point); inside a
+    time budget it is sized too (:func:`estimate_halfspace_seconds`, refused with
+    ProjectionBudgetError). The estimate covers one hull of the vertices (a backend's
+    completeness check); cdd's double description, the fallback of a failed qhull
+    enumeration, is sized by the tube's certificate (:func:`estimate_cdd_seconds`).
     """
     m, d = A.shape
     ub = max_vertices(m, d)
@@ -383,7 +384,7 @@ TOO_LARGE_ADVICE = (
 
 
 class ProjectionBudgetError(SelfTrigError, RuntimeError):
-    """A projection was stopped because it passed, or would pass, its time budget.
+    """A projection was stopped because it passed, or would pass, its time or facet budget.
 
     Parameters
     ----------
@@ -401,31 +402,42 @@ class ProjectionBudgetError(SelfTrigError, RuntimeError):
         The step k of X*_k (set by :func:`selftrig.reachability.compute_tube`).
     budget : float, optional
         The budget in seconds (``budget_seconds`` of the tube).
+    facets : int, optional
+        For a facet budget (``budget_facets`` of the tube with ``method="exact"``): the
+        facet count of the exact set X*_k that passed it; None for a time budget.
+    budget_facets : int, optional
+        The facet budget that was passed (with ``facets``).
     """
 
     def __init__(self, message: str, *, seconds: float, estimate: float | None = None,
                  remaining: float | None = None, step: int | None = None,
-                 budget: float | None = None) -> None:
+                 budget: float | None = None, facets: int | None = None,
+                 budget_facets: int | None = None) -> None:
         super().__init__(message)
         self.seconds = seconds
         self.estimate = estimate
         self.remaining = remaining
         self.step = step
         self.budget = budget
+        self.facets = facets
+        self.budget_facets = budget_facets
 
     def __reduce__(self) -> tuple[Any, ...]:
         # keyword-only fields: the default exception pickling (args only) would lose them
         # and fail to rebuild (dask / process pools send errors back pickled)
         return (_rebuild_budget_error, (str(self), self.seconds, self.estimate,
-                                        self.remaining, self.step, self.budget))
+                                        self.remaining, self.step, self.budget,
+                                        self.facets, self.budget_facets))
 
 
 def _rebuild_budget_error(  # noqa: PLR0917 - the pickled fields, in order
         message: str, seconds: float, estimate: float | None, remaining: float | None,
-        step: int | None, budget: float | None) -> ProjectionBudgetError:
+        step: int | None, budget: float | None, facets: int | None = None,
+        budget_facets: int | None = None) -> ProjectionBudgetError:
     """Unpickle a :class:`ProjectionBudgetError` with its fields."""
     return ProjectionBudgetError(message, seconds=seconds, estimate=estimate,
-                                 remaining=remaining, step=step, budget=budget)
+                                 remaining=remaining, step=step, budget=budget,
+                                 facets=facets, budget_facets=budget_facets)
 
 
 # ---------------------------------------------------------------------- time budget
@@ -620,7 +632,8 @@ def estimate_qhull_seconds(points: int, dim: int, *, options: str | None = None)
     return float(sec)
 
 
-def guard_time(cpu_seconds: float, what: str) -> None:
+def guard_time(cpu_seconds: float, what: str, *,
+               why: str = "qhull cannot be interrupted, so it was not started") -> None:
     """Refuse an uninterruptible call whose estimate exceeds the time left in the budget.
 
     Parameters
@@ -629,6 +642,8 @@ def guard_time(cpu_seconds: float, what: str) -> None:
         The call's estimated CPU seconds (:func:`estimate_qhull_seconds`).
     what : str
         What the call is for (part of the error message).
+    why : str
+        The end of the message: why the call was refused rather than started.
 
     Raises
     ------
@@ -656,9 +671,90 @@ def guard_time(cpu_seconds: float, what: str) -> None:
         raise ProjectionBudgetError(
             f"{what} is estimated at {est:.3g} s ({cpu_seconds:.3g} s CPU x load "
             f"{load:.2f}) > the {max(left, 0.0):.3g} s left of the time budget "
-            f"({scope.budget:g} s, {spent:.3g} s spent); qhull cannot be interrupted, so "
-            f"it was not started", seconds=spent, estimate=est, remaining=left,
-            budget=scope.budget)
+            f"({scope.budget:g} s, {spent:.3g} s spent); {why}", seconds=spent, estimate=est,
+            remaining=left, budget=scope.budget)
+
+
+#: CPU seconds of one support or redundancy LP per row of the set (HiGHS, warm model):
+#: measured 1.35 ms (162 rows, 6-D), 1.9 ms (356 rows, 4-D), 5.1 ms (1,000 rows, 6-D),
+#: 2.7 ms (1,183 rows, 4-D, the 4x1x10 tube's redundancy LPs) on the project machine
+LP_SECONDS_PER_ROW = 5e-6
+#: the least CPU seconds of one such LP
+LP_SECONDS_MIN = 1.5e-3
+#: CPU seconds of cdd's floating-point double description per (vertex x row) of its
+#: output: 0.54-1.0 us measured on the 4-D sets of the 4x1x10 tube (58-829 rows, 122-1,532
+#: vertices); x5 for the intermediate lists, which grow with the dimension
+CDD_SECONDS_PER_VERTEX_ROW = 5e-6
+
+
+def estimate_halfspace_seconds(m: int, d: int, *, options: str | None = None) -> float:
+    """Estimate the CPU seconds of one qhull halfspace intersection of m halfspaces in d-D.
+
+    Parameters
+    ----------
+    m : int
+        Halfspaces (rows).
+    d : int
+        Dimension.
+    options : str, optional
+        The ``qhull_options`` of the call (``"QJ"`` costs the base; ``Q12`` the merge factor).
+
+    Returns
+    -------
+    float
+        :func:`estimate_qhull_seconds` of ``m`` points in ``d``-D: qhull intersects
+        halfspaces as the convex hull of their ``m`` dual points, whose facets are the
+        (simplicial, with repeats) vertices of the set.
+
+    Notes
+    -----
+    The same per-facet cost and size model as the hulls (:data:`QHULL_SECONDS_PER_FACET`,
+    :func:`estimate_hull_facets`); on the 4x1x10 tube's X*_4 (1,183 rows, 3,165 vertices)
+    the model says 8,281 facets, 0.41 s, for a call of 0.2 s.
+    """
+    return estimate_qhull_seconds(m, d, options=options)
+
+
+def estimate_cdd_seconds(m: int, vertices: int) -> float:
+    """Estimate the CPU seconds of cdd's double description of a set of m rows.
+
+    Parameters
+    ----------
+    m : int
+        Rows of the H-representation.
+    vertices : int
+        Vertices expected (a raw count, or a backend's list that failed its check).
+
+    Returns
+    -------
+    float
+        ``CDD_SECONDS_PER_VERTEX_ROW * vertices * m`` (each row added updates every
+        vertex of the current list; the final list stands for the intermediate ones).
+
+    Notes
+    -----
+    Empirical and pessimistic (see :data:`CDD_SECONDS_PER_VERTEX_ROW`), not a bound: the
+    intermediate lists of a double description can exceed the final one.
+    """
+    return float(CDD_SECONDS_PER_VERTEX_ROW * max(1, int(vertices)) * max(1, int(m)))
+
+
+def estimate_lp_seconds(count: int, m: int) -> float:
+    """Estimate the CPU seconds of ``count`` warm-started LPs over a set of m rows.
+
+    Parameters
+    ----------
+    count : int
+        LPs to solve.
+    m : int
+        Rows of each LP.
+
+    Returns
+    -------
+    float
+        ``count * max(LP_SECONDS_MIN, LP_SECONDS_PER_ROW * m)``.
+    """
+    return float(max(0, int(count)) * max(LP_SECONDS_MIN, LP_SECONDS_PER_ROW * m))
 
 
 def _elapsed() -> float:
@@ -809,10 +905,19 @@ def fm_eliminate(A: NDArray[np.float64], b: NDArray[np.float64], drop: Sequence[
 # ---------------------------------------------------------------------------- adjacency
 def _vertices_full_dim(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance
                        ) -> NDArray[np.float64]:
-    """All vertices (with repeats for degenerate ones) of a compact, thick {A x <= b}."""
+    """All vertices (with repeats for degenerate ones) of a compact, thick {A x <= b}.
+
+    Raises :class:`_DeclineError` for unbounded or thin sets and qhull failures, and
+    inside a :func:`time_budget` :class:`ProjectionBudgetError` before the intersection
+    when :func:`estimate_halfspace_seconds` exceeds the time left.
+    """
     center, radius = lp_chebyshev(A, b)
     if not (np.isfinite(radius) and radius > 1e-7 * (1.0 + float(np.abs(center).max()))):
         raise _DeclineError("set is unbounded or thin")
+    m, d = A.shape
+    # qhull cannot be interrupted: sized in time before it starts (inside a time budget)
+    guard_time(estimate_halfspace_seconds(m, d),
+               f"a raw halfspace intersection of {m:,} rows in {d}-D")
     try:
         hs = HalfspaceIntersection(np.hstack([A, -b[:, None]]), center)
     except (QhullError, ValueError) as exc:

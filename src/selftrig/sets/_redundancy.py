@@ -161,6 +161,12 @@ def remove_redundant(
 
     ``method="lp"`` forces the LP path (used to cross-check the fast path in tests).
 
+    Inside a :func:`selftrig.sets._projection.time_budget` scope (a tube step with
+    ``budget_seconds``) the LP loop raises
+    :class:`selftrig.sets._projection.ProjectionBudgetError` before it starts when its
+    estimate (:func:`selftrig.sets._projection.estimate_lp_seconds`, one LP per candidate
+    row) exceeds the time left, and between LPs once the time has run out.
+
     Direction: a removed row can enlarge the set by at most ``tol.abs (1 + |b_i|)`` along
     its normal (1e-9 by default), far below the membership tolerance ``tol.feas``.
     """
@@ -192,12 +198,21 @@ def remove_redundant(
     if cand.size <= 1:
         return A[cand], b[cand]
     Ac, bc = A[cand], b[cand]
+    # inside a tube step's time budget: the loop is refused before it starts when its
+    # estimate exceeds the time left, and stopped between LPs once the time has run out
+    from selftrig.sets._projection import check_time, estimate_lp_seconds, guard_time
+
+    what = f"the redundancy LPs of {cand.size:,} rows in {n}-D"
+    guard_time(estimate_lp_seconds(cand.size, cand.size), what,
+               why="so the loop was not started")
     model = LPModel(Ac, bc)
     rhs = bc.copy()
     kept = np.ones(cand.size, dtype=bool)
     for i in range(cand.size):
         if kept.sum() <= 1:
             break
+        if i % 64 == 63:
+            check_time(what)
         rhs[i] = bc[i] + 1.0 + abs(bc[i])  # relaxed, so that the LP stays bounded
         model.set_rhs(rhs)
         res = model.maximize(Ac[i])

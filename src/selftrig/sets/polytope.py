@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, fields, replace
 from typing import Any, Literal
@@ -21,6 +22,7 @@ from selftrig.errors import (
 from selftrig.sets import _hv
 from selftrig.sets._lp import (
     BASIS_MAX,
+    Bases,
     bases_support,
     basis_count,
     feasible_bases,
@@ -115,7 +117,7 @@ class _Facts:
         Bounds when the set was built as an axis-aligned box (closed-form support).
     cheap_tried : bool
         The LP-free vertex route declined this set once (not retried on every support call).
-    bases : (X, Minv_t, b_B) or None
+    bases : (X, Minv_t, b_B, aux) or None
         The primal-feasible LP bases of a set with few rows
         (:func:`selftrig.sets._lp.feasible_bases`; read-only), for proven LP-free supports.
     prepared : bool
@@ -129,7 +131,7 @@ class _Facts:
     generators: NDArray[np.float64] | None = None
     box: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
     cheap_tried: bool = False
-    bases: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None = None
+    bases: Bases | None = None
     prepared: bool = False
 
     def mapped(self, pts: Callable[[NDArray[np.float64]], NDArray[np.float64]],
@@ -150,7 +152,8 @@ class _Facts:
         """This record with every array marked read-only (after unpickling)."""
         box = None if self.box is None else (freeze(self.box[0]), freeze(self.box[1]))
         bases = None if self.bases is None else (
-            freeze(self.bases[0]), freeze(self.bases[1]), freeze(self.bases[2]))
+            freeze(self.bases[0]), freeze(self.bases[1]), freeze(self.bases[2]),
+            freeze(self.bases[3]))
         return replace(self,
                        vertices=None if self.vertices is None else freeze(self.vertices),
                        generators=None if self.generators is None else freeze(self.generators),
@@ -159,6 +162,9 @@ class _Facts:
 
 #: the undecided value of every fact (``None`` or ``False``; compared by identity)
 _UNDECIDED = {f.name: f.default for f in fields(_Facts)}
+#: the record of a new set with no fact decided (frozen, so one instance serves every new
+#: polytope; :meth:`Polytope._learn` replaces it, never mutates it)
+_FRESH = _Facts()
 
 
 def _canonical_empty(n: int) -> tuple[NDArray[np.float64], NDArray[np.float64], _Facts]:
@@ -242,8 +248,8 @@ class Polytope:
     >>> P.contains([0.5, 0.5]), P.contains([[0.0, 0.0], [2.0, 0.0]]).tolist()
     (True, [True, False])
     >>> W = Polytope.box([-0.5, -0.5], [0.5, 0.5])
-    >>> S = P + W  # Minkowski sum P ⊕ W
-    >>> S.support([1.0, 0.0]), len(S.vertices())
+    >>> S = P + W  # Minkowski sum P ⊕ W, its offsets rounded outward by a few ulps
+    >>> round(S.support([1.0, 0.0]), 12), len(S.vertices())
     (1.5, 4)
     >>> S.pontryagin_difference(W).is_equivalent(P)  # (P ⊕ W) ⊖ W = P
     True
@@ -259,8 +265,9 @@ class Polytope:
 
     def __init__(self, A: ArrayLike, b: ArrayLike, *, tol: Tolerance | None = None) -> None:
         t = resolve(tol)
-        # one copy and one finiteness test (as_matrix would copy again): the
-        # constructor is part of the fixed cost of every small operation
+        # one copy of each array and one reduction for both finiteness tests (as_matrix
+        # would copy again): the constructor is part of the fixed cost of every small
+        # operation (12 rows, A/B in one process at load 7: 27 -> 19 us, 0.2 of cdd in 2-D)
         try:
             Am = np.array(A, dtype=np.float64)
         except (TypeError, ValueError) as exc:
@@ -269,14 +276,33 @@ class Polytope:
         if Am.ndim != 2 or Am.shape[1] < 1:
             raise DimensionMismatchError(
                 f"`A` must be a 2-D array of shape (m, n) with n >= 1; got shape {Am.shape}")
+        m = Am.shape[0]
+        fast = None
+        if m:
+            try:
+                bv = np.array(b, dtype=np.float64)
+            except (TypeError, ValueError):
+                bv = None  # the checks below raise the typed error
+            if bv is not None and bv.ndim == 1 and bv.shape[0] == m:
+                sq = np.einsum("ij,ij->i", Am, Am)
+                # NaN or inf in A or b makes this sum NaN or inf; so can an overflow of
+                # finite data, which then takes the exact tests below (no error)
+                if math.isfinite(float(sq.sum()) + float(bv.sum())):
+                    norms = np.sqrt(sq)
+                    # normalise_rows' common case, bit for bit (same norms, same division)
+                    if float(norms.min()) > t.zero:
+                        fast = (Am / norms[:, None], bv / norms)
+        if fast is not None:
+            self._init(fast[0], fast[1], _FRESH)
+            return
         if not np.isfinite(Am).all():
             raise InvalidInputError("`A` contains NaN or inf")
-        bv = as_vector(b, "b", size=Am.shape[0]) if Am.shape[0] else np.zeros(0)
+        bv = as_vector(b, "b", size=m) if m else np.zeros(0)
         An, bn, trivially_empty = normalise_rows(Am, bv, t)
         if trivially_empty:
             self._init(*_canonical_empty(Am.shape[1]))
         else:
-            self._init(An, bn, _Facts(empty=False if An.shape[0] == 0 else None))
+            self._init(An, bn, _Facts(empty=False) if An.shape[0] == 0 else _FRESH)
 
     # ------------------------------------------------------------------ the two writes
     def _init(self, A: NDArray[np.float64], b: NDArray[np.float64], facts: _Facts) -> None:
@@ -1151,8 +1177,8 @@ class Polytope:
         if bases is None and count <= BASIS_MAX:
             bases = feasible_bases(self._A, self._b)
             if bases is not None:  # a primal-feasible basic point: non-empty
-                X, Minv_t, bB = bases
-                bases = (freeze(X), freeze(Minv_t), freeze(bB))
+                bases = (freeze(bases[0]), freeze(bases[1]), freeze(bases[2]),
+                         freeze(bases[3]))
                 self._learn(bases=bases, empty=False)
         got = None if bases is None else bases_support(bases, D)
         if got is not None:
@@ -1199,10 +1225,13 @@ class Polytope:
         with the product of the vertex counts, so meant for low dimensions). Vertices
         already known, of a box, or of a small set enumerated without LP
         (:func:`selftrig.sets._hv.vertices_small`) skip the emptiness and boundedness LPs,
-        so the sum costs about one hull of the pairwise sums (in 2-D too: the hull is
-        cheaper than merging edge normals and checking every vertex against the pairwise
-        sums). A single-point summand is a translation (the other operand's rows). Unbounded
-        operands: lift to {(x, y) : y in self, x - y in other} and eliminate y by
+        so the sum costs about one hull of the pairwise sums; in 2-D no hull at all: the
+        operands' rows with summed supports, proven by the angular sweep and a bisector
+        check per vertex (:func:`selftrig.sets._hv.polygon_sum`; the hull route when it
+        declines). Either way every row is a supporting half-space of the sum with its
+        offset rounded outward (the result contains the sum), and the rows are the
+        facets (minimal). A single-point summand is a translation (the other operand's
+        rows). Unbounded operands: lift to {(x, y) : y in self, x - y in other} and eliminate y by
         Fourier-Motzkin (exact). For support values only, prefer summing supports:
         h_{P⊕Q} = h_P + h_Q costs no set construction.
 
@@ -1233,9 +1262,16 @@ class Polytope:
                 return other.translate(V1[0])
             if V2.shape[0] == 1:
                 return self.translate(V2[0])
-            # one hull of the pairwise sums (also in 2-D: the edge-merging polygon_sum
-            # route checks every vertex against all k1 k2 sums, measured 1x at 12 x 6
-            # points and 6x slower than this hull at 30 x 30)
+            if self.dim == 2:
+                # edge merging: the stacked rows with summed supports, proven by the
+                # angular sweep (no hull of the k1 k2 sums; measured 0.5x the hull
+                # route at 12 x 6 points)
+                poly = _hv.polygon_sum(self._A, V1, other._A, V2)
+                if poly is not None:
+                    G, g, W = poly
+                    return Polytope._raw(G, g, unit_rows=True, empty=False, bounded=True,
+                                         minimal=True, vertices=freeze(W))
+            # one hull of the pairwise sums
             return Polytope._hull((V1[:, None, :] + V2[None, :, :]).reshape(-1, self.dim))
         n = self.dim
         # variables (x, y): A_self y <= b_self, A_other (x - y) <= b_other

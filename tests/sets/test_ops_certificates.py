@@ -1,0 +1,300 @@
+"""Issue #16 (session 5): the cheaper operation routes against independent LP checks.
+
+* ``_lp.feasible_bases`` / ``bases_support`` (closed-form 2-3-D adjugates, one certified
+  basis per direction, measured residual, outward rounding) -- the supports of a fresh
+  Pontryagin subtrahend -- against scipy's ``linprog`` on the defining rows;
+* ``_hv.polygon_sum`` (edge merging with the bisector check) and the full-dimensional
+  ``hrep_of_points`` route (exact merge of qhull's triangulated facets, the Python Gram
+  test) against LP supports of the operands;
+* planted faults (a corrupted inverse, an H-representation missing an edge, a key
+  collision) that the checks must catch.
+
+Every random source is a seeded numpy Generator; hypothesis draws the seeds.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+from numpy.typing import NDArray
+from scipy.optimize import linprog
+
+from selftrig.sets import Polytope, _hv, _lp
+from selftrig.tolerance import DEFAULT_TOL
+
+Arr = NDArray[np.float64]
+seeds = st.integers(0, 2**32 - 1)
+
+
+def scipy_support(A: Arr, b: Arr, D: Arr) -> Arr:
+    """max d'x over {A x <= b}, one cold scipy HiGHS LP per direction (inf if unbounded)."""
+    out = np.empty(D.shape[0])
+    for i, d in enumerate(D):
+        res = linprog(-d, A_ub=A, b_ub=b, bounds=(None, None), method="highs")
+        assert res.status in (0, 3), res.message
+        out[i] = np.inf if res.status == 3 else -res.fun
+    return out
+
+
+def unit(A: Arr) -> Arr:
+    """Rows scaled to unit 2-norm."""
+    return np.asarray(A / np.linalg.norm(A, axis=1, keepdims=True), dtype=np.float64)
+
+
+def dirs(rng: np.random.Generator, n: int, k: int = 20) -> Arr:
+    """Seeded unit directions with the axes."""
+    return unit(np.vstack([np.eye(n), -np.eye(n), rng.normal(size=(k, n))]))
+
+
+def subtrahend(rng: np.random.Generator, n: int, kind: str) -> tuple[Arr, Arr]:
+    """Unit rows of a small set of the given kind (degenerate ones included)."""
+    if kind == "cross":  # the cross-polytope: every vertex on 2^(n-1) facets (non-simple)
+        S = np.array(np.meshgrid(*[[-1.0, 1.0]] * n)).reshape(n, -1).T
+        A, b = unit(S), np.full(S.shape[0], 1.0 / np.sqrt(n)) * rng.uniform(0.2, 2.0)
+    elif kind == "pyramid":  # a square pyramid's apex lies on 2^(n-1) facets
+        P = Polytope.from_vertices(np.vstack([
+            np.array(np.meshgrid(*[[-1.0, 1.0]] * (n - 1))).reshape(n - 1, -1).T @ np.eye(
+                n - 1, n), 2.0 * np.eye(n)[-1]]))
+        A, b = np.array(P.A), np.array(P.b)
+    elif kind == "box":
+        lo = rng.normal(size=n)
+        A = np.vstack([np.eye(n), -np.eye(n)])
+        b = np.concatenate([lo + rng.uniform(0.1, 1.0, size=n), -lo])
+    elif kind == "flat":  # a slab of zero width: the equality pair x_n = c
+        V = rng.normal(size=(n + 3, n))
+        V[:, -1] = 0.3
+        P = Polytope.from_vertices(V)
+        A, b = np.array(P.A), np.array(P.b)
+    elif kind == "point":
+        x = rng.normal(size=n)
+        A = np.vstack([np.eye(n), -np.eye(n)])
+        b = np.concatenate([x, -x])
+    else:  # "random": the hull of a few points
+        P = Polytope.from_vertices(rng.normal(size=(n + 1 + int(rng.integers(0, 5)), n)))
+        A, b = np.array(P.A), np.array(P.b)
+    return A, b
+
+
+KINDS = ("random", "cross", "pyramid", "box", "flat", "point")
+
+
+@given(seeds, st.integers(2, 5), st.sampled_from(KINDS))
+def test_bases_support_is_proven_and_tight(seed: int, n: int, kind: str) -> None:
+    """Decided values are never below the LP support and within 1e-9 (1 + |h|) of it."""
+    rng = np.random.default_rng(seed)
+    A, b = subtrahend(rng, n, kind)
+    D = dirs(rng, n)
+    got = _lp.basis_support(A, b, D)
+    if got is None:  # declined (too many bases): nothing decided
+        return
+    h, ok = got
+    truth = scipy_support(A, b, D)
+    assert ok.mean() >= 0.9  # the optimal basis is found for nearly every direction
+    scale = 1.0 + np.abs(truth[ok])
+    # the unsafe side: a value below the true support (beyond HiGHS's own 1e-7)
+    assert np.all(h[ok] >= truth[ok] - 1e-7 * scale)
+    assert np.all(h[ok] <= truth[ok] + 1e-7 * scale)
+    # against the exact support from a known vertex list where there is one
+    if kind in ("box", "point", "cross"):
+        V = Polytope(A, b).vertices()
+        exact = (D @ V.T).max(axis=1)
+        assert np.all(h[ok] >= exact[ok] - 1e-13 * (1.0 + np.abs(exact[ok])))
+        assert np.all(h[ok] <= exact[ok] + 1e-9 * (1.0 + np.abs(exact[ok])))
+
+
+@given(seeds, st.integers(2, 3))
+def test_closed_form_adjugates_match_lapack(seed: int, n: int) -> None:
+    """The 2-D and 3-D closed-form determinants and inverses agree with LAPACK's."""
+    rng = np.random.default_rng(seed)
+    A = unit(rng.normal(size=(7, n)))
+    M, det, adj = _lp._adjugates(A, 7, n)
+    Mm = M.reshape(-1, n, n)
+    np.testing.assert_allclose(det, np.linalg.det(Mm), atol=1e-13)
+    good = np.abs(det) > 1e-3
+    np.testing.assert_allclose(adj.reshape(-1, n, n)[good] / det[good, None, None],
+                               np.linalg.inv(Mm[good]).transpose(0, 2, 1), atol=1e-9)
+
+
+def test_unbounded_and_empty_subtrahends() -> None:
+    """Unbounded directions stay undecided; an empty set has no feasible basis."""
+    A = np.array([[0.0, -1.0], [0.0, 1.0], [-1.0, 0.0]])  # the half-strip x >= 0, 0 <= y <= 1
+    b = np.array([0.0, 1.0, 0.0])
+    got = _lp.basis_support(A, b, np.array([[0.0, 1.0], [0.0, -1.0], [1.0, 0.0]]))
+    assert got is not None
+    h, ok = got
+    assert ok[0] and h[0] == pytest.approx(1.0, abs=1e-12)
+    assert ok[1] and h[1] == pytest.approx(0.0, abs=1e-12)
+    assert not ok[2] and np.isnan(h[2])  # +x is unbounded: undecided, not a number
+    E = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0]])
+    assert _lp.feasible_bases(E, np.array([-1.0, -1.0, 1.0])) is None
+
+
+@pytest.mark.parametrize("n", [2, 3, 4])
+def test_planted_inaccurate_inverse_is_caught(n: int, monkeypatch: pytest.MonkeyPatch
+                                              ) -> None:
+    """Basis inverses planted 1e-6 too small shrink every basic point and multiplier:
+    without the measured residual the certificate would accept supports 1e-6 too small
+    (the unsafe side); with it those directions stay undecided (or are still valid)."""
+    rng = np.random.default_rng(11)
+    V0 = rng.normal(size=(n + 3, n))  # few points: few facets, few bases
+    P0 = Polytope.from_vertices(V0 - V0.mean(axis=0))
+    A, b = np.array(P0.A), np.array(P0.b)
+    assert np.all(b > 0.0)  # the origin is inside: shrunken basic points stay feasible
+    D = dirs(rng, n)
+    truth = scipy_support(A, b, D)
+    shrink = 1.0 - 1e-6
+    if n <= 3:
+        real = _lp._adjugates
+
+        def shrunk(A_: Arr, m: int, k: int) -> tuple[Arr, Arr, Arr]:
+            M, det, adj = real(A_, m, k)
+            return M, det, adj * shrink
+
+        monkeypatch.setattr(_lp, "_adjugates", shrunk)
+    else:
+        solve = np.linalg.solve
+        monkeypatch.setattr(np.linalg, "solve", lambda M, R: solve(M, R) * shrink)
+    bases = _lp.feasible_bases(A, b)
+    assert bases is not None
+    X, _, _, aux = bases
+    # the fault is real: the plain dual values are too small by about 1e-6 |h|
+    naive = (X @ D.T).max(axis=0)
+    assert np.all(naive < truth - 1e-8)
+    assert float(aux[:, 0].min()) > 1e-7  # ... and the residual sees it
+    got = _lp.bases_support(bases, D)
+    assert got is not None
+    h, ok = got
+    assert np.all(h[ok] >= truth[ok] - 1e-9 * (1.0 + np.abs(truth[ok])))
+
+
+@given(seeds, st.integers(2, 5), st.sampled_from(KINDS))
+def test_difference_with_fresh_subtrahend(seed: int, n: int, kind: str) -> None:
+    """P ⊖ Q (Q built fresh from rows) keeps P's rows with offsets b - h_Q from LPs;
+    never larger than the true difference."""
+    rng = np.random.default_rng(seed)
+    P = Polytope.from_vertices(rng.normal(size=(12, n)) * 2.0)
+    AQ, bQ = subtrahend(rng, n, kind)
+    Pf = Polytope(np.array(P.A), np.array(P.b))  # fresh: no cached facts
+    R = Pf.pontryagin_difference(Polytope(AQ, bQ))
+    truth = np.array(Pf.b) - scipy_support(AQ, bQ, np.array(Pf.A))
+    np.testing.assert_array_equal(R.A, Pf.A)
+    assert np.all(np.array(R.b) <= truth + 1e-7 * (1.0 + np.abs(truth)))
+    assert np.all(np.array(R.b) >= truth - 1e-7 * (1.0 + np.abs(truth)))
+
+
+def polygon(rng: np.random.Generator, k: int, kind: str) -> Polytope:
+    """A polygon given by its vertices (random, a rotated box, or a segment)."""
+    if kind == "box":
+        c, s = np.cos(0.3), np.sin(0.3)
+        V = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], dtype=float) * rng.uniform(0.2, 2.0, 2)
+        return Polytope.from_vertices(V @ np.array([[c, -s], [s, c]]))
+    if kind == "segment":
+        return Polytope.from_vertices(np.array([[0.0, 0.0], rng.normal(size=2)]))
+    return Polytope.from_vertices(rng.normal(size=(k, 2)))
+
+
+@given(seeds, st.integers(3, 30), st.integers(3, 30),
+       st.sampled_from(("random", "box", "segment")), st.sampled_from(("random", "box")),
+       st.booleans())
+def test_polygon_sum_route(seed: int, k1: int, k2: int, kind1: str, kind2: str,
+                           fresh: bool) -> None:
+    """2-D P ⊕ Q by edge merging: every row is valid for the true sum (contains it), the
+    supports equal h_P + h_Q from LPs, the rows are irredundant, the vertices are cached."""
+    rng = np.random.default_rng(seed)
+    P, Q = polygon(rng, k1, kind1), polygon(rng, k2, kind2)
+    if fresh:  # H-only operands: their vertices come from the LP-free sweep
+        P, Q = Polytope(np.array(P.A), np.array(P.b)), Polytope(np.array(Q.A), np.array(Q.b))
+    S = P + Q
+    G, g = np.array(S.A), np.array(S.b)
+    A1, b1, A2, b2 = (np.array(x) for x in (P.A, P.b, Q.A, Q.b))
+    hG = scipy_support(A1, b1, G) + scipy_support(A2, b2, G)
+    assert np.all(g >= hG - 1e-12 * (1.0 + np.abs(hG)))  # nothing of the sum cut off
+    assert np.all(g <= hG + 1e-9 * (1.0 + np.abs(hG)))
+    D = dirs(rng, 2)
+    truth = scipy_support(A1, b1, D) + scipy_support(A2, b2, D)
+    np.testing.assert_allclose(S.support(D), truth, atol=1e-7 * (1 + np.abs(truth).max()))
+    assert S._facts.minimal and S.minimal().n_constraints == S.n_constraints
+    V = S.vertices()
+    assert np.all(g + 1e-9 >= V @ G.T)
+
+
+def test_polygon_sum_planted_missing_edge_is_caught() -> None:
+    """Rows that miss an edge normal of an operand describe a larger set: the bisector
+    check must refuse them (the caller then takes the hull route)."""
+    rng = np.random.default_rng(3)
+    P, Q = polygon(rng, 9, "random"), polygon(rng, 7, "random")
+    A1, V1, A2, V2 = np.array(P.A), np.array(P.vertices()), np.array(Q.A), np.array(Q.vertices())
+    assert _hv.polygon_sum(A1, V1, A2, V2) is not None
+    assert _hv.polygon_sum(A1[1:], V1, A2, V2) is None  # one facet of P dropped
+
+
+@given(seeds, st.integers(3, 5), st.sampled_from(("sum", "cube", "elongated")))
+def test_full_dimensional_hull_route(seed: int, n: int, kind: str) -> None:
+    """hrep_of_points on full-dimensional points: rows contain every point (outward),
+    are the facets of the hull (no duplicates, LP-tight), and the extreme points match."""
+    rng = np.random.default_rng(seed)
+    if kind == "cube":  # every facet triangulated by qhull: merged rows must be exact
+        V = np.array(np.meshgrid(*[[0.0, 1.0]] * n)).reshape(n, -1).T
+        V = np.vstack([V, rng.uniform(0.2, 0.8, size=(5, n))])
+    else:
+        V = rng.normal(size=(12, n))
+        if kind == "sum":
+            V = (V[:, None, :] + 0.3 * rng.normal(size=(5, n))[None, :, :]).reshape(-1, n)
+        else:
+            V[:, 0] *= 50.0
+    A, b, ext = _hv.hrep_of_points(V, DEFAULT_TOL)
+    assert np.all(b >= V @ A.T)  # exactly, after the outward rounding
+    key = np.round(A * 1e9)
+    assert np.unique(key, axis=0).shape[0] == A.shape[0]  # no parallel duplicates
+    h = (A @ V.T).max(axis=1)
+    np.testing.assert_allclose(b, h, atol=1e-12)
+    from scipy.spatial import ConvexHull
+    assert sorted(map(tuple, ext.tolist())) == sorted(
+        map(tuple, V[ConvexHull(V).vertices].tolist()))
+    if kind == "cube":
+        assert A.shape[0] == 2 * n
+
+
+def test_merge_key_collision_falls_back(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A planted key collision (every row with the same key) is detected by the bitwise
+    check and the grid merge gives the same rows."""
+    rng = np.random.default_rng(5)
+    V = np.vstack([np.array(np.meshgrid(*[[0.0, 1.0]] * 3)).reshape(3, -1).T,
+                   rng.uniform(0.2, 0.8, size=(4, 3))])
+    A1, _, _ = _hv.hrep_of_points(V, DEFAULT_TOL)
+    monkeypatch.setattr(_hv, "_ROW_KEY", np.zeros(40))
+    A2, _, _ = _hv.hrep_of_points(V, DEFAULT_TOL)
+    assert A1.shape[0] == A2.shape[0] == 6
+    np.testing.assert_array_equal(np.sort(np.round(A1, 12), axis=0),
+                                  np.sort(np.round(A2, 12), axis=0))
+
+
+@given(seeds, st.sampled_from([1.0, 1e-2, 1e-4, 1e-7, 0.0]))
+def test_gram_test_agrees_with_eigenvalues(seed: int, thin: float) -> None:
+    """The Python 3-D Gram test never calls a cloud round that eigvalsh would not."""
+    rng = np.random.default_rng(seed)
+    V = rng.normal(size=(30, 3)) * np.array([1.0, 1.0, thin])
+    Vc = V - V.mean(axis=0)
+    scale = max(1.0, float(np.abs(V).max()))
+    ev = np.linalg.eigvalsh(Vc.T @ Vc)
+    want = bool(ev[0] > 1e-6 * max(ev[-1], scale * scale * 1e-12) and ev[0] > 0.0)
+    assert _hv._gram_round(Vc, 30, 3, scale) is want
+
+
+@given(seeds, st.integers(3, 5))
+def test_linear_image_onto_fewer_dims(seed: int, n: int) -> None:
+    """M P for M of shape (n-1, n): supports equal h_P(M'd) from LPs and every row is
+    valid for the true image."""
+    rng = np.random.default_rng(seed)
+    P0 = Polytope.from_vertices(rng.normal(size=(12, n)))
+    A, b = np.array(P0.A), np.array(P0.b)
+    M = rng.normal(size=(n - 1, n))
+    Y = M @ Polytope(A, b)
+    G, g = np.array(Y.A), np.array(Y.b)
+    hG = scipy_support(A, b, G @ M)
+    assert np.all(g >= hG - 1e-9 * (1.0 + np.abs(hG)))
+    D = dirs(rng, n - 1)
+    truth = scipy_support(A, b, D @ M)
+    np.testing.assert_allclose(Y.support(D), truth, atol=1e-7 * (1 + np.abs(truth).max()))
