@@ -356,7 +356,8 @@ def _render_issue11(res: dict[str, Any]) -> list[str]:
         lines += ["", "## Inner tubes (#11): conservatism where the exact tube finishes", "",
                   f"Load average (1/5/15 min) after this section: "
                   f"{_load_str(load.get('inner'))}. `compute_tube(problem, method=\"inner\")` "
-                  f"(default complexity 4 n_x rows) against `compute_tube(problem)`. Coverage: "
+                  f"(default complexity: 8 n_x rows for n_x <= 2, 4 n_x above) against "
+                  f"`compute_tube(problem)`. Coverage: "
                   f"ray length to the boundary of Y_0 over that of X*_0, from the Chebyshev "
                   f"centre of Y_0, {inner['rays']} seeded directions. Closed loop: Algorithm 1 "
                   f"(solver `exact`) on each tube, the same seeded disturbance sequences "

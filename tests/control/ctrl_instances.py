@@ -118,3 +118,21 @@ def tube_vertices_inside(tube: Tube, k: int, x: np.ndarray, u: np.ndarray, M: in
         P = tube.sets[j]
         worst = min(worst, float(np.min(P.b[None, :] - (c + Zv) @ P.A.T)))
     return worst
+
+
+def nested_hold_table(rng, nu, steps, per_step, shift, parallel):
+    """Box rows first, then per step random rows (optionally near-(anti)parallel copies of
+    earlier ones: thin slabs, the ill-conditioned case of inner tubes)."""
+    A = [np.vstack([np.eye(nu), -np.eye(nu)])]
+    b = [np.ones(2 * nu)]
+    for t in range(steps):
+        a = rng.normal(size=(per_step, nu))
+        if parallel and t:
+            base = A[-1][: max(1, per_step // 2)]
+            a[: base.shape[0]] = -base * rng.uniform(0.5, 2.0) + 1e-3 * rng.normal(size=base.shape)
+        A.append(a)
+        b.append(rng.uniform(0.0, 1.0, per_step) - shift * t)
+    ends = np.cumsum([2 * nu + per_step] + [per_step] * (steps - 1)).astype(np.int64)
+    step0 = np.concatenate([np.zeros(2 * nu, np.int64)]
+                           + [np.full(per_step, t, np.int64) for t in range(steps)])
+    return np.vstack(A), np.concatenate(b), ends, step0

@@ -14,6 +14,7 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
+from ctrl_instances import nested_hold_table
 from hypothesis import given
 from hypothesis import strategies as st
 from scipy.optimize import linprog
@@ -29,24 +30,6 @@ from selftrig.control._smalllp import (
     hold_search_reference,
 )
 from selftrig.control.numerics import SMALL_KERNEL_VIOL
-
-
-def _nested(rng, nu, steps, per_step, shift, parallel):
-    """Box rows first, then per step random rows (optionally near-(anti)parallel copies of
-    earlier ones: thin slabs, the ill-conditioned case of inner tubes)."""
-    A = [np.vstack([np.eye(nu), -np.eye(nu)])]
-    b = [np.ones(2 * nu)]
-    for t in range(steps):
-        a = rng.normal(size=(per_step, nu))
-        if parallel and t:
-            base = A[-1][: max(1, per_step // 2)]
-            a[: base.shape[0]] = -base * rng.uniform(0.5, 2.0) + 1e-3 * rng.normal(size=base.shape)
-        A.append(a)
-        b.append(rng.uniform(0.0, 1.0, per_step) - shift * t)
-    ends = np.cumsum([2 * nu + per_step] + [per_step] * (steps - 1)).astype(np.int64)
-    step0 = np.concatenate([np.zeros(2 * nu, np.int64)]
-                           + [np.full(per_step, t, np.int64) for t in range(steps)])
-    return np.vstack(A), np.concatenate(b), ends, step0
 
 
 def _inp(A, b, ends, step0, ref, **kw):
@@ -126,7 +109,7 @@ def test_fast_agrees_with_reference_on_random_nested_lps(nu, parallel):
     rng = np.random.default_rng(900 + 10 * nu + parallel)
     statuses = set()
     for trial in range(80):
-        A, b, ends, step0 = _nested(rng, nu, steps=15, per_step=6,
+        A, b, ends, step0 = nested_hold_table(rng, nu, steps=15, per_step=6,
                                     shift=(0.02, 0.08, 0.3, -0.05)[trial % 4],
                                     parallel=parallel)
         ref = rng.normal(size=nu) * (0.0 if trial % 5 == 0 else 2.0)
@@ -147,7 +130,7 @@ def test_fast_agrees_with_reference_on_random_nested_lps(nu, parallel):
 def test_fast_agrees_with_reference_hypothesis(seed, nu, steps, per_step, shift, parallel):
     """Any random nested table: the fast kernel agrees with the reference and is valid."""
     rng = np.random.default_rng(seed)
-    A, b, ends, step0 = _nested(rng, nu, steps, per_step, shift, parallel)
+    A, b, ends, step0 = nested_hold_table(rng, nu, steps, per_step, shift, parallel)
     inp = _inp(A, b, ends, step0, rng.normal(size=nu))
     fast, plain = hold_search_fast(inp), _plain(inp)
     assert _valid(A, b, ends, fast)
@@ -190,7 +173,7 @@ def test_edge_cases_thin_slab_degenerate_rows_and_infeasible_first_step():
 def test_unsure_on_nan_reference_and_iteration_cap():
     """A NaN reference or a cap of one change: UNSURE (the caller falls back), no claim."""
     rng = np.random.default_rng(5)
-    A, b, ends, step0 = _nested(rng, 3, steps=8, per_step=6, shift=0.2, parallel=False)
+    A, b, ends, step0 = nested_hold_table(rng, 3, steps=8, per_step=6, shift=0.2, parallel=False)
     assert hold_search_fast(_inp(A, b, ends, step0, np.full(3, np.nan))).status == HOLD_UNSURE
     res = hold_search_fast(_inp(A, b, ends, step0, np.array([5.0, -5.0, 5.0]), max_iter=1))
     assert res.status == HOLD_UNSURE
@@ -201,7 +184,8 @@ def test_planted_fault_dropped_row_is_caught():
     rng = np.random.default_rng(11)
     caught = 0
     for _ in range(60):
-        A, b, ends, step0 = _nested(rng, 3, steps=10, per_step=6, shift=0.1, parallel=False)
+        A, b, ends, step0 = nested_hold_table(rng, 3, steps=10, per_step=6, shift=0.1,
+                                              parallel=False)
         inp = _inp(A, b, ends, step0, rng.normal(size=3))
         good = hold_search_fast(inp)
         if good.status != HOLD_INFEASIBLE:
@@ -236,7 +220,8 @@ def test_kernel_answer_check_catches_a_corrupted_point(monkeypatch):
     monkeypatch.setattr(sl, "_checked", corrupt)
     unsure = 0
     for _ in range(30):
-        A, b, ends, step0 = _nested(rng, 3, steps=10, per_step=6, shift=0.1, parallel=False)
+        A, b, ends, step0 = nested_hold_table(rng, 3, steps=10, per_step=6, shift=0.1,
+                                              parallel=False)
         res = hold_search_fast(_inp(A, b, ends, step0, rng.normal(size=3)))
         assert _valid(A, b, ends, res)
         unsure += res.status == HOLD_UNSURE
@@ -249,7 +234,8 @@ def test_weak_certificate_is_unsure(monkeypatch):
     monkeypatch.setattr(sl, "farkas_margin", lambda *a, **k: -math.inf)
     seen = 0
     for _ in range(30):
-        A, b, ends, step0 = _nested(rng, 2, steps=10, per_step=6, shift=0.2, parallel=False)
+        A, b, ends, step0 = nested_hold_table(rng, 2, steps=10, per_step=6, shift=0.2,
+                                              parallel=False)
         res = hold_search_fast(_inp(A, b, ends, step0, rng.normal(size=2)))
         assert res.status != HOLD_INFEASIBLE
         seen += res.status == HOLD_UNSURE

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 import pytest
-from ctrl_instances import random_instance, random_point_in
+from ctrl_instances import nested_hold_table, random_instance, random_point_in
 
 import selftrig.control.backends.small as small_backend
 from selftrig.control import SelfTriggeredController
@@ -37,24 +37,6 @@ def _same_result(a, b):
             assert np.array_equal(x, y)
 
 
-def _nested(rng, nu, steps, per_step, shift, parallel):
-    """Box rows first, then per step random rows (optionally near-(anti)parallel copies of
-    earlier ones: thin slabs, the ill-conditioned case of inner tubes)."""
-    A = [np.vstack([np.eye(nu), -np.eye(nu)])]
-    b = [np.ones(2 * nu)]
-    for t in range(steps):
-        a = rng.normal(size=(per_step, nu))
-        if parallel and t:
-            base = A[-1][: max(1, per_step // 2)]
-            a[: base.shape[0]] = -base * rng.uniform(0.5, 2.0) + 1e-3 * rng.normal(size=base.shape)
-        A.append(a)
-        b.append(rng.uniform(0.0, 1.0, per_step) - shift * t)
-    ends = np.cumsum([2 * nu + per_step] + [per_step] * (steps - 1)).astype(np.int64)
-    step0 = np.concatenate([np.zeros(2 * nu, np.int64)]
-                           + [np.full(per_step, t, np.int64) for t in range(steps)])
-    return np.vstack(A), np.concatenate(b), ends, step0
-
-
 @pytest.mark.parametrize("nu", [2, 3])
 @pytest.mark.parametrize("parallel", [False, True])
 def test_hold_search_equals_reference_on_random_nested_lps(nu, parallel):
@@ -62,7 +44,7 @@ def test_hold_search_equals_reference_on_random_nested_lps(nu, parallel):
     rng = np.random.default_rng(500 + 10 * nu + parallel)
     statuses = set()
     for trial in range(60):
-        A, b, ends, step0 = _nested(rng, nu, steps=15, per_step=6,
+        A, b, ends, step0 = nested_hold_table(rng, nu, steps=15, per_step=6,
                                     shift=(0.02, 0.08, 0.3)[trial % 3], parallel=parallel)
         ref = rng.normal(size=nu) * (0.0 if trial % 4 == 0 else 2.0)
         kw = {"u_bound": 1.0, "row_scale": 1.0 + np.abs(A).sum(axis=1)}
@@ -81,7 +63,7 @@ def test_thin_slabs_are_decided_without_highs():
 
     rng = np.random.default_rng(77)
     for trial in range(40):
-        A, b, ends, step0 = _nested(rng, 3, steps=10, per_step=6,
+        A, b, ends, step0 = nested_hold_table(rng, 3, steps=10, per_step=6,
                                     shift=(0.02, 0.08)[trial % 2], parallel=True)
         res = hold_search(A, b, ends, step0, np.zeros(3), u_bound=1.0,
                           row_scale=1.0 + np.abs(A).sum(axis=1))

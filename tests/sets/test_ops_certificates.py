@@ -19,23 +19,13 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 from numpy.typing import NDArray
-from scipy.optimize import linprog
+from set_cases import scipy_support
 
 from selftrig.sets import Polytope, _hv, _lp
 from selftrig.tolerance import DEFAULT_TOL
 
 Arr = NDArray[np.float64]
 seeds = st.integers(0, 2**32 - 1)
-
-
-def scipy_support(A: Arr, b: Arr, D: Arr) -> Arr:
-    """max d'x over {A x <= b}, one cold scipy HiGHS LP per direction (inf if unbounded)."""
-    out = np.empty(D.shape[0])
-    for i, d in enumerate(D):
-        res = linprog(-d, A_ub=A, b_ub=b, bounds=(None, None), method="highs")
-        assert res.status in (0, 3), res.message
-        out[i] = np.inf if res.status == 3 else -res.fun
-    return out
 
 
 def unit(A: Arr) -> Arr:

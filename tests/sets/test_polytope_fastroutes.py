@@ -17,7 +17,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 from numpy.typing import NDArray
-from scipy.optimize import linprog
+from set_cases import scipy_support
 
 from selftrig.errors import InvalidInputError
 from selftrig.sets import Polytope
@@ -33,17 +33,6 @@ def lp_truth(A: Arr, b: Arr, D: Arr) -> Arr:
     norms = np.linalg.norm(A, axis=1)
     h, _ = lp_support(A / norms[:, None], b / norms, np.asarray(D, dtype=np.float64))
     return h
-
-
-def scipy_support(A: Arr, b: Arr, D: Arr) -> Arr:
-    """max d'x over {A x <= b} by scipy's HiGHS, one cold LP per direction (a second,
-    independent solver path for a few directions)."""
-    out = np.empty(D.shape[0])
-    for i, d in enumerate(D):
-        res = linprog(-d, A_ub=A, b_ub=b, bounds=(None, None), method="highs")
-        assert res.status in (0, 3), res.message
-        out[i] = np.inf if res.status == 3 else -res.fun
-    return out
 
 
 def rows_of(rng: np.random.Generator, n: int, kind: str, k: int = 8) -> tuple[Arr, Arr]:

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from set_cases import simple_rows, sphere_hull_rows
 
 from selftrig.errors import SolverError
 from selftrig.sets import Polytope, _hv
@@ -53,24 +54,6 @@ def same_points(U: np.ndarray, W: np.ndarray, atol: float = 1e-7) -> bool:
     return bool(np.all(d.min(axis=1) <= atol) and np.all(d.min(axis=0) <= atol))
 
 
-def hull_polytope(rng: np.random.Generator, n: int, k: int) -> tuple[np.ndarray, np.ndarray]:
-    """Facets of the hull of k random points on a stretched sphere (simplicial facets)."""
-    U = rng.normal(size=(k, n))
-    U /= np.linalg.norm(U, axis=1, keepdims=True)
-    P = Polytope.from_vertices(U * rng.uniform(0.5, 2.0, size=n))
-    return np.array(P.A), np.array(P.b)
-
-
-def simple_polytope(rng: np.random.Generator, n: int, m: int) -> tuple[np.ndarray, np.ndarray]:
-    """Random tangent half-spaces of a ball plus a box (generic: simple vertices)."""
-    U = rng.normal(size=(m, n))
-    U /= np.linalg.norm(U, axis=1, keepdims=True)
-    A = np.vstack([U, np.eye(n), -np.eye(n)])
-    b = np.concatenate([np.ones(m), 1.3 * np.ones(2 * n) + 0.01 * rng.uniform(size=2 * n)])
-    P = Polytope(A, b).minimal()
-    return np.array(P.A), np.array(P.b)
-
-
 def pyramid() -> tuple[np.ndarray, np.ndarray]:
     """A square pyramid: a degenerate apex (4 rows) and a non-simplicial base."""
     V = np.array([[1, 1, 0], [1, -1, 0], [-1, 1, 0], [-1, -1, 0], [0, 0, 1.5]], float)
@@ -93,7 +76,7 @@ def incidence(V: np.ndarray, A: np.ndarray, b: np.ndarray) -> np.ndarray:
 def test_simplicial_proof_accepts_hulls_of_points(n: int) -> None:
     """Hulls of random points (degenerate vertices, simplex facets) take the facet proof."""
     rng = np.random.default_rng(10 + n)
-    A, b = hull_polytope(rng, n, 10)
+    A, b = sphere_hull_rows(rng, n, 10)
     V = brute_vertices(A, b)
     if n > 2:
         assert np.any(incidence(V, A, b).sum(axis=1) > n)  # degenerate: no simple proof
@@ -107,7 +90,7 @@ def test_simplicial_proof_accepts_hulls_of_points(n: int) -> None:
 def test_simple_proof_accepts_generic_h_polytopes(n: int) -> None:
     """Generic H-polytopes (simple vertices) take the edge proof; vertices re-solved exactly."""
     rng = np.random.default_rng(20 + n)
-    A, b = simple_polytope(rng, n, 4 * n)
+    A, b = simple_rows(rng, n, 4 * n)
     V = brute_vertices(A, b)
     X = _simple_certificate(V, A, b, incidence(V, A, b))
     assert X is not None
@@ -120,7 +103,7 @@ def test_simple_proof_accepts_generic_h_polytopes(n: int) -> None:
 def test_planted_missing_vertex_is_rejected(maker: str, n: int) -> None:
     """Dropping any one vertex of a proven list makes the certificate decline."""
     rng = np.random.default_rng(30 + n)
-    A, b = hull_polytope(rng, n, 9) if maker == "hull" else simple_polytope(rng, n, 3 * n)
+    A, b = sphere_hull_rows(rng, n, 9) if maker == "hull" else simple_rows(rng, n, 3 * n)
     V = brute_vertices(A, b)
     assert certify_complete(V, A, b, DEFAULT_TOL) is not None
     for j in range(V.shape[0]):
@@ -129,7 +112,7 @@ def test_planted_missing_vertex_is_rejected(maker: str, n: int) -> None:
 
 def test_planted_missing_vertex_fails_the_full_check() -> None:
     """_verify_complete (certificate, then hull and LPs) rejects a list short of one vertex."""
-    A, b = hull_polytope(np.random.default_rng(5), 3, 12)
+    A, b = sphere_hull_rows(np.random.default_rng(5), 3, 12)
     V = brute_vertices(A, b)
     _verify_complete(V, A, b, DEFAULT_TOL, "test")
     with pytest.raises(SolverError, match="missed vertices"):
@@ -185,7 +168,7 @@ def test_cross_polytope_and_cube(n: int) -> None:
 
 def test_repeated_points_decline() -> None:
     """A list with a repeated vertex is not certified (edges would count four times)."""
-    A, b = simple_polytope(np.random.default_rng(2), 3, 9)
+    A, b = simple_rows(np.random.default_rng(2), 3, 9)
     V = brute_vertices(A, b)
     assert certify_complete(np.vstack([V, V[:1]]), A, b, DEFAULT_TOL) is None
 
@@ -214,7 +197,7 @@ def test_cdd_runtime_error_is_typed(monkeypatch: pytest.MonkeyPatch) -> None:
 def test_backends_agree_with_brute_force(seed: int, n: int, kind: str) -> None:
     """qhull, cdd, the LP-free route and brute force give the same vertex set."""
     rng = np.random.default_rng(seed)
-    A, b = hull_polytope(rng, n, 8) if kind == "hull" else simple_polytope(rng, n, 3 * n)
+    A, b = sphere_hull_rows(rng, n, 8) if kind == "hull" else simple_rows(rng, n, 3 * n)
     ref = brute_vertices(A, b)
     assert same_points(vertices_qhull(A, b, DEFAULT_TOL), ref)
     assert same_points(np.asarray(Polytope(A, b).vertices()), ref)

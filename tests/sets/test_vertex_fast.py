@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from set_cases import simple_rows, sphere_hull_rows
 
 from selftrig.errors import DimensionMismatchError, InvalidInputError
 from selftrig.sets import Polytope, _hv
@@ -50,25 +51,6 @@ def same_points(U: np.ndarray, W: np.ndarray, atol: float = 1e-7) -> bool:
 def unit(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The rows as the Polytope stores them (unit rows)."""
     P = Polytope(A, b)
-    return np.array(P.A), np.array(P.b)
-
-
-def hull_rows(rng: np.random.Generator, n: int, k: int, shift: float = 0.0
-              ) -> tuple[np.ndarray, np.ndarray]:
-    """Facets of the hull of k points on a stretched sphere around ``shift`` (simplicial)."""
-    U = rng.normal(size=(k, n))
-    U /= np.linalg.norm(U, axis=1, keepdims=True)
-    P = Polytope.from_vertices(U * rng.uniform(0.5, 2.0, size=n) + shift)
-    return np.array(P.A), np.array(P.b)
-
-
-def simple_rows(rng: np.random.Generator, n: int, m: int) -> tuple[np.ndarray, np.ndarray]:
-    """Random tangent half-spaces of a ball plus a box (generic: simple vertices)."""
-    U = rng.normal(size=(m, n))
-    U /= np.linalg.norm(U, axis=1, keepdims=True)
-    A = np.vstack([U, np.eye(n), -np.eye(n)])
-    b = np.concatenate([np.ones(m), 1.3 * np.ones(2 * n) + 0.01 * rng.uniform(size=2 * n)])
-    P = Polytope(A, b).minimal()
     return np.array(P.A), np.array(P.b)
 
 
@@ -148,7 +130,7 @@ def test_oriented_closure_rejects_a_doubled_flat_square() -> None:
 def test_polar_route_matches_cdd_and_brute_force_on_hulls(n: int, seed: int) -> None:
     """Hulls of points (degenerate vertices): the route's list is the true vertex set."""
     rng = np.random.default_rng(100 * n + seed)
-    A, b = hull_rows(rng, n, 10 if n < 5 else 8)
+    A, b = sphere_hull_rows(rng, n, 10 if n < 5 else 8)
     V = vertices_polar(A, b, DEFAULT_TOL)
     ref = brute_vertices(A, b)
     if b.min() <= _hv.POLAR_MIN_DEPTH * b.max():
@@ -201,7 +183,7 @@ def test_origin_on_the_boundary_or_outside_declines(shift: float) -> None:
 def test_planted_missing_vertex_is_rejected_by_both_proofs(n: int) -> None:
     """Deleting any one vertex from the route's output fails the radial and polar proofs."""
     tried = 0
-    for A, b in (hull_rows(np.random.default_rng(40 + n), n, 9 if n < 5 else 8),
+    for A, b in (sphere_hull_rows(np.random.default_rng(40 + n), n, 9 if n < 5 else 8),
                  unit(*simple_rows(np.random.default_rng(50 + n), n, 3 * n))):
         if b.min() <= 0.0:
             continue
@@ -221,9 +203,9 @@ def test_planted_missing_vertex_is_rejected_by_both_proofs(n: int) -> None:
 @pytest.mark.parametrize("n", [3, 4])
 def test_planted_moved_vertex_is_rejected(n: int) -> None:
     """A vertex moved 1e-7 inward (list too small) or outward (infeasible) is refused."""
-    A, b = hull_rows(np.random.default_rng(60 + n), n, 10)
+    A, b = sphere_hull_rows(np.random.default_rng(60 + n), n, 10)
     if b.min() <= 0.0:
-        A, b = hull_rows(np.random.default_rng(61 + n), n, 12)
+        A, b = sphere_hull_rows(np.random.default_rng(61 + n), n, 12)
     S, g, V = polar_pieces(A, b)
     assert radial_certificate(V, A, b, DEFAULT_TOL)
     for factor in (1.0 - 1e-7, 1.0 + 1e-7):
@@ -235,7 +217,7 @@ def test_planted_moved_vertex_is_rejected(n: int) -> None:
 
 def test_radial_proof_rejects_a_stray_point_and_a_repeat() -> None:
     """An extra interior point or a repeated vertex is not certified as the vertex list."""
-    A, b = hull_rows(np.random.default_rng(3), 3, 12)
+    A, b = sphere_hull_rows(np.random.default_rng(3), 3, 12)
     V = brute_vertices(A, b)
     assert radial_certificate(V, A, b, DEFAULT_TOL)
     assert not radial_certificate(np.vstack([V, 0.5 * V[:1]]), A, b, DEFAULT_TOL)
@@ -249,9 +231,9 @@ def test_routes_agree_with_brute_force(seed: int, n: int, kind: str) -> None:
     """Polar route (when it answers), vertices() and cdd give the brute-force vertex set."""
     rng = np.random.default_rng(seed)
     if kind == "hull":
-        A, b = hull_rows(rng, n, 8)
+        A, b = sphere_hull_rows(rng, n, 8)
     elif kind == "shifted":
-        A, b = hull_rows(rng, n, 8, shift=float(rng.uniform(-1.0, 1.0)))
+        A, b = sphere_hull_rows(rng, n, 8, shift=float(rng.uniform(-1.0, 1.0)))
     else:
         A, b = unit(*simple_rows(rng, n, 2 * n))
     ref = brute_vertices(A, b)
