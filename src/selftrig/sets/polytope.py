@@ -196,6 +196,21 @@ def _projection_probe_ok(lifted: Polytope, keep: list[int], A: NDArray[np.float6
     return bool(np.all(cand <= true + 1e-7 * (1.0 + np.abs(true))))
 
 
+
+def _hull_volume(V: NDArray[np.float64]) -> float:
+    """Volume of conv(V) by qhull: exact hull, else near-duplicates merged, else joggled."""
+    from scipy.spatial import ConvexHull, QhullError
+
+    merged = _hv._unique_points(V, 1e-9 * (1.0 + float(np.abs(V).max())))
+    for pts, opts in ((V, None), (merged, None), (merged, "QJ")):
+        try:
+            return float(ConvexHull(pts, qhull_options=opts).volume)
+        except (QhullError, ValueError) as exc:
+            last = exc
+    raise SolverError(f"volume(): qhull failed on {V.shape[0]} vertices in {V.shape[1]}-D "
+                      f"even after merging near-duplicates and joggling: "
+                      f"{str(last).splitlines()[0]}", backend="qhull")
+
 class Polytope:
     """A convex polyhedron {x in R^n : A x <= b}, immutable.
 
@@ -930,9 +945,27 @@ class Polytope:
     def volume(self) -> float:
         """Return the n-dimensional volume (0 for lower-dimensional sets).
 
+        Returns
+        -------
+        float
+            The volume of the convex hull of the proven-complete vertex list, in floating
+            point (a measurement, not a bound: relative error about 1e-9 at most).
+
+        Raises
+        ------
+        EmptySetError, UnboundedSetError
+            For an empty or unbounded set.
+        SolverError
+            When qhull fails on the vertices even after merging near-duplicate vertices
+            and joggling (``backend="qhull"``).
+
         Notes
         -----
-        Vertex enumeration plus a qhull hull: for low dimensions (n <= 6 or so).
+        Vertex enumeration plus a qhull hull of the centred vertices: for low dimensions
+        (n <= 6 or so). Lists with near-duplicate vertices (1e-9 apart, seen on exact 4-D
+        tubes) can make qhull's exact hull fail (a "dupridge" topology error): the vertices
+        are then merged on a 1e-9 (1 + max |v|) grid and, failing that, joggled (qhull
+        ``QJ``); either changes the volume by a relative ~1e-9 at most.
         """
         self._require_compact("volume()")
         V = self.vertices()
@@ -941,8 +974,7 @@ class Polytope:
         _, radius = self.chebyshev_ball()
         if radius <= _hv.FLAT_WIDTH or V.shape[0] <= self.dim:
             return 0.0
-        from scipy.spatial import ConvexHull
-        return float(ConvexHull(V).volume)
+        return _hull_volume(np.asarray(V) - np.asarray(V).mean(axis=0))
 
     # ------------------------------------------------------------------ set relations
     def is_subset(self, other: Polytope, tol: Tolerance | None = None, *,
