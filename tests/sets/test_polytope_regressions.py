@@ -319,3 +319,18 @@ def test_operation_errors() -> None:
         E.chebyshev_ball()
     with pytest.raises(EmptySetError, match="empty"):
         Polytope([[1, 0], [-1, 0]], [0.0, -1.0]).support(np.array([0.0, 1.0]))
+
+
+@pytest.mark.parametrize("scale", [1e155, 1e200, 1e300])
+def test_rows_of_huge_norm_keep_their_constraint(scale: float) -> None:
+    """A row scaled beyond ~1e154 (its sum of squares overflows) still cuts the set."""
+    A = np.array([[1.0, 1.0], [-1.0, 0.0], [0.0, -1.0], [0.0, 1.0]])
+    b = np.array([1.0, 0.0, 0.0, 2.0])
+    ref = Polytope(A, b)
+    As, bs = A.copy(), b.copy()
+    As[0] *= scale
+    bs[0] *= scale
+    P = Polytope(As, bs)
+    assert P.is_equivalent(ref)
+    assert not P.contains([0.9, 0.9])
+    assert P.support([1.0, 1.0]) == pytest.approx(1.0)

@@ -18,9 +18,17 @@ def normalise_rows(A: NDArray[np.float64], b: NDArray[np.float64], tol: Toleranc
     """Scale rows to unit 2-norm, drop ``0 <= b`` rows; return ``(A, b, trivially_empty)``.
 
     A row with norm <= ``tol.zero`` is read as ``0 x <= b``: dropped when ``b >= -tol.zero``,
-    otherwise the set is empty.
+    otherwise the set is empty. Norms of rows with entries beyond ~1e154 are computed on the
+    row scaled by its largest entry (the plain sum of squares overflows).
     """
     norms = np.sqrt(np.einsum("ij,ij->i", A, A))
+    if not np.all(np.isfinite(norms)):
+        # squares above ~1e308 overflow (rows of norm >~ 1e154): an inf norm would turn the
+        # row into 0 x <= 0 and drop a real constraint (a set too large); scale first
+        big = ~np.isfinite(norms)
+        scale = np.abs(A[big]).max(axis=1)
+        norms = norms.copy()
+        norms[big] = scale * np.linalg.norm(A[big] / scale[:, None], axis=1)
     zero = norms <= tol.zero
     if not zero.any():  # the common case: no row to drop, no mask copies
         return A / norms[:, None], b / norms, False
