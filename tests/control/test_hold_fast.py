@@ -110,8 +110,8 @@ def test_fast_agrees_with_reference_on_random_nested_lps(nu, parallel):
     statuses = set()
     for trial in range(80):
         A, b, ends, step0 = nested_hold_table(rng, nu, steps=15, per_step=6,
-                                    shift=(0.02, 0.08, 0.3, -0.05)[trial % 4],
-                                    parallel=parallel)
+                                              shift=(0.02, 0.08, 0.3, -0.05)[trial % 4],
+                                              parallel=parallel)
         ref = rng.normal(size=nu) * (0.0 if trial % 5 == 0 else 2.0)
         inp = _inp(A, b, ends, step0, ref)
         fast, plain = hold_search_fast(inp), _plain(inp)

@@ -45,7 +45,7 @@ def test_hold_search_equals_reference_on_random_nested_lps(nu, parallel):
     statuses = set()
     for trial in range(60):
         A, b, ends, step0 = nested_hold_table(rng, nu, steps=15, per_step=6,
-                                    shift=(0.02, 0.08, 0.3)[trial % 3], parallel=parallel)
+                                              shift=(0.02, 0.08, 0.3)[trial % 3], parallel=parallel)
         ref = rng.normal(size=nu) * (0.0 if trial % 4 == 0 else 2.0)
         kw = {"u_bound": 1.0, "row_scale": 1.0 + np.abs(A).sum(axis=1)}
         fast = hold_search(A, b, ends, step0, ref, **kw)
@@ -64,7 +64,7 @@ def test_thin_slabs_are_decided_without_highs():
     rng = np.random.default_rng(77)
     for trial in range(40):
         A, b, ends, step0 = nested_hold_table(rng, 3, steps=10, per_step=6,
-                                    shift=(0.02, 0.08)[trial % 2], parallel=True)
+                                              shift=(0.02, 0.08)[trial % 2], parallel=True)
         res = hold_search(A, b, ends, step0, np.zeros(3), u_bound=1.0,
                           row_scale=1.0 + np.abs(A).sum(axis=1))
         assert res.status != "unsure"

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import linprog
@@ -39,3 +41,24 @@ def scipy_support(A: Arr, b: Arr, D: Arr) -> Arr:
         assert res.status in (0, 3), res.message
         out[i] = np.inf if res.status == 3 else -res.fun
     return out
+
+
+def brute_vertices(A: Arr, b: Arr) -> Arr:
+    """Every feasible basic solution of an n-row subsystem, deduplicated (the reference:
+    all C(m, n) subsystems, batched)."""
+    m, n = A.shape
+    idx = np.array(list(itertools.combinations(range(m), n))).reshape(-1, n)
+    M = A[idx]
+    ok = np.abs(np.linalg.det(M)) >= 1e-10
+    X = np.linalg.solve(M[ok], b[idx[ok]][:, :, None])[:, :, 0]
+    P = X[np.all(b + 1e-9 * (1.0 + np.abs(b)) >= X @ A.T, axis=1)]
+    _, keep = np.unique(np.round(P, 7), axis=0, return_index=True)
+    return P[np.sort(keep)]
+
+
+def same_points(U: Arr, W: Arr, atol: float = 1e-7) -> bool:
+    """Whether two point lists are equal as sets (up to atol), duplicates counted."""
+    if U.shape != W.shape:
+        return False
+    d = np.abs(U[:, None, :] - W[None, :, :]).max(axis=2)
+    return bool(np.all(d.min(axis=1) <= atol) and np.all(d.min(axis=0) <= atol))

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from set_cases import simple_rows, sphere_hull_rows
+from set_cases import brute_vertices, same_points, simple_rows, sphere_hull_rows
 
 from selftrig.errors import SolverError
 from selftrig.sets import Polytope, _hv
@@ -27,31 +27,6 @@ from selftrig.sets._lp import lp_support
 from selftrig.tolerance import DEFAULT_TOL
 
 needs_cdd = pytest.mark.skipif(not have_cdd(), reason="cdd backend (pycddlib) not installed")
-
-
-def brute_vertices(A: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Every feasible basic solution of an n-row subsystem, deduplicated (reference)."""
-    m, n = A.shape
-    pts = []
-    for rows in itertools.combinations(range(m), n):
-        M = A[list(rows)]
-        if abs(np.linalg.det(M)) < 1e-10:
-            continue
-        x = np.linalg.solve(M, b[list(rows)])
-        if np.all(A @ x <= b + 1e-9 * (1.0 + np.abs(b))):
-            pts.append(x)
-    P = np.array(pts).reshape(-1, n)
-    key = np.round(P, 7)
-    _, idx = np.unique(key, axis=0, return_index=True)
-    return P[np.sort(idx)]
-
-
-def same_points(U: np.ndarray, W: np.ndarray, atol: float = 1e-7) -> bool:
-    """Whether two point lists are equal as sets (up to atol)."""
-    if U.shape != W.shape:
-        return False
-    d = np.abs(U[:, None, :] - W[None, :, :]).max(axis=2)
-    return bool(np.all(d.min(axis=1) <= atol) and np.all(d.min(axis=0) <= atol))
 
 
 def pyramid() -> tuple[np.ndarray, np.ndarray]:

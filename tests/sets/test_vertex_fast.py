@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from set_cases import simple_rows, sphere_hull_rows
+from set_cases import brute_vertices, same_points, simple_rows, sphere_hull_rows
 
 from selftrig.errors import DimensionMismatchError, InvalidInputError
 from selftrig.sets import Polytope, _hv
@@ -25,27 +25,6 @@ from selftrig.sets._hv import (
 )
 from selftrig.sets._redundancy import normalise_rows
 from selftrig.tolerance import DEFAULT_TOL
-
-
-def brute_vertices(A: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Every feasible basic solution of an n-row subsystem, deduplicated (reference; all
-    C(m, n) subsystems, batched)."""
-    m, n = A.shape
-    idx = np.array(list(itertools.combinations(range(m), n)))
-    M = A[idx]
-    ok = np.abs(np.linalg.det(M)) >= 1e-10
-    X = np.linalg.solve(M[ok], b[idx[ok]][:, :, None])[:, :, 0]
-    P = X[np.all(b + 1e-9 * (1.0 + np.abs(b)) >= X @ A.T, axis=1)]
-    _, keep = np.unique(np.round(P, 7), axis=0, return_index=True)
-    return P[np.sort(keep)]
-
-
-def same_points(U: np.ndarray, W: np.ndarray, atol: float = 1e-7) -> bool:
-    """Whether two point lists are equal as sets (up to atol)."""
-    if U.shape != W.shape:
-        return False
-    d = np.abs(U[:, None, :] - W[None, :, :]).max(axis=2)
-    return bool(np.all(d.min(axis=1) <= atol) and np.all(d.min(axis=0) <= atol))
 
 
 def unit(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -201,10 +201,14 @@ def _hull_volume(V: NDArray[np.float64]) -> float:
     """Volume of conv(V) by qhull: exact hull, else near-duplicates merged, else joggled."""
     from scipy.spatial import ConvexHull, QhullError
 
+    try:
+        return float(ConvexHull(V).volume)
+    except (QhullError, ValueError):
+        pass  # near-duplicate vertices (dupridge): merge them, then joggle
     merged = _hv._unique_points(V, 1e-9 * (1.0 + float(np.abs(V).max())))
-    for pts, opts in ((V, None), (merged, None), (merged, "QJ")):
+    for opts in (None, "QJ"):
         try:
-            return float(ConvexHull(pts, qhull_options=opts).volume)
+            return float(ConvexHull(merged, qhull_options=opts).volume)
         except (QhullError, ValueError) as exc:
             last = exc
     raise SolverError(f"volume(): qhull failed on {V.shape[0]} vertices in {V.shape[1]}-D "
