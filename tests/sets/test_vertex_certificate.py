@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from set_cases import brute_vertices, same_points, simple_rows, sphere_hull_rows
 
 from selftrig.errors import SolverError
-from selftrig.sets import Polytope, _hv
+from selftrig.sets import Polytope, _hv, _lines3
 from selftrig.sets._hv import (
     _complete_list,
     _simple_certificate,
@@ -157,6 +157,7 @@ def test_cdd_runtime_error_is_typed(monkeypatch: pytest.MonkeyPatch) -> None:
         raise RuntimeError("GMP exact arithmetic failed")
 
     monkeypatch.setattr(cdd, "polyhedron_from_matrix", boom)
+    monkeypatch.setattr(_lines3, "HAVE_KERNEL", False)  # the 3-D route without cdd
     A, b = pyramid()
     with pytest.raises(SolverError, match="cdd double description failed") as info:
         vertices_cdd(A, b, DEFAULT_TOL)

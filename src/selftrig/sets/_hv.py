@@ -44,6 +44,7 @@ from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
 
 from selftrig.errors import SolverError
 from selftrig.optim import LPModel, Status
+from selftrig.sets import _lines3
 from selftrig.sets._lp import lp_chebyshev, lp_feasible_point
 from selftrig.sets._redundancy import dedupe_rows, normalise_rows
 from selftrig.tolerance import Tolerance
@@ -949,6 +950,12 @@ def _vertices_small_nd(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tole
         return None if poly is None else poly[0]
     from math import comb
 
+    if n == 3 and _lines3.HAVE_KERNEL:
+        # the compiled line clipping lists every vertex by construction (its guards
+        # decline what rounding could break): no cdd call and no certificate
+        V3 = _lines3.vertices_3d_fast(A, b, tol)
+        if V3 is not None:
+            return V3
     if n >= POLAR_MIN_DIM or not have_cdd():
         # origin inside (b > 0): one hull of the polar points and its own proof, cheaper
         # than cdd's double description of degenerate sets from 5-D up

@@ -1,0 +1,401 @@
+/* Compiled kernel of selftrig.sets._lines3.vertices_3d (issue #16).
+ *
+ * The reference (the specification) is the numpy function vertices_3d in _lines3.py;
+ * this file follows it step by step on the same input record (A (m, 3) unit rows, b (m),
+ * tol_abs) so that tests/sets/test_lines3.py can hold the two together. The argument,
+ * the guards and the error bounds are documented there. Only the C99 standard library
+ * and the CPython buffer protocol are used (no numpy headers).
+ *
+ * lines3(A, b, tol_abs, out) -> k >= 4 vertices written row-major into out (a writable
+ * float64 buffer of at least 3 * cap doubles, cap = out's length / 3), or a negative
+ * code: the route declines (the caller takes another one).
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define PAIR_SIN_MIN 1e-3
+#define TRIPLE_DET_MIN 1e-6
+#define MAX_ROWS 40
+#define FEAS 1e-10
+#define ACTIVE 1e-9
+#define SEPARATION 1e-9
+#define EPS 2.220446049250313e-16
+
+/* decline codes (the numpy reference returns None at the same guards) */
+enum {
+    D_SHAPE = -1, D_PARALLEL = -2, D_NOPAIR = -3, D_OPEN = -4, D_EMPTY = -5,
+    D_FLAT = -6, D_UNBOUNDED = -7, D_GRAY = -8, D_SOLVE = -9, D_MERGE = -10,
+    D_FEW = -11, D_CLOSE = -12, D_MEMORY = -13, D_CAP = -14
+};
+
+/* the rows of _lines3._SPAN (normalised at start-up) */
+static double SPAN[4][3] = {
+    {0.7548776662466927, 0.5698402909980532, 0.3249197148222245},
+    {-0.6142187183617301, 0.2294715473547196, 0.7550386386893212},
+    {0.1137683706826373, -0.9309617316424612, 0.3469788018212316},
+    {-0.2544273185676000, 0.1316499339302884, -0.9580892513451770}};
+
+/* the 3-subsets of the directions and their inverses (module initialisation) */
+static const int SPAN_TRIPLES[4][3] = {{1, 2, 3}, {0, 2, 3}, {0, 1, 3}, {0, 1, 2}};
+static double SPAN_INV[4][3][3];
+
+static void cross(const double *u, const double *v, double *w) {
+    w[0] = u[1] * v[2] - u[2] * v[1];
+    w[1] = u[2] * v[0] - u[0] * v[2];
+    w[2] = u[0] * v[1] - u[1] * v[0];
+}
+
+static double dot3(const double *u, const double *v) {
+    return u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
+}
+
+typedef struct {
+    double x[3];
+    double xerr;
+    uint64_t key;
+    long order; /* (row l, pair k) position in the reference's candidate order */
+} Cand;
+
+typedef struct { /* one clipped line */
+    int i, j;
+    double C[3], s, al, be, err, t_lo, t_hi, hi_plus, lo_minus;
+} Line;
+
+static int cmp_cand(const void *pa, const void *pb) {
+    const Cand *a = (const Cand *)pa, *b = (const Cand *)pb;
+    if (a->key != b->key) return a->key < b->key ? -1 : 1;
+    return a->order < b->order ? -1 : (a->order > b->order);
+}
+
+/* slack of row l at the line's point p = al a_i + be a_j, and det(a_i, a_j, a_l) */
+static inline void row_on_line(const double *A, const double *b, const double *G, int m,
+                        const Line *L, int l, double *R, double *det) {
+    *R = b[l] - G[l * m + L->i] * L->al - G[l * m + L->j] * L->be;
+    *det = dot3(A + 3 * l, L->C);
+}
+
+/* an upper bound of |x| on {x : SPAN x <= h}: the largest corner, x 1.01 */
+static double radius(const double h[4]) {
+    double r = 0.0;
+    for (int t = 0; t < 4; t++) {
+        double x[3] = {0.0, 0.0, 0.0};
+        for (int a = 0; a < 3; a++)
+            for (int c = 0; c < 3; c++) x[a] += SPAN_INV[t][a][c] * h[SPAN_TRIPLES[t][c]];
+        r = fmax(r, sqrt(dot3(x, x)));
+    }
+    return 1.01 * r;
+}
+
+/* three skipped rows pairwise possibly active at one point (see the reference) */
+static int parallel_triangle(const double *A, const double *b, int m,
+                             const unsigned char *skip, const double h[4], double bmax) {
+    double rad = radius(h);
+    unsigned char co[MAX_ROWS * MAX_ROWS];
+    memset(co, 0, sizeof co);
+    int any = 0;
+    for (int i = 0; i < m; i++)
+        for (int j = i + 1; j < m; j++) {
+            if (!skip[i * m + j]) continue;
+            double c = dot3(A + 3 * i, A + 3 * j);
+            double near = sqrt(fmax(2.0 + 2.0 * c, 0.0));
+            if (c > 0.0 || b[i] + b[j] <= near * rad * (1.0 + 1e-6) + 1e-12 * (1.0 + bmax)) {
+                co[i * m + j] = co[j * m + i] = 1;
+                any++;
+            }
+        }
+    if (any < 3) return 0;
+    for (int i = 0; i < m; i++)
+        for (int j = i + 1; j < m; j++) {
+            if (!co[i * m + j]) continue;
+            for (int l = 0; l < m; l++)
+                if (co[i * m + l] && co[j * m + l]) return 1;
+        }
+    return 0;
+}
+
+static long run(const double *A, const double *b, int m, double tol_abs, double *out,
+                long cap) {
+    if (m < 4 || m > MAX_ROWS) return D_SHAPE;
+    double bmax = 0.0;
+    for (int l = 0; l < m; l++) bmax = fmax(bmax, fabs(b[l]));
+    double G[MAX_ROWS * MAX_ROWS];
+    for (int l = 0; l < m; l++)
+        for (int r = 0; r < m; r++) G[l * m + r] = dot3(A + 3 * l, A + 3 * r);
+    /* skipped (nearly parallel) pairs: no three rows pairwise skipped */
+    unsigned char skip[MAX_ROWS * MAX_ROWS];
+    memset(skip, 0, sizeof skip);
+    int npair = 0;
+    Line *lines = (Line *)malloc(sizeof(Line) * (size_t)(m * (m - 1) / 2));
+    if (!lines) return D_MEMORY;
+    for (int i = 0; i < m; i++)
+        for (int j = i + 1; j < m; j++) {
+            double C[3];
+            cross(A + 3 * i, A + 3 * j, C);
+            double s2 = dot3(C, C);
+            if (!(s2 >= PAIR_SIN_MIN * PAIR_SIN_MIN)) {
+                skip[i * m + j] = skip[j * m + i] = 1;
+                continue;
+            }
+            Line *L = &lines[npair++];
+            L->i = i;
+            L->j = j;
+            memcpy(L->C, C, sizeof C);
+            L->s = sqrt(s2);
+            double c = G[i * m + j];
+            L->al = (b[i] - c * b[j]) / s2;
+            L->be = (b[j] - c * b[i]) / s2;
+        }
+    if (npair == 0) { free(lines); return D_NOPAIR; }
+    /* pass 1: every row on every line (one division each), kept for pass 2 */
+    size_t nm = (size_t)npair * (size_t)m;
+    double *RAT = (double *)malloc(sizeof(double) * nm * 3);
+    unsigned char *live = (unsigned char *)calloc((size_t)npair, 1);
+    if (!RAT || !live) { free(RAT); free(live); free(lines); return D_MEMORY; }
+    double *WIN = RAT + nm, *DET = RAT + 2 * nm; /* window / det, row-major (k, l) */
+    int any_live = 0;
+    for (int k = 0; k < npair; k++) {
+        Line *L = &lines[k];
+        double *rat = RAT + (size_t)k * m, *win = WIN + (size_t)k * m, *dt = DET + (size_t)k * m;
+        double t_hi = INFINITY, t_lo = -INFINITY, res = 0.0;
+        for (int l = 0; l < m; l++) {
+            double R, det;
+            row_on_line(A, b, G, m, L, l, &R, &det);
+            if (l == L->i || l == L->j) {
+                res += fabs(R);
+                dt[l] = NAN;
+                rat[l] = R;  /* the slack, for the flat-row test */
+                win[l] = 0.0;
+                continue;
+            }
+            dt[l] = det;
+            /* ratio = R / N with N = det / s; flat rows keep the slack R instead */
+            if (fabs(det) >= TRIPLE_DET_MIN) {
+                double q = L->s / det;
+                rat[l] = R * q;
+                win[l] = fabs(q); /* times err below */
+                if (det > 0) t_hi = fmin(t_hi, rat[l]); else t_lo = fmax(t_lo, rat[l]);
+            } else {
+                rat[l] = R;
+                win[l] = 0.0;
+            }
+        }
+        if (!(isfinite(t_hi) && isfinite(t_lo))) { free(RAT); free(live); free(lines); return D_OPEN; }
+        double inv_s = 1.0 / L->s;
+        double pn = 1.5 * (fabs(L->al) + fabs(L->be));
+        double T = fmax(fabs(t_hi), fabs(t_lo));
+        L->err = 4.0 * ((2.0 * res + 6.0 * EPS * (bmax + pn)) * inv_s
+                        + T * (4.0 * EPS * inv_s + 3.0 * EPS) + 3.0 * EPS * (bmax + pn + T));
+        L->t_lo = t_lo;
+        L->t_hi = t_hi;
+        double hp = INFINITY, lm = -INFINITY;
+        for (int l = 0; l < m; l++) {
+            double det = dt[l];
+            if (!(fabs(det) >= TRIPLE_DET_MIN)) continue;
+            win[l] *= L->err;
+            if (det > 0) hp = fmin(hp, rat[l] + win[l]); else lm = fmax(lm, rat[l] - win[l]);
+        }
+        L->hi_plus = hp;
+        L->lo_minus = lm;
+        live[k] = lm <= hp;
+        any_live |= live[k];
+    }
+    if (!any_live) { free(RAT); free(live); free(lines); return D_EMPTY; }
+    /* flat rows must stay clear of a live segment (or cut it all: the line misses) */
+    for (int k = 0; k < npair; k++) {
+        if (!live[k]) continue;
+        Line *L = &lines[k];
+        const double *rat = RAT + (size_t)k * m, *dt = DET + (size_t)k * m;
+        double inv_s = 1.0 / L->s;
+        double wk = L->err * (L->s / TRIPLE_DET_MIN);
+        int cut = 0;
+        for (int l = 0; l < m; l++) {
+            double det = dt[l];
+            if (!(fabs(det) < TRIPLE_DET_MIN)) continue; /* steep, or own (NaN) */
+            double N = det * inv_s, R = rat[l];
+            double thr = L->err + fabs(N) * 2.0 * wk;
+            double lo = R - N * L->t_lo, hi = R - N * L->t_hi;
+            int clear = lo > thr && hi > thr, c = lo < -thr && hi < -thr;
+            if (!(clear || c)) { free(RAT); free(live); free(lines); return D_FLAT; }
+            cut |= c;
+        }
+        if (cut) live[k] = 2; /* the line misses the set */
+    }
+    any_live = 0;
+    for (int k = 0; k < npair; k++) {
+        if (live[k] == 2) live[k] = 0;
+        any_live |= live[k];
+    }
+    if (!any_live) { free(RAT); free(live); free(lines); return D_EMPTY; }
+    /* pass 2, rows outer and pairs inner (the reference's order): every tie row of a
+     * live line gives a candidate triple, solved by Cramer's rule */
+    long ncand = 0, capc = 8L * m;
+    Cand *cand = (Cand *)malloc(sizeof(Cand) * (size_t)capc);
+    if (!cand) { free(RAT); free(live); free(lines); return D_MEMORY; }
+    int covered[4] = {0, 0, 0, 0};
+    double h[4] = {INFINITY, INFINITY, INFINITY, INFINITY};
+    int gray = 0;
+    /* a triple is solved once (from its first pair in this order): the later copies
+     * solve the same rows, so they add no vertex */
+    unsigned char *seen = (unsigned char *)calloc((size_t)m * m * m, 1);
+    if (!seen) { free(cand); free(RAT); free(live); free(lines); return D_MEMORY; }
+    double xerr_good = 0.0, scale = 1.0 + bmax;
+    for (int l = 0; l < m; l++) {
+        for (int k = 0; k < npair; k++) {
+            if (!live[k]) continue;
+            size_t at = (size_t)k * m + l;
+            double det = DET[at];
+            if (!(fabs(det) >= TRIPLE_DET_MIN)) continue;
+            Line *L = &lines[k];
+            double ratio = RAT[at], W = WIN[at];
+            int tie = det > 0 ? ratio - W <= L->hi_plus : ratio + W >= L->lo_minus;
+            if (!tie) continue;
+            int i = L->i, j = L->j;
+            {
+                int lo = l < i ? l : i, hi = l > j ? l : j, mid = i + j + l - lo - hi;
+                unsigned char *sn = &seen[((size_t)lo * m + mid) * m + hi];
+                if (*sn) continue;
+                *sn = 1;
+            }
+            double Cjl[3], Cli[3], x[3];
+            cross(A + 3 * j, A + 3 * l, Cjl);
+            cross(A + 3 * l, A + 3 * i, Cli);
+            for (int c = 0; c < 3; c++)
+                x[c] = (b[i] * Cjl[c] + b[j] * Cli[c] + b[l] * L->C[c]) / det;
+            double xerr = 1.01 * EPS * (5.0 * (fabs(b[i]) + fabs(b[j]) + fabs(b[l]))
+                                        + 7.0 * fmax(fmax(fabs(x[0]), fabs(x[1])), fabs(x[2])))
+                          / fabs(det);
+            /* Farkas: lambda = M^{-T} c for each spanning direction */
+            double sg = (det > 0 ? 1.0 : -1.0) / fabs(det);
+            for (int d = 0; d < 4; d++) {
+                double l1 = dot3(Cjl, SPAN[d]) * sg, l2 = dot3(Cli, SPAN[d]) * sg,
+                       l3 = dot3(L->C, SPAN[d]) * sg;
+                double mg = 1e-12 * (1.0 + fmax(fmax(fabs(l1), fabs(l2)), fabs(l3)));
+                if (l1 > mg && l2 > mg && l3 > mg) {
+                    covered[d] = 1;
+                    double lb = l1 * b[i] + l2 * b[j] + l3 * b[l];
+                    double lab = l1 * fabs(b[i]) + l2 * fabs(b[j]) + l3 * fabs(b[l]);
+                    h[d] = fmin(h[d], lb + 1e-9 * (1.0 + lab));
+                }
+            }
+            /* feasibility, signature */
+            int good = 1, maybe = 1;
+            uint64_t key = 0;
+            double slackmax = 4.0 * EPS * (bmax + 1.0);
+            for (int r = 0; r < m; r++) {
+                double Rc = dot3(x, A + 3 * r) - b[r];
+                double lim = FEAS * (1.0 + fabs(b[r]));
+                if (!(Rc <= lim)) good = 0;
+                if (!(Rc <= lim + (xerr + slackmax))) maybe = 0;
+                if (Rc >= -ACTIVE * scale) key |= (uint64_t)1 << r;
+            }
+            if (!good) {
+                if (maybe) gray = 1;
+                continue;
+            }
+            xerr_good = fmax(xerr_good, xerr);
+            if (ncand == capc) {
+                capc *= 2;
+                Cand *grown = (Cand *)realloc(cand, sizeof(Cand) * (size_t)capc);
+                if (!grown) { free(seen); free(cand); free(RAT); free(live); free(lines); return D_MEMORY; }
+                cand = grown;
+            }
+            Cand *q = &cand[ncand++];
+            memcpy(q->x, x, sizeof x);
+            q->xerr = xerr;
+            q->key = key;
+            q->order = (long)l * npair + k;
+        }
+    }
+    free(seen);
+    free(RAT);
+    free(lines);
+    free(live);
+    long code = 0;
+    if (!(covered[0] && covered[1] && covered[2] && covered[3])) code = D_UNBOUNDED;
+    else if (parallel_triangle(A, b, m, skip, h, bmax)) code = D_PARALLEL;
+    else if (ncand == 0) code = D_EMPTY;
+    else if (gray) code = D_GRAY;
+    else if (!(xerr_good <= 0.5 * tol_abs)) code = D_SOLVE;
+    if (code) { free(cand); return code; }
+    /* one point per signature (the first in the reference's order), sorted by key */
+    qsort(cand, (size_t)ncand, sizeof(Cand), cmp_cand);
+    long nv = 0;
+    for (long a = 0; a < ncand;) {
+        long e = a + 1;
+        while (e < ncand && cand[e].key == cand[a].key) e++;
+        for (long r = a + 1; r < e; r++)
+            for (int c = 0; c < 3; c++)
+                if (!(fabs(cand[r].x[c] - cand[a].x[c]) <= 1e-11 * scale)) {
+                    free(cand);
+                    return D_MERGE;
+                }
+        if (nv == cap) { free(cand); return D_CAP; }
+        memcpy(out + 3 * nv, cand[a].x, 3 * sizeof(double));
+        nv++;
+        a = e;
+    }
+    free(cand);
+    if (nv < 4) return D_FEW;
+    for (long p = 0; p < nv; p++)
+        for (long q = p + 1; q < nv; q++) {
+            double g = 0.0;
+            for (int c = 0; c < 3; c++) g = fmax(g, fabs(out[3 * p + c] - out[3 * q + c]));
+            if (!(g >= SEPARATION * scale)) return D_CLOSE;
+        }
+    return nv;
+}
+
+static PyObject *lines3(PyObject *self, PyObject *args) {
+    Py_buffer Ab, bb, ob;
+    double tol_abs;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "y*y*dw*", &Ab, &bb, &tol_abs, &ob)) return NULL;
+    long m = (long)(bb.len / (Py_ssize_t)sizeof(double));
+    long code;
+    if (Ab.len != (Py_ssize_t)(3 * m * sizeof(double)) || ob.len % (3 * sizeof(double))) {
+        code = D_SHAPE;
+    } else {
+        long cap = (long)(ob.len / (Py_ssize_t)(3 * sizeof(double)));
+        code = run((const double *)Ab.buf, (const double *)bb.buf, (int)m, tol_abs,
+                   (double *)ob.buf, cap);
+    }
+    PyBuffer_Release(&Ab);
+    PyBuffer_Release(&bb);
+    PyBuffer_Release(&ob);
+    return PyLong_FromLong(code);
+}
+
+static PyMethodDef methods[] = {
+    {"lines3", lines3, METH_VARARGS,
+     "lines3(A, b, tol_abs, out) -> vertex count (>= 4) or a negative decline code"},
+    {NULL, NULL, 0, NULL}};
+
+static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_vkernel",
+                                    "Compiled kernel of selftrig.sets._lines3.", -1,
+                                    methods, NULL, NULL, NULL, NULL};
+
+PyMODINIT_FUNC PyInit__vkernel(void) {
+    for (int d = 0; d < 4; d++) {
+        double nrm = sqrt(dot3(SPAN[d], SPAN[d]));
+        for (int c = 0; c < 3; c++) SPAN[d][c] /= nrm;
+    }
+    for (int t = 0; t < 4; t++) { /* inverse of the rows SPAN[T]: adjugate columns */
+        const double *r0 = SPAN[SPAN_TRIPLES[t][0]], *r1 = SPAN[SPAN_TRIPLES[t][1]],
+                     *r2 = SPAN[SPAN_TRIPLES[t][2]];
+        double c0[3], c1[3], c2[3];
+        cross(r1, r2, c0);
+        cross(r2, r0, c1);
+        cross(r0, r1, c2);
+        double det = dot3(r0, c0);
+        for (int a = 0; a < 3; a++) {
+            SPAN_INV[t][a][0] = c0[a] / det;
+            SPAN_INV[t][a][1] = c1[a] / det;
+            SPAN_INV[t][a][2] = c2[a] / det;
+        }
+    }
+    return PyModule_Create(&module);
+}
