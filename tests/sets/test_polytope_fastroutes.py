@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 from set_cases import scipy_support
 
 from selftrig.errors import InvalidInputError
-from selftrig.sets import Polytope
+from selftrig.sets import Polytope, _lines3
 from selftrig.sets._lp import basis_support, lp_support
 
 Arr = NDArray[np.float64]
@@ -184,8 +184,10 @@ def test_singleton_summand_is_a_translation() -> None:
     np.testing.assert_allclose(S.b, P.b + P.A @ t)
 
 
-def test_bases_are_cached_and_reused() -> None:
-    """The feasible bases of a subtrahend are learned once and give the same answer again."""
+def test_bases_are_cached_and_reused(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The feasible bases of a subtrahend are learned once and give the same answer again
+    (the basis route: without the compiled 3-D vertex kernel, which would answer first)."""
+    monkeypatch.setattr(_lines3, "HAVE_KERNEL", False)
     rng = np.random.default_rng(4)
     A, b = rows_of(rng, 3, "full", k=6)
     Q = Polytope(A, b)
@@ -198,6 +200,20 @@ def test_bases_are_cached_and_reused() -> None:
     np.testing.assert_array_equal(R1.b, R2.b)
     h, _ = lp_support(np.array(Q.A), np.array(Q.b), np.array(P.A))
     np.testing.assert_allclose(np.array(P.b) - np.array(R1.b), h, atol=1e-7)
+
+
+@pytest.mark.skipif(not _lines3.HAVE_KERNEL, reason="compiled kernel not built")
+def test_3d_subtrahend_takes_the_vertex_kernel() -> None:
+    """In 3-D the subtrahend's vertices come from the line kernel (cached), and the
+    difference matches the LP supports."""
+    rng = np.random.default_rng(4)
+    A, b = rows_of(rng, 3, "full", k=6)
+    Q = Polytope(A, b)
+    P = Polytope(*rows_of(rng, 3, "full", k=12))
+    R = P.pontryagin_difference(Q)
+    assert Q._facts.vertices is not None and Q._facts.bases is None
+    h, _ = lp_support(np.array(Q.A), np.array(Q.b), np.array(P.A))
+    np.testing.assert_allclose(np.array(P.b) - np.array(R.b), h, atol=1e-9)
 
 
 def test_difference_of_empty_sets() -> None:

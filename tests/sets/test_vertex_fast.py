@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from set_cases import brute_vertices, same_points, simple_rows, sphere_hull_rows
 
 from selftrig.errors import DimensionMismatchError, InvalidInputError
-from selftrig.sets import Polytope, _hv, _lines3
+from selftrig.sets import Polytope, _hv, _lines3, _vertex4
 from selftrig.sets._hv import (
     _dets,
     _hull_facets,
@@ -280,6 +280,7 @@ def test_without_cdd_the_polar_route_answers(n: int, monkeypatch: pytest.MonkeyP
     monkeypatch.setattr(_hv, "have_cdd", lambda: False)
     monkeypatch.setattr(_hv, "vertices_polar", spy)
     monkeypatch.setattr(_lines3, "HAVE_KERNEL", False)  # the 3-D kernel answers first
+    monkeypatch.setattr(_vertex4, "vertices_4d", lambda *a: None)  # and the 4-D route
     V = _hv.vertices_small(A, b, DEFAULT_TOL)
     assert calls and V is not None
     assert same_points(V, brute_vertices(A, b))

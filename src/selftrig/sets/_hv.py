@@ -956,6 +956,15 @@ def _vertices_small_nd(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tole
         V3 = _lines3.vertices_3d_fast(A, b, tol)
         if V3 is not None:
             return V3
+    if n >= 4:
+        # qhull's merged polar facets as candidates, then the radial / simple-vertex /
+        # facet-matching proofs (measured 0.67-1.08 of raw cdd at n = 4-6, the route
+        # below 1.07-1.47); lazy import: _vertex4 imports this module
+        from selftrig.sets._vertex4 import vertices_4d
+
+        V4 = vertices_4d(A, b, tol)
+        if V4 is not None:
+            return V4
     if n >= POLAR_MIN_DIM or not have_cdd():
         # origin inside (b > 0): one hull of the polar points and its own proof, cheaper
         # than cdd's double description of degenerate sets from 5-D up

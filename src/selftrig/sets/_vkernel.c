@@ -43,6 +43,11 @@ static double SPAN[4][3] = {
 static const int SPAN_TRIPLES[4][3] = {{1, 2, 3}, {0, 2, 3}, {0, 1, 3}, {0, 1, 2}};
 static double SPAN_INV[4][3][3];
 
+/* max/min of two non-NaN numbers (fmax/fmin are library calls without -ffast-math, a
+ * sixth of the run time; the inputs are finite: the Python callers validate them) */
+static inline double mx(double a, double b) { return a > b ? a : b; }
+static inline double mn(double a, double b) { return a < b ? a : b; }
+
 static void cross(const double *u, const double *v, double *w) {
     w[0] = u[1] * v[2] - u[2] * v[1];
     w[1] = u[2] * v[0] - u[0] * v[2];
@@ -85,7 +90,7 @@ static double radius(const double h[4]) {
         double x[3] = {0.0, 0.0, 0.0};
         for (int a = 0; a < 3; a++)
             for (int c = 0; c < 3; c++) x[a] += SPAN_INV[t][a][c] * h[SPAN_TRIPLES[t][c]];
-        r = fmax(r, sqrt(dot3(x, x)));
+        r = mx(r, sqrt(dot3(x, x)));
     }
     return 1.01 * r;
 }
@@ -101,7 +106,7 @@ static int parallel_triangle(const double *A, const double *b, int m,
         for (int j = i + 1; j < m; j++) {
             if (!skip[i * m + j]) continue;
             double c = dot3(A + 3 * i, A + 3 * j);
-            double near = sqrt(fmax(2.0 + 2.0 * c, 0.0));
+            double near = sqrt(mx(2.0 + 2.0 * c, 0.0));
             if (c > 0.0 || b[i] + b[j] <= near * rad * (1.0 + 1e-6) + 1e-12 * (1.0 + bmax)) {
                 co[i * m + j] = co[j * m + i] = 1;
                 any++;
@@ -121,7 +126,7 @@ static long run(const double *A, const double *b, int m, double tol_abs, double 
                 long cap) {
     if (m < 4 || m > MAX_ROWS) return D_SHAPE;
     double bmax = 0.0;
-    for (int l = 0; l < m; l++) bmax = fmax(bmax, fabs(b[l]));
+    for (int l = 0; l < m; l++) bmax = mx(bmax, fabs(b[l]));
     double G[MAX_ROWS * MAX_ROWS];
     for (int l = 0; l < m; l++)
         for (int r = 0; r < m; r++) G[l * m + r] = dot3(A + 3 * l, A + 3 * r);
@@ -177,7 +182,7 @@ static long run(const double *A, const double *b, int m, double tol_abs, double 
                 double q = L->s / det;
                 rat[l] = R * q;
                 win[l] = fabs(q); /* times err below */
-                if (det > 0) t_hi = fmin(t_hi, rat[l]); else t_lo = fmax(t_lo, rat[l]);
+                if (det > 0) t_hi = mn(t_hi, rat[l]); else t_lo = mx(t_lo, rat[l]);
             } else {
                 rat[l] = R;
                 win[l] = 0.0;
@@ -186,7 +191,7 @@ static long run(const double *A, const double *b, int m, double tol_abs, double 
         if (!(isfinite(t_hi) && isfinite(t_lo))) { free(RAT); free(live); free(lines); return D_OPEN; }
         double inv_s = 1.0 / L->s;
         double pn = 1.5 * (fabs(L->al) + fabs(L->be));
-        double T = fmax(fabs(t_hi), fabs(t_lo));
+        double T = mx(fabs(t_hi), fabs(t_lo));
         L->err = 4.0 * ((2.0 * res + 6.0 * EPS * (bmax + pn)) * inv_s
                         + T * (4.0 * EPS * inv_s + 3.0 * EPS) + 3.0 * EPS * (bmax + pn + T));
         L->t_lo = t_lo;
@@ -196,7 +201,7 @@ static long run(const double *A, const double *b, int m, double tol_abs, double 
             double det = dt[l];
             if (!(fabs(det) >= TRIPLE_DET_MIN)) continue;
             win[l] *= L->err;
-            if (det > 0) hp = fmin(hp, rat[l] + win[l]); else lm = fmax(lm, rat[l] - win[l]);
+            if (det > 0) hp = mn(hp, rat[l] + win[l]); else lm = mx(lm, rat[l] - win[l]);
         }
         L->hi_plus = hp;
         L->lo_minus = lm;
@@ -266,19 +271,19 @@ static long run(const double *A, const double *b, int m, double tol_abs, double 
             for (int c = 0; c < 3; c++)
                 x[c] = (b[i] * Cjl[c] + b[j] * Cli[c] + b[l] * L->C[c]) / det;
             double xerr = 1.01 * EPS * (5.0 * (fabs(b[i]) + fabs(b[j]) + fabs(b[l]))
-                                        + 7.0 * fmax(fmax(fabs(x[0]), fabs(x[1])), fabs(x[2])))
+                                        + 7.0 * mx(mx(fabs(x[0]), fabs(x[1])), fabs(x[2])))
                           / fabs(det);
             /* Farkas: lambda = M^{-T} c for each spanning direction */
             double sg = (det > 0 ? 1.0 : -1.0) / fabs(det);
             for (int d = 0; d < 4; d++) {
                 double l1 = dot3(Cjl, SPAN[d]) * sg, l2 = dot3(Cli, SPAN[d]) * sg,
                        l3 = dot3(L->C, SPAN[d]) * sg;
-                double mg = 1e-12 * (1.0 + fmax(fmax(fabs(l1), fabs(l2)), fabs(l3)));
+                double mg = 1e-12 * (1.0 + mx(mx(fabs(l1), fabs(l2)), fabs(l3)));
                 if (l1 > mg && l2 > mg && l3 > mg) {
                     covered[d] = 1;
                     double lb = l1 * b[i] + l2 * b[j] + l3 * b[l];
                     double lab = l1 * fabs(b[i]) + l2 * fabs(b[j]) + l3 * fabs(b[l]);
-                    h[d] = fmin(h[d], lb + 1e-9 * (1.0 + lab));
+                    h[d] = mn(h[d], lb + 1e-9 * (1.0 + lab));
                 }
             }
             /* feasibility, signature */
@@ -296,7 +301,7 @@ static long run(const double *A, const double *b, int m, double tol_abs, double 
                 if (maybe) gray = 1;
                 continue;
             }
-            xerr_good = fmax(xerr_good, xerr);
+            xerr_good = mx(xerr_good, xerr);
             if (ncand == capc) {
                 capc *= 2;
                 Cand *grown = (Cand *)realloc(cand, sizeof(Cand) * (size_t)capc);
@@ -343,7 +348,7 @@ static long run(const double *A, const double *b, int m, double tol_abs, double 
     for (long p = 0; p < nv; p++)
         for (long q = p + 1; q < nv; q++) {
             double g = 0.0;
-            for (int c = 0; c < 3; c++) g = fmax(g, fabs(out[3 * p + c] - out[3 * q + c]));
+            for (int c = 0; c < 3; c++) g = mx(g, fabs(out[3 * p + c] - out[3 * q + c]));
             if (!(g >= SEPARATION * scale)) return D_CLOSE;
         }
     return nv;
@@ -369,9 +374,254 @@ static PyObject *lines3(PyObject *self, PyObject *args) {
     return PyLong_FromLong(code);
 }
 
+/* ------------------------------------------------------------------------------------
+ * sum3: the compiled kernel of selftrig.sets._sum3.sum_3d (the numpy function is the
+ * specification; same steps, same order). Facets and edges of each operand from the
+ * vertex-row incidence, candidate normals (facet rows and edge-pair cross products),
+ * the face test, parallel merging, supports rounded outward, the vertices of the sum.
+ */
+#define INCIDENT 1e-9
+#define PARALLEL 1e-9
+
+typedef struct {
+    int nf, ne;
+    const double *F[256]; /* facet rows (pointers into A) */
+    int lo[1024], hi[1024];
+} Faces;
+
+static int faces(const double *A, int m, const double *V, int k, Faces *out) {
+    if (m > 256 || k > 256) return -1;
+    unsigned char *inc = (unsigned char *)malloc((size_t)k * 256);
+    if (!inc) return -1;
+    double h[256];
+    for (int j = 0; j < m; j++) {
+        double top = -INFINITY;
+        for (int i = 0; i < k; i++) top = mx(top, dot3(V + 3 * i, A + 3 * j));
+        h[j] = top;
+    }
+    int fidx[256];
+    out->nf = 0;
+    for (int j = 0; j < m; j++) {
+        int cnt = 0;
+        double t = h[j] - INCIDENT * (1.0 + fabs(h[j]));
+        for (int i = 0; i < k; i++) {
+            inc[i * 256 + j] = dot3(V + 3 * i, A + 3 * j) >= t;
+            cnt += inc[i * 256 + j];
+        }
+        if (cnt >= 3) {
+            fidx[out->nf] = j;
+            out->F[out->nf++] = A + 3 * j;
+        }
+    }
+    if (out->nf == 0) { free(inc); return -1; }
+    out->ne = 0;
+    for (int u = 0; u < k; u++)
+        for (int v = u + 1; v < k; v++) {
+            int c = 0;
+            for (int f = 0; f < out->nf && c < 2; f++)
+                c += inc[u * 256 + fidx[f]] && inc[v * 256 + fidx[f]];
+            if (c >= 2) {
+                if (out->ne == 1024) { free(inc); return -1; }
+                out->lo[out->ne] = u;
+                out->hi[out->ne++] = v;
+            }
+        }
+    free(inc);
+    return 0;
+}
+
+static long run_sum3(const double *A1, int m1, const double *V1, int k1, const double *A2,
+                     int m2, const double *V2, int k2, double *G, long capG, double *g,
+                     double *W, long capW, long *nW) {
+    Faces *f1 = (Faces *)malloc(sizeof(Faces)), *f2 = (Faces *)malloc(sizeof(Faces));
+    long code = 0;
+    if (!f1 || !f2) { free(f1); free(f2); return D_MEMORY; }
+    if (faces(A1, m1, V1, k1, f1) || faces(A2, m2, V2, k2, f2)) { code = D_SHAPE; goto done; }
+    long nG = 0;
+    for (int f = 0; f < f1->nf; f++) {
+        if (nG == capG) { code = D_CAP; goto done; }
+        memcpy(G + 3 * nG++, f1->F[f], 3 * sizeof(double));
+    }
+    for (int f = 0; f < f2->nf; f++) {
+        if (nG == capG) { code = D_CAP; goto done; }
+        memcpy(G + 3 * nG++, f2->F[f], 3 * sizeof(double));
+    }
+    /* edge pairs: both sides from one pass over the vertices, written + side first and
+     * then - side (the reference's concatenation order) */
+    {
+        long npairs = (long)f1->ne * f2->ne;
+        double *nrm = (double *)malloc(sizeof(double) * 3 * (size_t)(npairs > 0 ? npairs : 1));
+        unsigned char *pass = (unsigned char *)calloc((size_t)(npairs > 0 ? npairs : 1), 1);
+        if (!nrm || !pass) { free(nrm); free(pass); code = D_MEMORY; goto done; }
+        for (int a = 0; a < f1->ne; a++) {
+            double D1[3], D2[3], C[3];
+            for (int c = 0; c < 3; c++) D1[c] = V1[3 * f1->hi[a] + c] - V1[3 * f1->lo[a] + c];
+            double d1 = sqrt(dot3(D1, D1));
+            for (int e = 0; e < f2->ne; e++) {
+                long q = (long)a * f2->ne + e;
+                for (int c = 0; c < 3; c++) D2[c] = V2[3 * f2->hi[e] + c] - V2[3 * f2->lo[e] + c];
+                cross(D1, D2, C);
+                double cn = sqrt(dot3(C, C));
+                if (!(cn > PARALLEL * (d1 * sqrt(dot3(D2, D2))))) continue;
+                double *n = nrm + 3 * q;
+                for (int c = 0; c < 3; c++) n[c] = C[c] / cn;
+                double hi1 = -INFINITY, lo1 = INFINITY, hi2 = -INFINITY, lo2 = INFINITY;
+                for (int i = 0; i < k1; i++) {
+                    double v = dot3(V1 + 3 * i, n);
+                    hi1 = mx(hi1, v);
+                    lo1 = mn(lo1, v);
+                }
+                for (int i = 0; i < k2; i++) {
+                    double v = dot3(V2 + 3 * i, n);
+                    hi2 = mx(hi2, v);
+                    lo2 = mn(lo2, v);
+                }
+                double p1 = dot3(V1 + 3 * f1->lo[a], n), r1 = dot3(V1 + 3 * f1->hi[a], n);
+                double p2 = dot3(V2 + 3 * f2->lo[e], n), r2 = dot3(V2 + 3 * f2->hi[e], n);
+                for (int side = 0; side < 2; side++) {
+                    double h1 = side == 0 ? hi1 : lo1, h2 = side == 0 ? hi2 : lo2;
+                    double t1 = INCIDENT * (1.0 + fabs(h1)), t2 = INCIDENT * (1.0 + fabs(h2));
+                    if (fabs(p1 - h1) <= t1 && fabs(r1 - h1) <= t1 && fabs(p2 - h2) <= t2
+                        && fabs(r2 - h2) <= t2)
+                        pass[q] |= (unsigned char)(1 << side);
+                }
+            }
+        }
+        for (int side = 0; side < 2 && !code; side++) {
+            double sg = side == 0 ? 1.0 : -1.0;
+            for (long q = 0; q < npairs; q++) {
+                if (!(pass[q] & (1 << side))) continue;
+                if (nG == capG) { code = D_CAP; break; }
+                for (int c = 0; c < 3; c++) G[3 * nG + c] = sg * nrm[3 * q + c];
+                nG++;
+            }
+        }
+        free(nrm);
+        free(pass);
+        if (code) goto done;
+    }
+    /* merge parallel rows: first of each rounded key, then pairwise dots */
+    {
+        long w = 0;
+        double *key = (double *)malloc(sizeof(double) * 3 * (size_t)(nG > 0 ? nG : 1));
+        if (!key) { code = D_MEMORY; goto done; }
+        for (long j = 0; j < 3 * nG; j++) key[j] = nearbyint(G[j] * 1e9);
+        for (long j = 0; j < nG; j++) {
+            int dup = 0;
+            for (long i = 0; i < w && !dup; i++)
+                dup = key[3 * i] == key[3 * j] && key[3 * i + 1] == key[3 * j + 1]
+                      && key[3 * i + 2] == key[3 * j + 2];
+            if (!dup) {
+                if (w != j) {
+                    memmove(G + 3 * w, G + 3 * j, 3 * sizeof(double));
+                    memmove(key + 3 * w, key + 3 * j, 3 * sizeof(double));
+                }
+                w++;
+            }
+        }
+        free(key);
+        long w2 = 0;
+        /* a row is dropped when an earlier kept-by-key row is within 1e-12 */
+        unsigned char *drop = (unsigned char *)calloc((size_t)(w > 0 ? w : 1), 1);
+        if (!drop) { code = D_MEMORY; goto done; }
+        for (long j = 0; j < w; j++)
+            for (long i = 0; i < j; i++)
+                if (dot3(G + 3 * i, G + 3 * j) >= 1.0 - 1e-12) { drop[j] = 1; break; }
+        for (long j = 0; j < w; j++)
+            if (!drop[j]) {
+                if (w2 != j) memmove(G + 3 * w2, G + 3 * j, 3 * sizeof(double));
+                w2++;
+            }
+        free(drop);
+        nG = w2;
+    }
+    double vmax1 = 0.0, vmax2 = 0.0;
+    for (int i = 0; i < 3 * k1; i++) vmax1 = mx(vmax1, fabs(V1[i]));
+    for (int i = 0; i < 3 * k2; i++) vmax2 = mx(vmax2, fabs(V2[i]));
+    double pad = 4.0 * EPS * (2.0 + vmax1 + vmax2);
+    for (long f = 0; f < nG; f++) {
+        double h1 = -INFINITY, h2 = -INFINITY;
+        for (int i = 0; i < k1; i++) h1 = mx(h1, dot3(V1 + 3 * i, G + 3 * f));
+        for (int i = 0; i < k2; i++) h2 = mx(h2, dot3(V2 + 3 * i, G + 3 * f));
+        g[f] = h1 + h2 + pad;
+    }
+    /* vertices: pairwise sums on >= 3 planes, then near-duplicates dropped */
+    long nw = 0;
+    double wmax = 0.0;
+    for (int i = 0; i < k1; i++)
+        for (int j = 0; j < k2; j++) {
+            double P[3];
+            for (int c = 0; c < 3; c++) P[c] = V1[3 * i + c] + V2[3 * j + c];
+            int cnt = 0;
+            for (long f = 0; f < nG && cnt < 3; f++)
+                cnt += g[f] - dot3(P, G + 3 * f) <= 4.0 * INCIDENT * (1.0 + fabs(g[f]));
+            if (cnt < 3) continue;
+            if (nw == capW) { code = D_CAP; goto done; }
+            memcpy(W + 3 * nw++, P, sizeof P);
+            for (int c = 0; c < 3; c++) wmax = mx(wmax, fabs(P[c]));
+        }
+    if (nw < 4) { code = D_FEW; goto done; }
+    {
+        double tol = 1e-9 * (1.0 + wmax);
+        long w = 0;
+        unsigned char *dup = (unsigned char *)calloc((size_t)nw, 1);
+        if (!dup) { code = D_MEMORY; goto done; }
+        for (long j = 0; j < nw; j++)
+            for (long i = 0; i < j; i++) {
+                double d = 0.0;
+                for (int c = 0; c < 3; c++) d = mx(d, fabs(W[3 * i + c] - W[3 * j + c]));
+                if (d <= tol) { dup[j] = 1; break; }
+            }
+        for (long j = 0; j < nw; j++)
+            if (!dup[j]) {
+                if (w != j) memmove(W + 3 * w, W + 3 * j, 3 * sizeof(double));
+                w++;
+            }
+        free(dup);
+        nw = w;
+    }
+    /* every vertex inside every row, every row carrying three vertices */
+    for (long f = 0; f < nG; f++) {
+        int cnt = 0;
+        for (long i = 0; i < nw; i++) {
+            double r = g[f] - dot3(W + 3 * i, G + 3 * f);
+            if (!(r >= -pad - 1e-12)) { code = D_GRAY; goto done; }
+            cnt += r <= 4.0 * INCIDENT * (1.0 + fabs(g[f]));
+        }
+        if (cnt < 3) { code = D_CLOSE; goto done; }
+    }
+    *nW = nw;
+    code = nG;
+done:
+    free(f1);
+    free(f2);
+    return code;
+}
+
+static PyObject *sum3(PyObject *self, PyObject *args) {
+    Py_buffer A1, V1, A2, V2, G, g, W;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "y*y*y*y*w*w*w*", &A1, &V1, &A2, &V2, &G, &g, &W)) return NULL;
+    long code = D_SHAPE, nW = 0;
+    Py_ssize_t row = 3 * (Py_ssize_t)sizeof(double);
+    if (A1.len % row == 0 && V1.len % row == 0 && A2.len % row == 0 && V2.len % row == 0
+        && G.len % row == 0 && W.len % row == 0 && g.len * 3 == G.len)
+        code = run_sum3((const double *)A1.buf, (int)(A1.len / row), (const double *)V1.buf,
+                        (int)(V1.len / row), (const double *)A2.buf, (int)(A2.len / row),
+                        (const double *)V2.buf, (int)(V2.len / row), (double *)G.buf,
+                        (long)(G.len / row), (double *)g.buf, (double *)W.buf,
+                        (long)(W.len / row), &nW);
+    PyBuffer_Release(&A1); PyBuffer_Release(&V1); PyBuffer_Release(&A2);
+    PyBuffer_Release(&V2); PyBuffer_Release(&G); PyBuffer_Release(&g); PyBuffer_Release(&W);
+    return Py_BuildValue("(ll)", code, nW);
+}
+
 static PyMethodDef methods[] = {
     {"lines3", lines3, METH_VARARGS,
      "lines3(A, b, tol_abs, out) -> vertex count (>= 4) or a negative decline code"},
+    {"sum3", sum3, METH_VARARGS,
+     "sum3(A1, V1, A2, V2, G, g, W) -> (rows, vertices) of the 3-D Minkowski sum, or "
+     "(negative code, 0)"},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_vkernel",

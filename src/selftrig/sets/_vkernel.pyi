@@ -2,3 +2,7 @@
 
 def lines3(A: object, b: object, tol_abs: float, out: object, /) -> int:
     """Vertex count (>= 4) written into ``out``, or a negative decline code."""
+
+def sum3(A1: object, V1: object, A2: object, V2: object, G: object, g: object, W: object, /
+         ) -> tuple[int, int]:
+    """(rows, vertices) of the 3-D Minkowski sum written into G, g, W, or (code < 0, 0)."""

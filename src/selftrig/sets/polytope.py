@@ -19,7 +19,7 @@ from selftrig.errors import (
     SolverError,
     UnboundedSetError,
 )
-from selftrig.sets import _hv
+from selftrig.sets import _hv, _lines3, _sum3
 from selftrig.sets._lp import (
     BASIS_MAX,
     Bases,
@@ -1199,17 +1199,20 @@ class Polytope:
         if f.box is not None or f.vertices is not None or f.generators is not None:
             return self._support(D)
         m, n = self._A.shape
-        count = basis_count(m, n)
         bases = f.bases
         V = None
-        if bases is None and (n == 2 or count > BASIS_FIRST):
+        if bases is None and (n == 2 or (n == 3 and _lines3.HAVE_KERNEL)
+                              or basis_count(m, n) > BASIS_FIRST):
             # the 2-D sweep and, beyond BASIS_FIRST bases, cdd with its completeness proof
             # cost less than the batched basis solves (measured, vertex list vs bases:
             # 0.11 vs 0.28 ms for 6 rows in 2-D; in 3-D 1.1 vs 1.0 ms at 8 rows = 56
             # bases, 1.3 vs 2.1 ms at 16 rows = 560 bases)
             V = self._small_vertices()
             if V is not None:
-                return support_of_vertices(V, D)
+                # support_of_vertices' product without its argument conversions (the
+                # reduce is ndarray.max's, called directly: 6 -> 4 us beside cdd)
+                return np.maximum.reduce(D @ V.T, axis=1)
+        count = basis_count(m, n)
         if bases is None and count <= BASIS_MAX:
             bases = feasible_bases(self._A, self._b)
             if bases is not None:  # a primal-feasible basic point: non-empty
@@ -1305,6 +1308,14 @@ class Polytope:
                 poly = _hv.polygon_sum(self._A, V1, other._A, V2)
                 if poly is not None:
                     G, g, W = poly
+                    return Polytope._raw(G, g, unit_rows=True, empty=False, bounded=True,
+                                         minimal=True, vertices=freeze(W))
+            if self.dim == 3:
+                # facets from the operands' facets and edge pairs, no hull (compiled;
+                # 12 x 6 points: 0.2 of one qhull call of the 72 sums)
+                got = _sum3.sum_3d_fast(self._A, V1, other._A, V2)
+                if got is not None:
+                    G, g, W = got
                     return Polytope._raw(G, g, unit_rows=True, empty=False, bounded=True,
                                          minimal=True, vertices=freeze(W))
             # one hull of the pairwise sums
