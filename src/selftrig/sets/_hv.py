@@ -993,7 +993,7 @@ def _vertices_small_nd(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tole
         V = _polish(V, A, b)
         # the LP-free combinatorial proofs first (no hull): the radial one (simplex
         # facets, fewest operations), then simple vertices or fitted simplex facets
-        if V.shape[0] > n and radial_certificate(V, A, b, tol):
+        if V.shape[0] > n and radial_check(V, A, b, tol):
             return V
         proven = certify_complete(V, A, b, tol) if V.shape[0] > n else None
         if proven is not None:
@@ -1277,6 +1277,35 @@ def radial_certificate(V: NDArray[np.float64], A: NDArray[np.float64], b: NDArra
     return _oriented_closure(F, np.sign(det).astype(np.int64), k)
 
 
+def radial_check(V: NDArray[np.float64], A: NDArray[np.float64], b: NDArray[np.float64],
+                 tol: Tolerance, R: NDArray[np.float64] | None = None) -> bool:
+    """:func:`radial_certificate` by the compiled kernel when it is built, else numpy.
+
+    Parameters
+    ----------
+    V, A, b, tol, R
+        As in :func:`radial_certificate` (the kernel recomputes ``R`` itself).
+
+    Returns
+    -------
+    bool
+        The certificate's answer (tests/sets/test_radial_kernel.py holds the kernel and
+        the numpy specification together).
+
+    Notes
+    -----
+    The kernel (``_vkernel.radial``, n <= 8) runs the same tests in the same order with
+    an LU determinant per simplex instead of numpy's; its cost is a few microseconds
+    against the specification's 25 numpy calls (about 0.3 of a cdd call at n = 4).
+    """
+    kern = _lines3._vkernel
+    if kern is None or V.shape[1] > 8:
+        return radial_certificate(V, A, b, tol, R)
+    c = np.ascontiguousarray
+    return bool(kern.radial(c(V, dtype=np.float64), c(A, dtype=np.float64),
+                            c(b, dtype=np.float64), V.shape[1], float(tol.abs)))
+
+
 def _polar_certificate(S: NDArray[np.int64], g: NDArray[np.int64], V: NDArray[np.float64],
                        A: NDArray[np.float64], b: NDArray[np.float64], *, tol: Tolerance,
                        det: NDArray[np.float64] | None = None,
@@ -1439,7 +1468,7 @@ def vertices_polar(A: NDArray[np.float64], b: NDArray[np.float64], tol: Toleranc
     R = V @ A.T - b
     # degenerate vertices (more polar simplices than rows): the primal proof on the rows
     # is the smaller one; simple vertices: the polar proof (one simplex per vertex)
-    if S.shape[0] > m and radial_certificate(V, A, b, tol, R):
+    if S.shape[0] > m and radial_check(V, A, b, tol, R):
         return np.asarray(V, dtype=np.float64)
     S.sort(axis=1)
     if not _polar_certificate(S, g, V, A, b, tol=tol, R=R):
@@ -1846,7 +1875,7 @@ def vertices_cdd(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance
     gen = _cdd_points(A, b)
     V = _polish(gen, A, b)
     if V.shape[0] > A.shape[1]:
-        if radial_certificate(V, A, b, tol):
+        if radial_check(V, A, b, tol):
             return V
         proven = certify_complete(V, A, b, tol)
         if proven is not None:

@@ -22,7 +22,7 @@ from selftrig.sets._hv import (
     _polish,
     _well_rounded,
     certify_complete,
-    radial_certificate,
+    radial_check,
 )
 from selftrig.tolerance import Tolerance
 
@@ -170,7 +170,7 @@ def vertices_4d(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance
         if V.shape[0] <= n:
             return None
         R = V @ A.T - b
-    if radial_certificate(V, A, b, tol, R):
+    if radial_check(V, A, b, tol, R):
         return V
     proven = certify_complete(V, A, b, tol)
     if proven is not None:

@@ -616,9 +616,168 @@ static PyObject *sum3(PyObject *self, PyObject *args) {
     return Py_BuildValue("(ll)", code, nW);
 }
 
+/* ------------------------------------------------------------------------------------
+ * radial: the compiled kernel of selftrig.sets._hv.radial_certificate (the numpy
+ * function is the specification; same tests in the same order). V (k, n), A (m, n)
+ * unit rows, b (m); returns 1 when proven, 0 when the proof does not apply.
+ */
+#define INC_ACTIVE 1e-9
+#define SIGN_DET 1e-8
+#define RMAX_N 8
+
+static double det_lu(double *M, int n) { /* M (n x n) row-major, destroyed */
+    double d = 1.0;
+    for (int c = 0; c < n; c++) {
+        int p = c;
+        for (int r = c + 1; r < n; r++)
+            if (fabs(M[r * n + c]) > fabs(M[p * n + c])) p = r;
+        if (M[p * n + c] == 0.0) return 0.0;
+        if (p != c) {
+            for (int q = 0; q < n; q++) {
+                double t = M[c * n + q];
+                M[c * n + q] = M[p * n + q];
+                M[p * n + q] = t;
+            }
+            d = -d;
+        }
+        d *= M[c * n + c];
+        for (int r = c + 1; r < n; r++) {
+            double f = M[r * n + c] / M[c * n + c];
+            for (int q = c + 1; q < n; q++) M[r * n + q] -= f * M[c * n + q];
+        }
+    }
+    return d;
+}
+
+static int cmp_u64(const void *pa, const void *pb) {
+    uint64_t a = *(const uint64_t *)pa, b = *(const uint64_t *)pb;
+    return (a > b) - (a < b);
+}
+
+static int run_radial(const double *V, int k, const double *A, int m, int n,
+                      const double *b, double tol_abs) {
+    if (n < 2 || n > RMAX_N || k <= n || m <= n) return 0;
+    int ok = 0;
+    double *R = (double *)malloc(sizeof(double) * (size_t)k * m);
+    int *F = (int *)malloc(sizeof(int) * (size_t)m * n);
+    int *rows = (int *)malloc(sizeof(int) * (size_t)m);
+    double *D = (double *)malloc(sizeof(double) * (size_t)m);
+    double *Y = (double *)malloc(sizeof(double) * (size_t)k * n);
+    if (!R || !F || !rows || !D || !Y) goto out;
+    double bmax = 0.0, vmax = 0.0, rmax = -INFINITY;
+    for (int j = 0; j < m; j++) bmax = mx(bmax, fabs(b[j]));
+    for (int i = 0; i < k * n; i++) vmax = mx(vmax, fabs(V[i]));
+    for (int i = 0; i < k; i++)
+        for (int j = 0; j < m; j++) {
+            double r = 0.0;
+            for (int c = 0; c < n; c++) r += V[i * n + c] * A[j * n + c];
+            R[(size_t)i * m + j] = r - b[j];
+            rmax = mx(rmax, R[(size_t)i * m + j]);
+        }
+    if (!(rmax <= 1e-10)) goto out;
+    double thr = -INC_ACTIVE * (1.0 + bmax);
+    int f = 0;
+    for (int j = 0; j < m; j++) {
+        int cnt = 0;
+        for (int i = 0; i < k; i++) cnt += thr <= R[(size_t)i * m + j];
+        if (cnt != n) continue;
+        int q = 0;
+        for (int i = 0; i < k; i++)
+            if (thr <= R[(size_t)i * m + j]) F[f * n + q++] = i;
+        rows[f++] = j;
+    }
+    if (f <= n) goto out;
+    double mean[RMAX_N] = {0};
+    for (int i = 0; i < k; i++)
+        for (int c = 0; c < n; c++) mean[c] += V[i * n + c];
+    for (int c = 0; c < n; c++) mean[c] *= 1.0 / k;
+    double ymax = 0.0;
+    for (int i = 0; i < k; i++)
+        for (int c = 0; c < n; c++) {
+            Y[i * n + c] = V[i * n + c] - mean[c];
+            ymax = mx(ymax, fabs(Y[i * n + c]));
+        }
+    double dmin = INFINITY, smin = INFINITY;
+    for (int q = 0; q < f; q++) {
+        double sum = 0.0;
+        for (int i = 0; i < k; i++) sum += R[(size_t)i * m + rows[q]];
+        D[q] = sum * (-1.0 / k);
+        dmin = mn(dmin, D[q]);
+        for (int p = 0; p < n; p++) smin = mn(smin, R[(size_t)F[q * n + p] * m + rows[q]]);
+    }
+    double rv = sqrt((double)n) * ymax;
+    double delta = mx(-smin, 0.0) + 1e-15 * (1.0 + bmax + n * vmax);
+    double dlo = dmin - delta;
+    if (!(dlo > delta)) goto out;
+    double eta = delta / (dlo - delta);
+    if (!(eta * rv <= 0.5 * tol_abs)) goto out;
+    /* oriented simplices with a known sign, every point in one, faces paired */
+    double rvn = pow(rv, n);
+    int nk = 0;
+    int *sgn = (int *)malloc(sizeof(int) * (size_t)f);
+    unsigned char *seen = (unsigned char *)calloc((size_t)k, 1);
+    uint64_t *code = (uint64_t *)malloc(sizeof(uint64_t) * (size_t)f * n);
+    if (!sgn || !seen || !code) { free(sgn); free(seen); free(code); goto out; }
+    for (int q = 0; q < f; q++) {
+        double M[RMAX_N * RMAX_N];
+        for (int p = 0; p < n; p++)
+            for (int c = 0; c < n; c++) M[p * n + c] = Y[F[q * n + p] * n + c];
+        double d = det_lu(M, n);
+        if (!(fabs(d) >= SIGN_DET * rvn)) continue;
+        if (nk != q) memcpy(F + nk * n, F + q * n, sizeof(int) * (size_t)n);
+        sgn[nk++] = d > 0 ? 1 : -1;
+    }
+    if (nk <= n) { free(sgn); free(seen); free(code); goto out; }
+    for (int q = 0; q < nk * n; q++) seen[F[q]] = 1;
+    int all = 1;
+    for (int i = 0; i < k; i++) all &= seen[i];
+    /* a face (the simplex without entry p) in digits of base k; overflow declines */
+    if (!all || (n - 1) * log2((double)(k > 2 ? k : 2)) > 62) {
+        free(sgn); free(seen); free(code);
+        goto out;
+    }
+    long nc = 0;
+    for (int q = 0; q < nk; q++)
+        for (int p = 0; p < n; p++) {
+            uint64_t key = 0, w = 1;
+            for (int c = 0; c < n; c++) {
+                if (c == p) continue;
+                key += (uint64_t)F[q * n + c] * w;
+                w *= (uint64_t)k;
+            }
+            int s = sgn[q] * ((p % 2) ? -1 : 1);
+            code[nc++] = 2 * key + (s > 0);
+        }
+    qsort(code, (size_t)nc, sizeof(uint64_t), cmp_u64);
+    ok = nc % 2 == 0;
+    for (long q = 0; ok && q < nc; q += 2) ok = (code[q + 1] ^ 1) == code[q];
+    free(sgn); free(seen); free(code);
+out:
+    free(R); free(F); free(rows); free(D); free(Y);
+    return ok;
+}
+
+static PyObject *radial(PyObject *self, PyObject *args) {
+    Py_buffer Vb, Ab, bb;
+    int n;
+    double tol_abs;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "y*y*y*id", &Vb, &Ab, &bb, &n, &tol_abs)) return NULL;
+    int ok = 0;
+    Py_ssize_t row = (Py_ssize_t)n * (Py_ssize_t)sizeof(double);
+    if (n >= 1 && Vb.len % row == 0 && Ab.len % row == 0
+        && bb.len * n == Ab.len)
+        ok = run_radial((const double *)Vb.buf, (int)(Vb.len / row), (const double *)Ab.buf,
+                        (int)(Ab.len / row), n, (const double *)bb.buf, tol_abs);
+    PyBuffer_Release(&Vb); PyBuffer_Release(&Ab); PyBuffer_Release(&bb);
+    return PyBool_FromLong(ok);
+}
+
 static PyMethodDef methods[] = {
     {"lines3", lines3, METH_VARARGS,
      "lines3(A, b, tol_abs, out) -> vertex count (>= 4) or a negative decline code"},
+    {"radial", radial, METH_VARARGS,
+     "radial(V, A, b, n, tol_abs) -> whether the radial certificate proves V complete"},
     {"sum3", sum3, METH_VARARGS,
      "sum3(A1, V1, A2, V2, G, g, W) -> (rows, vertices) of the 3-D Minkowski sum, or "
      "(negative code, 0)"},

@@ -6,3 +6,6 @@ def lines3(A: object, b: object, tol_abs: float, out: object, /) -> int:
 def sum3(A1: object, V1: object, A2: object, V2: object, G: object, g: object, W: object, /
          ) -> tuple[int, int]:
     """(rows, vertices) of the 3-D Minkowski sum written into G, g, W, or (code < 0, 0)."""
+
+def radial(V: object, A: object, b: object, n: int, tol_abs: float, /) -> bool:
+    """Whether the radial certificate proves the vertex list V complete for A x <= b."""
