@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from set_cases import Arr, brute_vertices, sphere_hull_rows
+from set_cases import Arr, brute_vertices, same_points, sphere_hull_rows
 
 from selftrig.sets import _hv, _lines3
 from selftrig.tolerance import DEFAULT_TOL
@@ -56,3 +56,44 @@ def test_infeasible_point_is_refused() -> None:
     V = brute_vertices(A, b)
     V[0] = V[0] + 1e-8 * A[np.argmax(V[0] @ A.T - b)]
     assert not both(V, A, b)
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(4, 5), k=st.integers(0, 3))
+def test_basic_solutions_are_complete_or_declined(seed: int, n: int, k: int) -> None:
+    """Small hulls in 4-D and 5-D: the proven basic-solution list is every vertex."""
+    rng = np.random.default_rng(seed)
+    A, b = sphere_hull_rows(rng, n, n + 2 + k, shift=0.3 * float(rng.normal()))
+    V = _hv.vertices_basic(A, b, DEFAULT_TOL)
+    if V is not None:
+        assert same_points(V, brute_vertices(A, b), atol=1e-9)
+
+
+def test_basic_solutions_answer_small_simplicial_sets() -> None:
+    """The route answers on 6-point hulls in 4-D (the peer bench's subtrahend) and
+    declines a box (its facets are not simplices: the radial proof does not apply)."""
+    for seed in range(5):
+        A, b = sphere_hull_rows(np.random.default_rng(seed), 4, 6)
+        V = _hv.vertices_basic(A, b, DEFAULT_TOL)
+        assert V is not None and same_points(V, brute_vertices(A, b), atol=1e-9)
+    A = np.vstack([np.eye(4), -np.eye(4)])
+    assert _hv.vertices_basic(A, np.ones(8), DEFAULT_TOL) is None
+
+
+def test_basic_solutions_with_a_missing_vertex_are_refused(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """Planted fault: the kernel's list minus one vertex is refused by the proof."""
+    A, b = sphere_hull_rows(np.random.default_rng(2), 4, 7)
+    kern = _lines3._vkernel
+    assert kern is not None
+
+    class Dropping:
+        @staticmethod
+        def basic(A: Arr, b: Arr, n: int, out: Arr) -> int:
+            k = kern.basic(A, b, n, out)
+            return k - 1  # the last candidate lost
+
+        radial = staticmethod(kern.radial)
+
+    monkeypatch.setattr(_lines3, "_vkernel", Dropping)
+    assert _hv.vertices_basic(A, b, DEFAULT_TOL) is None

@@ -280,7 +280,8 @@ def test_without_cdd_the_polar_route_answers(n: int, monkeypatch: pytest.MonkeyP
     monkeypatch.setattr(_hv, "have_cdd", lambda: False)
     monkeypatch.setattr(_hv, "vertices_polar", spy)
     monkeypatch.setattr(_lines3, "HAVE_KERNEL", False)  # the 3-D kernel answers first
-    monkeypatch.setattr(_vertex4, "vertices_4d", lambda *a: None)  # and the 4-D route
+    monkeypatch.setattr(_vertex4, "vertices_4d", lambda *a: None)  # and the 4-D routes
+    monkeypatch.setattr(_hv, "vertices_basic", lambda *a: None)
     V = _hv.vertices_small(A, b, DEFAULT_TOL)
     assert calls and V is not None
     assert same_points(V, brute_vertices(A, b))

@@ -957,6 +957,10 @@ def _vertices_small_nd(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tole
         if V3 is not None:
             return V3
     if n >= 4:
+        # few rows: every subsystem's solution (compiled), proven by the radial cycle
+        V4 = vertices_basic(A, b, tol)
+        if V4 is not None:
+            return V4
         # qhull's merged polar facets as candidates, then the radial / simple-vertex /
         # facet-matching proofs (measured 0.67-1.08 of raw cdd at n = 4-6, the route
         # below 1.07-1.47); lazy import: _vertex4 imports this module
@@ -1304,6 +1308,57 @@ def radial_check(V: NDArray[np.float64], A: NDArray[np.float64], b: NDArray[np.f
     c = np.ascontiguousarray
     return bool(kern.radial(c(V, dtype=np.float64), c(A, dtype=np.float64),
                             c(b, dtype=np.float64), V.shape[1], float(tol.abs)))
+
+
+#: :func:`vertices_basic` runs for sets with at most this many n-row subsystems (the
+#: compiled enumeration costs about 0.1 us per subsystem)
+BASIC_MAX = 3000
+
+
+def vertices_basic(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance
+                   ) -> NDArray[np.float64] | None:
+    """Vertices of a small ``{A x <= b}`` from every n-row subsystem, proven by the radial
+    certificate, or ``None`` (kernel missing, too many subsystems, or no proof).
+
+    Parameters
+    ----------
+    A : ndarray, shape (m, n)
+        Unit constraint rows, ``n <= 8``.
+    b : ndarray, shape (m,)
+        Right-hand sides.
+    tol : Tolerance
+        As in :func:`radial_certificate`.
+
+    Returns
+    -------
+    ndarray or None
+        The vertices when :func:`radial_check` proves the candidates complete.
+
+    Notes
+    -----
+    The compiled ``_vkernel.basic`` solves each of the C(m, n) subsystems by LU with
+    partial pivoting (pivots below 1e-9 skipped), keeps the solutions feasible to
+    ``1e-10 (1 + |b|)`` and merges those within ``1e-9 (1 + |b|)``. The candidates
+    carry no guarantee; the radial certificate is the proof (a vertex missed through a
+    skipped ill-conditioned subsystem leaves the cycle open, so the list is refused).
+    Direction: the certificate's (``P ⊆ c + (1 + η)(conv(V) - c)``, ``η max |v - c| <=
+    tol.abs / 2``; listed points feasible to ``1e-10``). Cost: O(C(m, n) n^3), a few
+    microseconds for the 8-14 rows of a small subtrahend in 4-D.
+    """
+    kern = _lines3._vkernel
+    m, n = A.shape
+    if kern is None or n > 8 or m <= n:
+        return None
+    count = math.comb(m, n)
+    if count > BASIC_MAX:
+        return None
+    out = np.empty((count, n))
+    c = np.ascontiguousarray
+    k = kern.basic(c(A, dtype=np.float64), c(b, dtype=np.float64), n, out)
+    if k <= n:
+        return None
+    V = out[:k]
+    return V if radial_check(V, A, b, tol) else None
 
 
 def _polar_certificate(S: NDArray[np.int64], g: NDArray[np.int64], V: NDArray[np.float64],

@@ -773,9 +773,99 @@ static PyObject *radial(PyObject *self, PyObject *args) {
     return PyBool_FromLong(ok);
 }
 
+/* ------------------------------------------------------------------------------------
+ * basic: candidate vertices of a small {A x <= b} (any n <= RMAX_N) as the feasible
+ * solutions of every n-row subsystem with no pivot below 1e-9 (LU, partial pivoting),
+ * merged within 1e-9 (1 + |b|). Only candidates: the caller proves the list complete
+ * (radial certificate) or discards it. Returns the count or a negative code.
+ */
+static long run_basic(const double *A, const double *b, int m, int n, double *out,
+                      long cap) {
+    if (n < 2 || n > RMAX_N || m <= n) return D_SHAPE;
+    int idx[RMAX_N];
+    for (int c = 0; c < n; c++) idx[c] = c;
+    double bmax = 0.0;
+    for (int j = 0; j < m; j++) bmax = mx(bmax, fabs(b[j]));
+    double merge = 1e-9 * (1.0 + bmax);
+    long k = 0;
+    for (;;) {
+        double M[RMAX_N * RMAX_N], x[RMAX_N];
+        for (int r = 0; r < n; r++) {
+            for (int c = 0; c < n; c++) M[r * n + c] = A[idx[r] * n + c];
+            x[r] = b[idx[r]];
+        }
+        int ok = 1;
+        for (int c = 0; c < n && ok; c++) { /* LU with partial pivoting, then solve */
+            int p = c;
+            for (int r = c + 1; r < n; r++)
+                if (fabs(M[r * n + c]) > fabs(M[p * n + c])) p = r;
+            if (!(fabs(M[p * n + c]) >= 1e-9)) { ok = 0; break; }
+            if (p != c) {
+                for (int q = 0; q < n; q++) {
+                    double t = M[c * n + q]; M[c * n + q] = M[p * n + q]; M[p * n + q] = t;
+                }
+                double t = x[c]; x[c] = x[p]; x[p] = t;
+            }
+            for (int r = c + 1; r < n; r++) {
+                double f = M[r * n + c] / M[c * n + c];
+                for (int q = c + 1; q < n; q++) M[r * n + q] -= f * M[c * n + q];
+                x[r] -= f * x[c];
+            }
+        }
+        if (ok) {
+            for (int c = n - 1; c >= 0; c--) {
+                double t = x[c];
+                for (int q = c + 1; q < n; q++) t -= M[c * n + q] * x[q];
+                x[c] = t / M[c * n + c];
+            }
+            for (int j = 0; j < m && ok; j++) {
+                double r = -b[j];
+                for (int c = 0; c < n; c++) r += A[j * n + c] * x[c];
+                ok = r <= 1e-10 * (1.0 + fabs(b[j]));
+            }
+        }
+        if (ok) {
+            int dup = 0;
+            for (long q = 0; q < k && !dup; q++) {
+                double d = 0.0;
+                for (int c = 0; c < n; c++) d = mx(d, fabs(out[q * n + c] - x[c]));
+                dup = d <= merge;
+            }
+            if (!dup) {
+                if (k == cap) return D_CAP;
+                memcpy(out + k * n, x, sizeof(double) * (size_t)n);
+                k++;
+            }
+        }
+        /* next combination */
+        int c = n - 1;
+        while (c >= 0 && idx[c] == m - n + c) c--;
+        if (c < 0) break;
+        idx[c]++;
+        for (int q = c + 1; q < n; q++) idx[q] = idx[q - 1] + 1;
+    }
+    return k;
+}
+
+static PyObject *basic(PyObject *self, PyObject *args) {
+    Py_buffer Ab, bb, ob;
+    int n;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "y*y*iw*", &Ab, &bb, &n, &ob)) return NULL;
+    long code = D_SHAPE;
+    Py_ssize_t row = (Py_ssize_t)n * (Py_ssize_t)sizeof(double);
+    if (n >= 1 && Ab.len % row == 0 && bb.len * n == Ab.len && ob.len % row == 0)
+        code = run_basic((const double *)Ab.buf, (const double *)bb.buf, (int)(Ab.len / row),
+                         n, (double *)ob.buf, (long)(ob.len / row));
+    PyBuffer_Release(&Ab); PyBuffer_Release(&bb); PyBuffer_Release(&ob);
+    return PyLong_FromLong(code);
+}
+
 static PyMethodDef methods[] = {
     {"lines3", lines3, METH_VARARGS,
      "lines3(A, b, tol_abs, out) -> vertex count (>= 4) or a negative decline code"},
+    {"basic", basic, METH_VARARGS,
+     "basic(A, b, n, out) -> count of merged feasible basic solutions, or a negative code"},
     {"radial", radial, METH_VARARGS,
      "radial(V, A, b, n, tol_abs) -> whether the radial certificate proves V complete"},
     {"sum3", sum3, METH_VARARGS,

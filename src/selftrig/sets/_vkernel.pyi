@@ -9,3 +9,6 @@ def sum3(A1: object, V1: object, A2: object, V2: object, G: object, g: object, W
 
 def radial(V: object, A: object, b: object, n: int, tol_abs: float, /) -> bool:
     """Whether the radial certificate proves the vertex list V complete for A x <= b."""
+
+def basic(A: object, b: object, n: int, out: object, /) -> int:
+    """Merged feasible basic solutions of every n-row subsystem written into out, or < 0."""

@@ -1201,13 +1201,15 @@ class Polytope:
         m, n = self._A.shape
         bases = f.bases
         V = None
-        if bases is None and (n == 2 or (n == 3 and _lines3.HAVE_KERNEL)
-                              or basis_count(m, n) > BASIS_FIRST):
+        # with the compiled kernels (3-D lines, basic solutions + radial proof) the
+        # vertex list is the cheaper route in every dimension
+        if bases is None and (n == 2 or _lines3.HAVE_KERNEL or basis_count(m, n) > BASIS_FIRST):
             # the 2-D sweep and, beyond BASIS_FIRST bases, cdd with its completeness proof
             # cost less than the batched basis solves (measured, vertex list vs bases:
             # 0.11 vs 0.28 ms for 6 rows in 2-D; in 3-D 1.1 vs 1.0 ms at 8 rows = 56
-            # bases, 1.3 vs 2.1 ms at 16 rows = 560 bases)
-            V = self._small_vertices()
+            # bases, 1.3 vs 2.1 ms at 16 rows = 560 bases); _small_vertices inlined (no
+            # vertex, box or emptiness decided here)
+            V = None if m > SUPPORT_VERTEX_ROWS * n else self._cheap_vertices()
             if V is not None:
                 # support_of_vertices' product without its argument conversions (the
                 # reduce is ndarray.max's, called directly: 6 -> 4 us beside cdd)
