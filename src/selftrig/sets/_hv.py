@@ -2016,6 +2016,39 @@ def _gram_round(Vc: NDArray[np.float64], k: int, n: int, scale: float) -> bool:
 
 
 @blas1
+def _merged_hull(V: NDArray[np.float64]
+                 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]] | None:
+    """qhull's merged facets of full-dimensional points: rows, offsets, extreme mask.
+
+    One ``_Qhull`` call without ``Qt`` (``Qx`` from 4-D, qhull's own choice there), so a
+    non-simplicial facet comes back once; the extreme points are the union of the facets'
+    vertex lists (qhull's combinatorics, no tolerance). Near-parallel rows that qhull left
+    unmerged are merged by :func:`_merge_parallel`. ``None`` when qhull fails or the
+    private interface is missing (the caller then takes ``ConvexHull``).
+    """
+    try:
+        from scipy.spatial._qhull import _Qhull
+    except ImportError:  # pragma: no cover - a scipy without the private class
+        return None
+    n = V.shape[1]
+    try:
+        q = _Qhull(b"i", np.ascontiguousarray(V), b"Qx" if n >= 4 else b"",
+                   required_options=b"")
+    except (QhullError, ValueError, TypeError):
+        return None
+    try:
+        facets, eq = q.get_hull_facets()
+    except (QhullError, ValueError):  # pragma: no cover - qhull built the hull already
+        return None
+    finally:
+        q.close()
+    eq = np.asarray(eq, dtype=np.float64)
+    used = np.zeros(V.shape[0], dtype=bool)
+    used[np.fromiter(itertools.chain.from_iterable(facets), dtype=np.intp)] = True
+    A, b = _merge_parallel(eq[:, :-1], -eq[:, -1])
+    return A, b, used
+
+
 def hrep_of_points(V: NDArray[np.float64], tol: Tolerance
                    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Return ``(A, b, extreme)``: an H-representation of conv(V) and its extreme points.
@@ -2065,24 +2098,16 @@ def hrep_of_points(V: NDArray[np.float64], tol: Tolerance
     if _gram_round(V - c, k, n, scale):
         # full-dimensional: one hull in the ambient coordinates; its facet normals are
         # unit already (no rotation, no renormalisation: the fixed cost of small sums)
-        try:
-            hull = ConvexHull(V)
-        except QhullError:
-            hull = None
-        if hull is not None:
-            A, b = hull.equations[:, :-1], -hull.equations[:, -1]
-            if n >= 3:
-                # qhull triangulates non-simplicial facets: bit-identical rows, merged
-                # before the rounding below (which then runs on the facets only)
-                A, b = _merge_parallel(A, b, exact=True)
-            # the extreme points in input order (np.unique of the simplices, as
-            # hull.vertices does, costs more than a mask)
-            used = np.zeros(k, dtype=bool)
-            used[hull.simplices] = True
+        # qhull's merged facets (no triangulation: no parallel duplicates to merge) by
+        # scipy's private _Qhull when present; ConvexHull's triangulated facets, area and
+        # volume passes cost 1.3-1.7x as much on 72 points in 3-5-D
+        got = _merged_hull(V)
+        if got is not None:
+            A, b, used = got
             ext = V[used]
-            # outward rounding: no point of V beyond a row
-            hx = (A @ ext.T).max(axis=1) if A.shape[0] * ext.shape[0] <= 2_000_000 \
-                else _max_dot(A, ext)
+            # outward rounding: no point of V beyond a row (every point, not only the
+            # extreme ones: a merged facet's plane may pass a coplanar point by an ulp)
+            hx = (A @ V.T).max(axis=1) if A.shape[0] * k <= 2_000_000 else _max_dot(A, V)
             return A, np.maximum(b, hx), ext
     # only vt (n x n) is needed: full U would be k x k (0.14 GB for 4,000 points)
     _, s, vt = np.linalg.svd(V - c, full_matrices=k < n)
