@@ -1571,36 +1571,48 @@ def polygon_of_halfplanes(A: NDArray[np.float64], b: NDArray[np.float64]
     m = A.shape[0]
     if m < 3:
         return None
-    ax_all = A[:, 0].tolist()
-    ay_all = A[:, 1].tolist()
-    b_all = b.tolist()
-    scale = 1.0 + abs(max(b_all, key=abs))
     # pure-Python floats: numpy's per-call overhead dominates on the 4-50 rows of a set
+    ax_all, ay_all = A.T.tolist()
+    b_all = b.tolist()
     ang = list(map(math.atan2, ay_all, ax_all))
-    order: list[int] = []
-    last = -10.0
+    if m <= 64:
+        # optimistic: no row redundant (facets of a hull, edges of two summands); the
+        # proof decides (it implies the gap test below), the sweep below handles the
+        # rest. Its turn test (sine >= POLYGON_SIN_MIN between unit neighbours) fails on
+        # any two angles within the 1e-12 of the merge below, so a success is also what
+        # the order by (angle, b), the merge and the proof would return. Sorted by the
+        # angle alone, gathered by map: half the cost of sorting tuples (12 rows)
+        first = sorted(range(m), key=ang.__getitem__)
+        V0 = _polygon_certify(A, b, (list(map(ax_all.__getitem__, first)),
+                                     list(map(ay_all.__getitem__, first)),
+                                     list(map(b_all.__getitem__, first))), b_all)
+        if V0 is not None:
+            return V0, np.asarray(first, dtype=np.int64)
     # sorted by angle, then b: of parallel rows with the same direction the tightest binds
-    for t, _, i in sorted(zip(ang, b_all, range(m), strict=True)):
-        if t - last > 1e-12:
-            order.append(i)
-            last = t
+    srt_ang, bb, order, ax, ay = zip(*sorted(zip(ang, b_all, range(m), ax_all, ay_all,
+                                                 strict=True)), strict=True)
+    if min(map(float.__sub__, srt_ang[1:], srt_ang[:-1])) <= 1e-12:
+        # (nearly) parallel rows: keep the first, tightest row of each direction
+        keep: list[int] = []
+        last = -10.0
+        for j, t in enumerate(srt_ang):
+            if t - last > 1e-12:
+                keep.append(j)
+                last = t
+        srt_ang, bb, order, ax, ay = (tuple(c[j] for j in keep)
+                                      for c in (srt_ang, bb, order, ax, ay))
+        k_rows = len(order)
+        if k_rows < 3:
+            return None
+        if k_rows <= 64:
+            V0 = _polygon_certify(A, b, (ax, ay, bb), b_all)
+            if V0 is not None:
+                return V0, np.asarray(order, dtype=np.int64)
     k_rows = len(order)
-    if k_rows < 3:
-        return None
-    srt_ang = [ang[i] for i in order]
     gap = max(map(float.__sub__, srt_ang[1:], srt_ang[:-1]))
     if max(gap, srt_ang[0] + 2.0 * math.pi - srt_ang[-1]) >= math.pi - 1e-9:
         return None  # a gap of pi or more between normals: unbounded (or a strip)
-    if k_rows <= 64:
-        # optimistic: no row redundant (facets of a hull, edges of two summands); the
-        # proof decides, the sweep below handles the rest
-        V0 = _polygon_certify(A, b, order, (ax_all, ay_all, b_all))
-        if V0 is not None:
-            return V0, np.asarray(order, dtype=np.int64)
-    ax = [ax_all[i] for i in order]
-    ay = [ay_all[i] for i in order]
-    bb = [b_all[i] for i in order]
-    eps_in = 1e-13 * scale
+    eps_in = 1e-13 * (1.0 + abs(max(b_all, key=abs)))
 
     def meet(i: int, j: int) -> tuple[float, float] | None:
         det = ax[i] * ay[j] - ay[i] * ax[j]
@@ -1646,47 +1658,65 @@ def polygon_of_halfplanes(A: NDArray[np.float64], b: NDArray[np.float64]
     if len(dq) < 3:
         return None
     rows = [order[i] for i in dq]
-    V = _polygon_certify(A, b, rows, (ax_all, ay_all, b_all))
+    V = _polygon_certify(A, b, tuple(tuple(c[i] for i in dq) for c in (ax, ay, bb)), b_all)
     return None if V is None else (V, np.asarray(rows, dtype=np.int64))
 
 
-def _polygon_certify(A: NDArray[np.float64], b: NDArray[np.float64], rows: list[int],
-                     lists: tuple[list[float], list[float], list[float]]
-                     ) -> NDArray[np.float64] | None:
-    """Vertices of the polygon cut by ``rows`` (counter-clockwise), if it is provably the set.
+def _polygon_certify(A: NDArray[np.float64], b: NDArray[np.float64],
+                     kept: tuple[list[float] | tuple[float, ...], ...],
+                     b_all: list[float]) -> NDArray[np.float64] | None:
+    """Vertices of the polygon cut by the kept rows (counter-clockwise), if provably the set.
 
-    The proof of :func:`polygon_of_halfplanes`: consecutive normals turn by an angle in
-    (0, π) with sine >= ``POLYGON_SIN_MIN`` and a total of 2π (``rows`` come in increasing
+    ``kept = (ax, ay, bb)`` holds the kept rows (normals and right-hand sides, Python
+    floats) in increasing angle order; ``b_all`` is ``b`` as a list. The proof of
+    :func:`polygon_of_halfplanes`: consecutive normals turn by an angle in
+    (0, π) with sine >= ``POLYGON_SIN_MIN`` and a total of 2π (the rows come in increasing
     angle order, cyclically, from both callers: the turns then sum to exactly one
     revolution, so no angle is accumulated), each row carries an edge of
     positive length (so the polygon is the intersection of the kept half-planes, which
     contains the set; edges shorter than ``1e-12 (1 + |b|)`` are refused), and every
     vertex satisfies every row of ``A x <= b`` within ``1e-10 (1 + |b|)`` (so the polygon
-    is in the set). Python floats for the O(k) walk
-    (numpy's per-call cost dominates at k <= 64), one product for the O(k m) check.
+    is in the set). Python floats for the O(k) walk (one pass for the vertices and the
+    edges; numpy's per-call cost dominates at k <= 64), one product for the O(k m) check.
     """
-    ax_all, ay_all, b_all = lists  # A[:, 0], A[:, 1] and b as Python lists
-    ax = [ax_all[i] for i in rows]
-    ay = [ay_all[i] for i in rows]
-    bb = [b_all[i] for i in rows]
-    verts: list[tuple[float, float]] = []
-    ax2, ay2, bb2 = ax[1:] + ax[:1], ay[1:] + ay[:1], bb[1:] + bb[:1]
-    for x1, y1, c1, x2, y2, c2 in zip(ax, ay, bb, ax2, ay2, bb2, strict=True):
+    # vertex j is the meet of rows j and j + 1; the edge of row j runs from vertex j - 1
+    # to vertex j along (-a_y, a_x): an edge shorter than 1e-12 (1 + |b|) is a tangent row
+    # or a flat set (decline). The last vertex first, so that the walk checks each edge
+    # as soon as its second vertex is known.
+    ax, ay, bb = kept
+    min_len = 1e-12 * (1.0 + abs(max(bb, key=abs)))
+    x1, y1, c1, x2, y2, c2 = ax[-1], ay[-1], bb[-1], ax[0], ay[0], bb[0]
+    sn = x1 * y2 - y1 * x2
+    if sn < POLYGON_SIN_MIN:
+        return None  # a turn of pi or more, or nearly parallel neighbours
+    xl, yl = (c1 * y2 - c2 * y1) / sn, (x1 * c2 - x2 * c1) / sn
+    x0, y0 = xl, yl
+    xy: list[float] = []  # x_0, y_0, x_1, y_1, ... (one flat list: the cheapest array)
+    app = xy.append
+    rows = zip(ax, ay, bb, strict=True)
+    x1, y1, c1 = next(rows)
+    for x2, y2, c2 in rows:  # (x1, y1, c1): row j; (x2, y2, c2): row j + 1
         sn = x1 * y2 - y1 * x2
         if sn < POLYGON_SIN_MIN:
-            return None  # a turn of pi or more, or nearly parallel neighbours
-        verts.append(((c1 * y2 - c2 * y1) / sn, (x1 * c2 - x2 * c1) / sn))
-    # the edge of row j runs from verts[j-1] to verts[j] along (-a_y, a_x); an edge
-    # shorter than 1e-12 (1 + |b|) is a tangent row or a flat set: decline
-    min_len = 1e-12 * (1.0 + abs(max(bb, key=abs)))
-    (x0, y0) = verts[-1]
-    for (x1, y1), px, py in zip(verts, ax, ay, strict=True):
-        if not (y1 - y0) * px - (x1 - x0) * py > min_len:
             return None
-        x0, y0 = x1, y1
-    V = np.array(verts)
+        x = (c1 * y2 - c2 * y1) / sn
+        y = (x1 * c2 - x2 * c1) / sn
+        if not (y - y0) * x1 - (x - x0) * y1 > min_len:
+            return None
+        app(x)
+        app(y)
+        x0, y0, x1, y1, c1 = x, y, x2, y2, c2
+    # the last row's edge, from vertex k - 2 to vertex k - 1
+    if not (yl - y0) * x1 - (xl - x0) * y1 > min_len:
+        return None
+    app(xl)
+    app(yl)
+    V = np.array(xy)
+    # in place, not a reshape: a view's writeable base would outlive the caller's freeze
+    V.resize((V.size // 2, 2), refcheck=False)
     # feasible to 1e-10 (1 + min |b|): stricter than row by row, three numpy calls
-    if not float((V @ A.T - b).max()) <= 1e-10 * (1.0 + min(map(abs, b_all))):
+    if not float(np.maximum.reduce(V.dot(A.T) - b, None)) \
+            <= 1e-10 * (1.0 + min(map(abs, b_all))):
         return None
     return V
 
@@ -1725,9 +1755,12 @@ def polygon_sum(A1: NDArray[np.float64], V1: NDArray[np.float64], A2: NDArray[np
     (the earlier check against all k1 k2 sums cost as much as a hull), O(m log m) for
     the sweep.
     """
+    # ufunc reductions called directly and the max |v| in Python floats: on inputs this
+    # small the cost is the number of numpy calls (ndarray.max's wrapper doubles its own)
+    mx = np.maximum.reduce
     G = np.concatenate((A1, A2))
-    pad = 4.0 * _EPS * (2.0 + max(float(np.abs(V1).max()), float(np.abs(V2).max())))
-    g = (G @ V1.T).max(axis=1) + (G @ V2.T).max(axis=1) + pad
+    pad = 4.0 * _EPS * (2.0 + max(map(abs, V1.ravel().tolist() + V2.ravel().tolist())))
+    g = mx(G @ V1.T, axis=1) + mx(G @ V2.T, axis=1) + pad
     res = polygon_of_halfplanes(G, g)
     if res is None:
         return None
@@ -1736,7 +1769,7 @@ def polygon_sum(A1: NDArray[np.float64], V1: NDArray[np.float64], A2: NDArray[np
     # W[i] lies on rows[i] and rows[i + 1]: their bisector is interior to its normal cone
     Dv = Gr + np.concatenate((Gr[1:], Gr[:1]))
     S = V1[(Dv @ V1.T).argmax(axis=1)] + V2[(Dv @ V2.T).argmax(axis=1)]
-    if float(np.abs(W - S).max()) > 1e-9 * (1.0 + float(np.abs(W).max())):
+    if float(mx(np.abs(W - S), None)) > 1e-9 * (1.0 + float(mx(np.abs(W), None))):
         return None
     return Gr, g[rows], W
 

@@ -33,7 +33,7 @@ from selftrig.sets._lp import (
 )
 from selftrig.sets._projection import DEFAULT_ROW_LIMIT, adjacency_eliminate, fm_eliminate
 from selftrig.sets._redundancy import normalise_rows, remove_redundant
-from selftrig.tolerance import Tolerance, resolve
+from selftrig.tolerance import DEFAULT_TOL, Tolerance, resolve
 
 __all__ = ["AUTO_FM_MAX_DIM", "Polytope", "support_of_vertices"]
 
@@ -162,9 +162,13 @@ class _Facts:
 
 #: the undecided value of every fact (``None`` or ``False``; compared by identity)
 _UNDECIDED = {f.name: f.default for f in fields(_Facts)}
+#: the field names of :class:`_Facts`, in declaration (positional) order
+_FIELDS = tuple(_UNDECIDED)
 #: the record of a new set with no fact decided (frozen, so one instance serves every new
 #: polytope; :meth:`Polytope._learn` replaces it, never mutates it)
 _FRESH = _Facts()
+#: ... and of a new set known to be bounded (shared the same way)
+_BOUNDED = _Facts(bounded=True)
 
 
 def _canonical_empty(n: int) -> tuple[NDArray[np.float64], NDArray[np.float64], _Facts]:
@@ -174,6 +178,53 @@ def _canonical_empty(n: int) -> tuple[NDArray[np.float64], NDArray[np.float64], 
     return A, np.array([-1.0, -1.0]), _Facts(empty=True, bounded=True, minimal=True,
                                              vertices=freeze(np.zeros((0, n))),
                                              prepared=True)
+
+
+#: :class:`Polytope` normalises the rows of a 2-D set with at most this many rows in Python
+#: floats (below it the loop costs less than the numpy calls; measured round-robin beside
+#: cdd: 6 rows 13.6 -> 9.0 us, 12 rows 14.2 -> 11.3 us, even at about 20 rows, 40 rows 19 ->
+#: 26 us)
+UNIT_ROWS_PY = 16
+
+
+def _unit_rows_2d(A: NDArray[np.float64], b: NDArray[np.float64], zero: float
+                  ) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+    """``normalise_rows``' common case for a 2-D row set, bit for bit, or ``None``.
+
+    ``None`` when a row has a norm ``<= zero``, or a norm or right-hand side that is not
+    finite (NaN or inf in the input, or an overflow): the caller then takes the exact
+    tests. Bit for bit: ``normalise_rows`` takes the norm of ``(x, y)`` as
+    ``sqrt(x*x + y*y)`` with both squares rounded (``einsum``'s SIMD loop squares each
+    entry in its own lane, a multiply-add onto an exact zero, and sums the lanes; the
+    other lanes hold exact zeros, so the order does not matter), and ``sqrt`` and the
+    divisions are correctly rounded in numpy and in Python alike
+    (``tests/sets/test_overhead.py`` checks it on extreme values).
+    """
+    sqrt, finite = math.sqrt, math.isfinite
+    xy: list[float] = []
+    bn: list[float] = []
+    xs, ys = A.T.tolist()
+    for x, y, c in zip(xs, ys, b.tolist(), strict=True):
+        r = sqrt(x * x + y * y)
+        if not (r > zero and finite(r + c)):
+            return None
+        xy += (x / r, y / r)
+        bn.append(c / r)
+    An = np.array(xy)
+    # in place, not a reshape: a view's writeable base would outlive _init's freeze
+    An.resize((len(bn), 2), refcheck=False)
+    return An, np.array(bn)
+
+
+def _cond_below(M: NDArray[np.float64], limit: float) -> bool:
+    """``np.linalg.cond(M) < limit`` for a finite square M, the same test bit for bit.
+
+    ``cond`` is ``s_max / s_min`` of the singular values (inf for a singular M; ``0 / 0``
+    becomes inf too); called directly, without its error-state contexts and NaN masks
+    (2x2: 14 -> 7 us, warm).
+    """
+    s = np.linalg.svd(M, compute_uv=False).tolist()
+    return s[-1] > 0.0 and s[0] / s[-1] < limit
 
 
 def _projection_probe_ok(lifted: Polytope, keep: list[int], A: NDArray[np.float64],
@@ -284,9 +335,10 @@ class Polytope:
 
     def __init__(self, A: ArrayLike, b: ArrayLike, *, tol: Tolerance | None = None) -> None:
         t = resolve(tol)
-        # one copy of each array and one reduction for both finiteness tests (as_matrix
-        # would copy again): the constructor is part of the fixed cost of every small
-        # operation (12 rows, A/B in one process at load 7: 27 -> 19 us, 0.2 of cdd in 2-D)
+        # one copy of each array and one pass over the norms for both finiteness tests
+        # (as_matrix would copy again): the constructor is part of the fixed cost of every
+        # small operation (2-D, 12 rows, A/B in one process at load 2: 17.9 -> 12.6 us,
+        # beside 77 us for cdd's vertex enumeration; benchmarks/bench_overhead.py)
         try:
             Am = np.array(A, dtype=np.float64)
         except (TypeError, ValueError) as exc:
@@ -296,24 +348,32 @@ class Polytope:
             raise DimensionMismatchError(
                 f"`A` must be a 2-D array of shape (m, n) with n >= 1; got shape {Am.shape}")
         m = Am.shape[0]
-        fast = None
         if m:
             try:
                 bv = np.array(b, dtype=np.float64)
             except (TypeError, ValueError):
                 bv = None  # the checks below raise the typed error
-            if bv is not None and bv.ndim == 1 and bv.shape[0] == m:
-                sq = np.einsum("ij,ij->i", Am, Am)
-                # NaN or inf in A or b makes this sum NaN or inf; so can an overflow of
-                # finite data, which then takes the exact tests below (no error)
-                if math.isfinite(float(sq.sum()) + float(bv.sum())):
-                    norms = np.sqrt(sq)
-                    # normalise_rows' common case, bit for bit (same norms, same division)
-                    if float(norms.min()) > t.zero:
-                        fast = (Am / norms[:, None], bv / norms)
-        if fast is not None:
-            self._init(fast[0], fast[1], _FRESH)
-            return
+            if bv is None or bv.ndim != 1 or bv.shape[0] != m:
+                pass  # the checks below raise the typed error
+            elif Am.shape[1] == 2 and m <= UNIT_ROWS_PY:
+                unit = _unit_rows_2d(Am, bv, t.zero)
+                if unit is not None:
+                    self._init(unit[0], unit[1], _FRESH)
+                    return
+                # a non-finite entry, an overflow or a zero row: the exact tests below
+            else:
+                norms = np.sqrt(np.einsum("ij,ij->i", Am, Am))
+                nl = norms.tolist()
+                # NaN or inf in A or b makes this sum NaN or inf (sqrt keeps both), so
+                # can an overflow of finite data, which then takes the exact tests below
+                # (no error); Python sums of m floats cost less than two numpy reductions
+                if math.isfinite(sum(nl) + sum(bv.tolist())) and min(nl) > t.zero:
+                    # normalise_rows' common case, bit for bit (same norms, same division,
+                    # written into the fresh copies)
+                    np.divide(Am, norms[:, None], out=Am)
+                    np.divide(bv, norms, out=bv)
+                    self._init(Am, bv, _FRESH)
+                    return
         if not np.isfinite(Am).all():
             raise InvalidInputError("`A` contains NaN or inf")
         bv = as_vector(b, "b", size=m) if m else np.zeros(0)
@@ -328,8 +388,12 @@ class Polytope:
         """Set the rows and the first facts record: the only write of ``_A`` and ``_b``."""
         if hasattr(self, "_A"):  # a fresh object only: the set is written once
             raise AttributeError("Polytope is immutable: its rows are already set")
-        object.__setattr__(self, "_A", freeze(np.ascontiguousarray(A)))
-        object.__setattr__(self, "_b", freeze(np.ascontiguousarray(b)))
+        A = np.ascontiguousarray(A)
+        b = np.ascontiguousarray(b)
+        A.setflags(write=False)
+        b.setflags(write=False)
+        object.__setattr__(self, "_A", A)
+        object.__setattr__(self, "_b", b)
         object.__setattr__(self, "_facts", facts)
 
     def _learn(self, **known: Any) -> None:
@@ -340,10 +404,18 @@ class Polytope:
         learning at once may lose one of the two facts (harmless: it is derived again).
         """
         f = self._facts
-        new = {k: v for k, v in known.items()
-               if v is not _UNDECIDED[k] and getattr(f, k) is _UNDECIDED[k]}
-        if new:
-            object.__setattr__(self, "_facts", replace(f, **new))
+        if f is _FRESH:  # nothing decided yet (a new set): every given fact is new
+            new = {k: v for k, v in known.items() if v is not _UNDECIDED[k]}
+            rec = _Facts(**new) if new else None
+        else:
+            new = {k: v for k, v in known.items()
+                   if v is not _UNDECIDED[k] and getattr(f, k) is _UNDECIDED[k]}
+            # the record's fields by position (dataclasses.replace cost 5 us of a 2-D
+            # vertex enumeration's 80: it walks the fields with their metadata)
+            rec = _Facts(*[new[k] if k in new else getattr(f, k)
+                           for k in _FIELDS]) if new else None
+        if rec is not None:
+            object.__setattr__(self, "_facts", rec)
 
     def __setattr__(self, name: str, value: object) -> None:
         raise AttributeError(f"Polytope is immutable: cannot set {name!r}")
@@ -371,16 +443,21 @@ class Polytope:
         canonical empty set whatever ``facts`` say.
         """
         P = cls.__new__(cls)
-        if unit_rows:
-            An, bn, trivially_empty = A, b, False
-        else:
-            An, bn, trivially_empty = normalise_rows(A, b, resolve(None))
-        if trivially_empty:
-            P._init(*_canonical_empty(A.shape[1]))
-            return P
-        if An.shape[0] == 0:
+        unit = None
+        if not unit_rows and A.shape[1] == 2 and A.shape[0] <= UNIT_ROWS_PY:
+            unit = _unit_rows_2d(A, b, DEFAULT_TOL.zero)  # normalise_rows' common case
+            if unit is not None:
+                A, b = unit
+        if not unit_rows and unit is None:
+            An, bn, trivially_empty = normalise_rows(A, b, DEFAULT_TOL)
+            if trivially_empty:
+                P._init(*_canonical_empty(A.shape[1]))
+                return P
+            A, b = An, bn
+        if A.shape[0] == 0:
             facts["empty"] = False
-        P._init(An, bn, _Facts(**facts))
+        # no fact given: the shared record of a new set (the fast path of _learn)
+        P._init(A, b, _Facts(**facts) if facts else _FRESH)
         return P
 
     @classmethod
@@ -804,7 +881,6 @@ class Polytope:
                              vertices=f.vertices, generators=f.generators, box=f.box,
                              prepared=f.prepared)
 
-    @_hv.blas1
     def vertices(self, backend: VertexBackend = "auto",
                  tol: Tolerance | None = None) -> NDArray[np.float64]:
         """Return the vertices, shape (k, n) (computed once and cached).
@@ -842,6 +918,14 @@ class Polytope:
                 return cheap
         elif self._facts.vertices is not None and backend == "auto":
             return self._facts.vertices
+        # the BLAS thread limit only around the enumeration: the LP-free routes above are
+        # pure Python in 2-D and limit themselves in n-D (``_hv._vertices_small_nd``)
+        return self._enumerate(backend, tol)
+
+    @_hv.blas1
+    def _enumerate(self, backend: VertexBackend, tol: Tolerance | None
+                   ) -> NDArray[np.float64]:
+        """:meth:`vertices` by qhull or cdd (after the cached and LP-free routes)."""
         if self.is_empty():
             return freeze(np.zeros((0, self.dim)))
         if not self.is_bounded():
@@ -881,7 +965,7 @@ class Polytope:
             return f.vertices
         if f.empty is True or f.cheap_tried:
             return None
-        fast = self._vertices_closed_form(resolve(None))
+        fast = self._vertices_closed_form(DEFAULT_TOL)
         if fast is None:
             self._learn(cheap_tried=True)  # declined once: do not pay again on every support()
             return None
@@ -904,6 +988,10 @@ class Polytope:
             C = np.where(bits, hi, lo)
             return C if np.all(hi > lo) else np.unique(C, axis=0)
         if n >= 2 and f.empty is not True and f.bounded is not False:
+            if n == 2 and self._A.shape[0] > 2:
+                # vertices_small's 2-D branch, called directly (one call less per set)
+                poly = _hv.polygon_of_halfplanes(self._A, self._b)
+                return None if poly is None else poly[0]
             return _hv.vertices_small(self._A, self._b, t)
         return None
 
@@ -1136,7 +1224,6 @@ class Polytope:
         box = None if f.box is None else (freeze(-f.box[1]), freeze(-f.box[0]))
         return self._image(-self._A, self._b, f.mapped(lambda X: -X, box))
 
-    @_hv.blas1
     def pontryagin_difference(self, other: Polytope) -> Polytope:
         """Return self ⊖ other = {x : x + w in self for all w in other} (eq. (6a), erratum 2).
 
@@ -1162,20 +1249,33 @@ class Polytope:
             self ⊖ other, not minimal; R^n when ``other`` is empty.
         """
         self._check_dim(other, "other")
+        if self._A.size > _hv.BLAS_SMALL or other._A.size > _hv.BLAS_SMALL:
+            return self._difference_limited(other)
+        # small operands run without the BLAS limit (as _hv.blas1 decides) and without
+        # its generic wrapper (2.5 us against 0.8 for this test, warm)
+        return self._difference(other)
+
+    def _difference(self, other: Polytope) -> Polytope:
+        """:meth:`pontryagin_difference` after the argument check."""
+        f = self._facts
         if other._facts.empty is True:
             return Polytope.universe(self.dim)
-        if self._facts.empty is True or self.n_constraints == 0:
+        if f.empty is True or self._A.shape[0] == 0:
             # ∅ ⊖ Q = ∅ for non-empty Q, R^n ⊖ Q = R^n for any Q (also when Q is empty)
-            if self._facts.empty is True and other.is_empty():
+            if f.empty is True and other.is_empty():
                 return Polytope.universe(self.dim)
             return self
         h = other._many_supports(self._A)
         if h is None:  # other is empty: every x qualifies
             return Polytope.universe(self.dim)
-        if np.any(np.isinf(h)):
+        hl = h.tolist()  # a Python scan of m floats costs less than np.isinf + any
+        if math.inf in hl or -math.inf in hl:
             return Polytope.empty(self.dim)
-        return Polytope._raw(self._A, self._b - h, unit_rows=True,
-                             bounded=True if self._facts.bounded is True else None)
+        P = Polytope.__new__(Polytope)
+        P._init(self._A, self._b - h, _BOUNDED if f.bounded is True else _FRESH)
+        return P
+
+    _difference_limited = _hv.blas1(_difference)
 
     def _many_supports(self, D: NDArray[np.float64]) -> NDArray[np.float64] | None:
         """``h(d)`` for the rows of ``D`` by the cheapest exact route; ``None`` if empty.
@@ -1256,7 +1356,6 @@ class Polytope:
                 "Minkowski (Pontryagin) difference or P + (-Q) for the Minkowski sum with -Q")
         return self.translate(-as_vector(other, "t", size=self.dim))  # type: ignore[arg-type]
 
-    @_hv.blas1
     def minkowski_sum(self, other: Polytope) -> Polytope:
         """Return self ⊕ other = {x + y}.
 
@@ -1286,6 +1385,15 @@ class Polytope:
         Polytope
             self ⊕ other (empty if either operand is empty).
         """
+        if self._A.size > _hv.BLAS_SMALL or (isinstance(other, Polytope)
+                                             and other._A.size > _hv.BLAS_SMALL):
+            return self._sum_limited(other)
+        # small operands run without the BLAS limit (as _hv.blas1 decides) and without
+        # its generic wrapper
+        return self._sum(other)
+
+    def _sum(self, other: Polytope) -> Polytope:
+        """:meth:`minkowski_sum` (its body; the BLAS limit is the caller's choice)."""
         self._check_dim(other, "other")
         if self._facts.empty is True or other._facts.empty is True:
             return Polytope.empty(self.dim)
@@ -1329,6 +1437,8 @@ class Polytope:
         b_lift = np.concatenate([self._b, other._b])
         return Polytope._raw(A_lift, b_lift).eliminate(range(n, 2 * n))
 
+    _sum_limited = _hv.blas1(_sum)
+
     def __add__(self, other: object) -> Polytope:
         if isinstance(other, Polytope):
             return self.minkowski_sum(other)
@@ -1337,7 +1447,6 @@ class Polytope:
     def __radd__(self, other: object) -> Polytope:
         return self.__add__(other)
 
-    @_hv.blas1
     def linear_image(self, M: ArrayLike) -> Polytope:
         """Return M P = {M x : x in P} for any matrix M of shape (p, n).
 
@@ -1360,12 +1469,21 @@ class Polytope:
         Polytope
             The image, a subset of R^p.
         """
+        if self._A.size > _hv.BLAS_SMALL or (isinstance(M, np.ndarray)
+                                             and M.size > _hv.BLAS_SMALL):
+            return self._image_limited(M)
+        # small operands run without the BLAS limit (as _hv.blas1 decides) and without
+        # its generic wrapper
+        return self._linear_image(M)
+
+    def _linear_image(self, M: ArrayLike) -> Polytope:
+        """:meth:`linear_image` (its body; the BLAS limit is the caller's choice)."""
         Mm = as_matrix(M, "M", cols=self.dim)
         p = Mm.shape[0]
         f = self._facts
         if f.empty is True:
             return Polytope.empty(p)
-        if p == self.dim and np.linalg.cond(Mm) < 1e10:
+        if p == self.dim and _cond_below(Mm, 1e10):
             # {y : A M^{-1} y <= b} is the image of any H-set, empty or not: no LP, and
             # every fact (emptiness, boundedness, minimality, vertices) maps with it
             g = f.mapped(lambda X: X @ Mm.T, None)
@@ -1385,6 +1503,8 @@ class Polytope:
                             np.hstack([np.zeros((self.n_constraints, p)), self._A])])
         b_lift = np.concatenate([np.zeros(2 * p), self._b])
         return Polytope._raw(A_lift, b_lift).eliminate(range(p, p + n))
+
+    _image_limited = _hv.blas1(_linear_image)
 
     def __rmatmul__(self, M: ArrayLike) -> Polytope:
         return self.linear_image(M)
