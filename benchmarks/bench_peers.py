@@ -133,8 +133,9 @@ class PeerBenchmark:
                          + "".join(f"{c:>13}" for c in cells)
                          + f"{ratio:>9}  {o.fastest_peer or '':<13}{shapes:<26}"
                          + (o.same_output if o.fastest_peer else ""))
-        lines.append(f"times: median ms of {self.repeats} calls, routes interleaved; ratio = "
-                     "selftrig / fastest correct peer with the same representation (H or V)")
+        lines.append(f"times: median ms of {self.repeats} calls, routes interleaved, each after "
+                     "one untimed warm-up call; ratio = selftrig / fastest correct peer with "
+                     "the same representation (H or V)")
         lines.extend(LEGEND)
         return "\n".join(lines)
 
@@ -275,8 +276,12 @@ def timed_interleaved(fns: list[Callable[[], Any]], repeats: int
     """Median milliseconds of each function, called round-robin (one call each per round).
 
     Interleaving makes a change of machine load hit every route alike, so the ratios of
-    one table stay comparable on a shared machine. A route that raises is reported by its
-    exception and dropped from later rounds.
+    one table stay comparable on a shared machine. Each timed call follows one untimed
+    call of the same route, so every route runs with warm caches: interleaved cold, the
+    route after tulip's 30-300 ms call paid for the caches that call flushed (session 6:
+    2-D vertex enumeration 0.98x cdd cold against 0.75-0.82x warm in
+    ``bench_vertex_cdd.py``). A route that raises is reported by its exception and
+    dropped from later rounds.
     """
     times: list[list[float]] = [[] for _ in fns]
     last: list[Any] = [None] * len(fns)
@@ -287,6 +292,7 @@ def timed_interleaved(fns: list[Callable[[], Any]], repeats: int
             if err[i] is not None:
                 continue
             try:
+                fn()  # warm-up: same state of the caches for every route
                 t0 = clock()
                 last[i] = fn()
                 times[i].append(clock() - t0)

@@ -956,14 +956,16 @@ def _vertices_small_nd(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tole
         V3 = _lines3.vertices_3d_fast(A, b, tol)
         if V3 is not None:
             return V3
-    if n >= 4:
+    if n >= 4 and m <= SMALL_ROWS_PER_DIM * n:
         # few rows: every subsystem's solution (compiled), proven by the radial cycle
         V4 = vertices_basic(A, b, tol)
         if V4 is not None:
             return V4
         # qhull's merged polar facets as candidates, then the radial / simple-vertex /
         # facet-matching proofs (measured 0.67-1.08 of raw cdd at n = 4-6, the route
-        # below 1.07-1.47); lazy import: _vertex4 imports this module
+        # below 1.07-1.47); lazy import: _vertex4 imports this module. Not on larger
+        # sets: on the 164-1,183-row sets of a 4-state tube it declined 13 of 14 times
+        # (near-duplicate vertices), 1.4 s of a 15 s tube
         from selftrig.sets._vertex4 import vertices_4d
 
         V4 = vertices_4d(A, b, tol)
