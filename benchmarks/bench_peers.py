@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import gc
 import io
 import logging
 import statistics
@@ -134,7 +135,7 @@ class PeerBenchmark:
                          + f"{ratio:>9}  {o.fastest_peer or '':<13}{shapes:<26}"
                          + (o.same_output if o.fastest_peer else ""))
         lines.append(f"times: median ms of {self.repeats} calls, routes interleaved, each after "
-                     "one untimed warm-up call; ratio = selftrig / fastest correct peer with "
+                     "one untimed warm-up call (fast routes: median of a burst of 5); ratio = selftrig / fastest correct peer with "
                      "the same representation (H or V)")
         lines.extend(LEGEND)
         return "\n".join(lines)
@@ -271,31 +272,48 @@ def timed(fn: Callable[[], Any], repeats: int) -> tuple[float, Any]:
     return 1e3 * statistics.median(out), res
 
 
+#: routes whose warm-up call took less than this (seconds) are timed BURST times per round
+BURST_BELOW = 2e-3
+BURST = 5
+
+
 def timed_interleaved(fns: list[Callable[[], Any]], repeats: int
                       ) -> list[tuple[float, Any] | BaseException]:
     """Median milliseconds of each function, called round-robin (one call each per round).
 
     Interleaving makes a change of machine load hit every route alike, so the ratios of
     one table stay comparable on a shared machine. Each timed call follows one untimed
-    call of the same route, so every route runs with warm caches: interleaved cold, the
-    route after tulip's 30-300 ms call paid for the caches that call flushed (session 6:
-    2-D vertex enumeration 0.98x cdd cold against 0.75-0.82x warm in
-    ``bench_vertex_cdd.py``). A route that raises is reported by its exception and
-    dropped from later rounds.
+    call of the same route and a route faster than ``BURST_BELOW`` is timed ``BURST``
+    times in a row (the round's sample is their median), with the garbage collector off
+    (as ``timeit`` does; collected between rounds). Timed once right after tulip's
+    30-300 ms call, a route ran 1.5-2x slower than alone even after a warm-up call (the
+    same after a 60 ms busy loop; session 6: 3-D vertex enumeration 135 vs 87 us, cdd
+    147 vs 128 us), and more so the Python-heavy one. A route that raises is reported by
+    its exception and dropped from later rounds.
     """
     times: list[list[float]] = [[] for _ in fns]
     last: list[Any] = [None] * len(fns)
     err: list[BaseException | None] = [None] * len(fns)
     clock = CLOCK[0]
     for _ in range(repeats):
+        gc.collect()
         for i, fn in enumerate(fns):
             if err[i] is not None:
                 continue
             try:
+                w0 = clock()
                 fn()  # warm-up: same state of the caches for every route
-                t0 = clock()
-                last[i] = fn()
-                times[i].append(clock() - t0)
+                burst = BURST if clock() - w0 < BURST_BELOW else 1
+                gc.disable()  # as timeit does: no collection of another route's garbage
+                try:
+                    got = []
+                    for _ in range(burst):
+                        t0 = clock()
+                        last[i] = fn()
+                        got.append(clock() - t0)
+                finally:
+                    gc.enable()
+                times[i].append(statistics.median(got))
             except Exception as exc:  # a peer's failure is a table entry, not a crash
                 err[i] = exc
     out: list[tuple[float, Any] | BaseException] = []
