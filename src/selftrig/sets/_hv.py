@@ -950,7 +950,7 @@ def _vertices_small_nd(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tole
         return None if poly is None else poly[0]
     from math import comb
 
-    if n == 3 and _lines3.HAVE_KERNEL:
+    if n == 3 and _lines3.HAVE_KERNEL and m <= _lines3.FAST_ROWS:
         # the compiled line clipping lists every vertex by construction (its guards
         # decline what rounding could break): no cdd call and no certificate
         V3 = _lines3.vertices_3d_fast(A, b, tol)

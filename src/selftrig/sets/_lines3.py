@@ -40,6 +40,10 @@ PAIR_SIN_MIN = 1e-3
 TRIPLE_DET_MIN = 1e-6
 #: at most this many rows (pairs x rows arithmetic grows as m^3)
 MAX_ROWS = 40
+#: the small-set route calls the kernel up to this many rows: beyond, cdd plus the compiled
+#: radial certificate costs less (kernel / raw cdd, CPU: 46 / 131 us at 20 rows, 139 / 225
+#: at 28, 332 / 371 at 36)
+FAST_ROWS = 32
 #: listed points are feasible to ``FEAS (1 + |b_i|)`` (the LP route's filter)
 FEAS = 1e-10
 #: rows within ``ACTIVE (1 + |b|max)`` of a listed point form its signature (merging)

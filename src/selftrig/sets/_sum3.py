@@ -22,6 +22,9 @@ _EPS = float(np.finfo(np.float64).eps)
 INCIDENT = 1e-9
 #: edge pairs with ``|d_1 x d_2| <= PARALLEL |d_1| |d_2|`` give no facet (parallel edges)
 PARALLEL = 1e-9
+#: the kernel runs while (3 k1)(3 k2)(k1 + k2) dot products (edges <= 3 k, both supports)
+#: stay below this; beyond, one hull of the k1 k2 sums is cheaper
+SUM_WORK_MAX = 3_000_000
 
 
 def _faces(A: NDArray[np.float64], V: NDArray[np.float64]
@@ -168,13 +171,13 @@ def sum_3d_fast(A1: NDArray[np.float64], V1: NDArray[np.float64], A2: NDArray[np
     on both sides, every pairwise sum a vertex). The kernel declines (None) rather than
     overrun a buffer.
     """
-    if _vkernel is None or A1.shape[0] > 256 or A2.shape[0] > 256 \
-            or V1.shape[0] > 256 or V2.shape[0] > 256:
+    k1, k2 = V1.shape[0], V2.shape[0]
+    if _vkernel is None or A1.shape[0] > 256 or A2.shape[0] > 256 or k1 > 256 or k2 > 256 \
+            or 9 * k1 * k2 * (k1 + k2) > SUM_WORK_MAX:
         return None
     c = np.ascontiguousarray
     A1, V1, A2, V2 = c(A1, dtype=np.float64), c(V1, dtype=np.float64), \
         c(A2, dtype=np.float64), c(V2, dtype=np.float64)
-    k1, k2 = V1.shape[0], V2.shape[0]
     # a 3-D polytope with k vertices has at most 3 k - 6 edges; both signs of each pair
     cap = A1.shape[0] + A2.shape[0] + 2 * (3 * k1) * (3 * k2)
     G = np.empty((cap, 3))
