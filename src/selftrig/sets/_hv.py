@@ -2051,6 +2051,33 @@ def _gram_round(Vc: NDArray[np.float64], k: int, n: int, scale: float) -> bool:
 
 
 @blas1
+def qhull_merged(P: NDArray[np.float64], options: bytes
+                 ) -> tuple[list[list[int]], NDArray[np.float64]] | None:
+    """qhull's merged (untriangulated) facets of conv(P): vertex lists and equations.
+
+    One call of scipy's private ``_Qhull`` with ``options`` and no ``Qt``, so a
+    non-simplicial facet comes back once (its equation ``w'x + o = 0``); ``None`` when
+    qhull fails or the private interface is missing (the callers then take another
+    route). Shared by the hull of points (:func:`hrep_of_points`) and the 4-D vertex
+    route (``_vertex4``).
+    """
+    try:
+        from scipy.spatial._qhull import _Qhull
+    except ImportError:  # pragma: no cover - a scipy without the private class
+        return None
+    try:
+        q = _Qhull(b"i", np.ascontiguousarray(P), options, required_options=b"")
+    except (QhullError, ValueError, TypeError):
+        return None
+    try:
+        facets, eq = q.get_hull_facets()
+    except (QhullError, ValueError):  # pragma: no cover - qhull built the hull already
+        return None
+    finally:
+        q.close()
+    return facets, np.asarray(eq, dtype=np.float64)
+
+
 def _merged_hull(V: NDArray[np.float64]
                  ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]] | None:
     """qhull's merged facets of full-dimensional points: rows, offsets, extreme mask.
@@ -2061,22 +2088,10 @@ def _merged_hull(V: NDArray[np.float64]
     unmerged are merged by :func:`_merge_parallel`. ``None`` when qhull fails or the
     private interface is missing (the caller then takes ``ConvexHull``).
     """
-    try:
-        from scipy.spatial._qhull import _Qhull
-    except ImportError:  # pragma: no cover - a scipy without the private class
+    got = qhull_merged(V, b"Qx" if V.shape[1] >= 4 else b"")
+    if got is None:
         return None
-    n = V.shape[1]
-    try:
-        q = _Qhull(b"i", np.ascontiguousarray(V), b"Qx" if n >= 4 else b"",
-                   required_options=b"")
-    except (QhullError, ValueError, TypeError):
-        return None
-    try:
-        facets, eq = q.get_hull_facets()
-    except (QhullError, ValueError):  # pragma: no cover - qhull built the hull already
-        return None
-    finally:
-        q.close()
+    facets, eq = got
     eq = np.asarray(eq, dtype=np.float64)
     used = np.zeros(V.shape[0], dtype=bool)
     used[np.fromiter(itertools.chain.from_iterable(facets), dtype=np.intp)] = True

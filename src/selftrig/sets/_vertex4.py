@@ -22,14 +22,10 @@ from selftrig.sets._hv import (
     _polish,
     _well_rounded,
     certify_complete,
+    qhull_merged,
     radial_check,
 )
 from selftrig.tolerance import Tolerance
-
-try:  # scipy's private qhull class (as in ``_hv._hull_facets``): skips ConvexHull's extras
-    from scipy.spatial._qhull import _Qhull
-except ImportError:  # pragma: no cover - a scipy without the private class
-    _Qhull = None
 
 __all__ = ["QHULL_OPTIONS", "vertices_4d"]
 
@@ -77,19 +73,8 @@ def _polar_facets(P: NDArray[np.float64]) -> NDArray[np.float64] | None:
     class, as in ``_hv._hull_facets``); ``None`` when qhull fails or the private
     interface is missing (the caller then declines).
     """
-    if _Qhull is None:  # pragma: no cover - a scipy without the private class
-        return None
-    try:
-        q = _Qhull(b"i", P, QHULL_OPTIONS, required_options=b"")
-    except (QhullError, ValueError, TypeError):
-        return None
-    try:
-        _, eq = q.get_hull_facets()
-    except (QhullError, ValueError):  # pragma: no cover - qhull built the hull already
-        return None
-    finally:
-        q.close()
-    return np.asarray(eq, dtype=np.float64)
+    got = qhull_merged(P, QHULL_OPTIONS)
+    return None if got is None else got[1]
 
 
 def vertices_4d(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance

@@ -1411,23 +1411,16 @@ class Polytope:
                 return other.translate(V1[0])
             if V2.shape[0] == 1:
                 return self.translate(V2[0])
-            if self.dim == 2:
-                # edge merging: the stacked rows with summed supports, proven by the
-                # angular sweep (no hull of the k1 k2 sums; measured 0.5x the hull
-                # route at 12 x 6 points)
-                poly = _hv.polygon_sum(self._A, V1, other._A, V2)
-                if poly is not None:
-                    G, g, W = poly
-                    return Polytope._raw(G, g, unit_rows=True, empty=False, bounded=True,
-                                         minimal=True, vertices=freeze(W))
-            if self.dim == 3:
-                # facets from the operands' facets and edge pairs, no hull (compiled;
-                # 12 x 6 points: 0.2 of one qhull call of the 72 sums)
-                got = _sum3.sum_3d_fast(self._A, V1, other._A, V2)
-                if got is not None:
-                    G, g, W = got
-                    return Polytope._raw(G, g, unit_rows=True, empty=False, bounded=True,
-                                         minimal=True, vertices=freeze(W))
+            # 2-D: edge merging, the stacked rows with summed supports proven by the
+            # angular sweep (0.5x the hull route at 12 x 6 points); 3-D: facets from the
+            # operands' facets and edge pairs (compiled; 0.2 of one qhull call of the 72
+            # sums); neither builds a hull of the k1 k2 sums
+            got = _hv.polygon_sum(self._A, V1, other._A, V2) if self.dim == 2 else \
+                _sum3.sum_3d_fast(self._A, V1, other._A, V2) if self.dim == 3 else None
+            if got is not None:
+                G, g, W = got
+                return Polytope._raw(G, g, unit_rows=True, empty=False, bounded=True,
+                                     minimal=True, vertices=freeze(W))
             # one hull of the pairwise sums
             return Polytope._hull((V1[:, None, :] + V2[None, :, :]).reshape(-1, self.dim))
         n = self.dim
