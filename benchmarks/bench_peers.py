@@ -134,9 +134,10 @@ class PeerBenchmark:
                          + "".join(f"{c:>13}" for c in cells)
                          + f"{ratio:>9}  {o.fastest_peer or '':<13}{shapes:<26}"
                          + (o.same_output if o.fastest_peer else ""))
-        lines.append(f"times: median ms of {self.repeats} calls, routes interleaved, each after "
-                     "one untimed warm-up call (fast routes: median of a burst of 5); ratio = selftrig / fastest correct peer with "
-                     "the same representation (H or V)")
+        lines.append(f"times: median ms of {self.repeats} rounds, routes interleaved, each "
+                     "after one untimed warm-up call (fast routes: median of a burst of 5); "
+                     "ratio = selftrig / fastest correct peer with the same representation "
+                     "(H or V)")
         lines.extend(LEGEND)
         return "\n".join(lines)
 
@@ -283,20 +284,19 @@ def timed_interleaved(fns: list[Callable[[], Any]], repeats: int
 
     Interleaving makes a change of machine load hit every route alike, so the ratios of
     one table stay comparable on a shared machine. Each timed call follows one untimed
-    call of the same route and a route faster than ``BURST_BELOW`` is timed ``BURST``
+    call of the same route, and a route faster than ``BURST_BELOW`` is timed ``BURST``
     times in a row (the round's sample is their median), with the garbage collector off
-    (as ``timeit`` does; collected between rounds). Timed once right after tulip's
-    30-300 ms call, a route ran 1.5-2x slower than alone even after a warm-up call (the
-    same after a 60 ms busy loop; session 6: 3-D vertex enumeration 135 vs 87 us, cdd
-    147 vs 128 us), and more so the Python-heavy one. A route that raises is reported by
-    its exception and dropped from later rounds.
+    (as ``timeit`` does). Measured in session 6 on 3-D vertex enumeration (selftrig / cdd,
+    us): alone 87 / 128; timed once right after tulip's call or a 60 ms busy loop, even
+    after a warm-up call, 135 / 147; after a ``gc.collect()``, 137 / 147 (so no forced
+    collection between rounds). A route that raises is reported by its exception and
+    dropped from later rounds.
     """
     times: list[list[float]] = [[] for _ in fns]
     last: list[Any] = [None] * len(fns)
     err: list[BaseException | None] = [None] * len(fns)
     clock = CLOCK[0]
     for _ in range(repeats):
-        gc.collect()
         for i, fn in enumerate(fns):
             if err[i] is not None:
                 continue
