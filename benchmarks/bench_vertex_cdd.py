@@ -61,6 +61,18 @@ def _old_polytope(path: str) -> Any:
     return old
 
 
+def round_robin(routes: list[Callable[[], Any]], rounds: int, clock: Callable[[], float]
+                ) -> list[list[float]]:
+    """Seconds of each route per round, the routes called in turn once per round."""
+    per: list[list[float]] = [[] for _ in routes]
+    for _ in range(rounds):
+        for i, fn in enumerate(routes):
+            t0 = clock()
+            fn()
+            per[i].append(clock() - t0)
+    return per
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--rounds", type=int, default=300)
@@ -92,12 +104,7 @@ def main() -> None:
             k_cdd = np.unique(np.round(cdd_vertices(cdd, A, b), 9), axis=0).shape[0]
             if k_new != k_cdd:
                 print(f"  n={n} case {case}: {k_new} vertices vs cdd {k_cdd}")
-            per: list[list[float]] = [[] for _ in routes]
-            for _ in range(args.rounds):
-                for i, fn in enumerate(routes):
-                    t0 = clock()
-                    fn()
-                    per[i].append(clock() - t0)
+            per = round_robin(routes, args.rounds, clock)
             r_new = [a / c for a, c in zip(per[0], per[1], strict=True)]
             rn.append(statistics.median(r_new))
             if Old is not None:

@@ -31,6 +31,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from bench_peers import cdd_vertices, hrep, random_vertices
+from bench_vertex_cdd import round_robin
 
 from selftrig.sets import Polytope, _hv
 from selftrig.sets._vertex4 import vertices_4d
@@ -96,12 +97,7 @@ def main() -> None:
                 lambda: with_hook(A, b),  # noqa: B023
                 lambda: alone(A, b),  # noqa: B023
             ]
-            per: list[list[float]] = [[] for _ in routes]
-            for _ in range(args.rounds):
-                for i, fn in enumerate(routes):
-                    t0 = clock()
-                    fn()
-                    per[i].append(clock() - t0)
+            per = round_robin(routes, args.rounds, clock)
             rc.append(statistics.median(a / c for a, c in zip(per[1], per[0], strict=True)))
             rh.append(statistics.median(a / c for a, c in zip(per[2], per[0], strict=True)))
             ra.append(statistics.median(a / c for a, c in zip(per[3], per[0], strict=True)))
