@@ -1573,6 +1573,16 @@ def polygon_of_halfplanes(A: NDArray[np.float64], b: NDArray[np.float64]
     m = A.shape[0]
     if m < 3:
         return None
+    kern = _lines3._vkernel
+    if kern is not None and m <= 64:
+        # the optimistic path below (every row an edge) compiled: same formulas in the
+        # same order, so the same bits (tests/sets/test_polygon_kernel.py); on any
+        # failure the Python routine runs from the start
+        Vk = np.empty((m, 2))
+        rows_k = np.empty(m, dtype=np.int64)
+        c = np.ascontiguousarray
+        if kern.polygon(c(A, dtype=np.float64), c(b, dtype=np.float64), Vk, rows_k) > 0:
+            return Vk, rows_k
     # pure-Python floats: numpy's per-call overhead dominates on the 4-50 rows of a set
     ax_all, ay_all = A.T.tolist()
     b_all = b.tolist()

@@ -861,9 +861,90 @@ static PyObject *basic(PyObject *self, PyObject *args) {
     return PyLong_FromLong(code);
 }
 
+/* ------------------------------------------------------------------------------------
+ * polygon: the optimistic path of selftrig.sets._hv.polygon_of_halfplanes (every row an
+ * edge) -- rows sorted by angle, then _polygon_certify's proof (turns with sine >=
+ * POLYGON_SIN_MIN, every edge longer than 1e-12 (1 + |b|), every vertex feasible to
+ * 1e-10 (1 + min |b|)). Same formulas in the same order as the Python, so the vertices are
+ * bit-identical; any failure returns -1 and the caller runs the Python routine (sweep).
+ */
+#define POLYGON_SIN_MIN 1e-7
+#define POLY_MAX 64
+
+static const double *g_ang; /* qsort key (the GIL serialises the calls) */
+
+static int cmp_ang(const void *pa, const void *pb) {
+    int a = *(const int *)pa, b = *(const int *)pb;
+    if (g_ang[a] != g_ang[b]) return g_ang[a] < g_ang[b] ? -1 : 1;
+    return (a > b) - (a < b); /* stable, as Python's sort */
+}
+
+static long run_polygon(const double *A, const double *b, int m, double *V, int64_t *order) {
+    if (m < 3 || m > POLY_MAX) return -1;
+    double ang[POLY_MAX];
+    int idx[POLY_MAX];
+    for (int i = 0; i < m; i++) {
+        ang[i] = atan2(A[2 * i + 1], A[2 * i]);
+        idx[i] = i;
+    }
+    g_ang = ang;
+    qsort(idx, (size_t)m, sizeof(int), cmp_ang);
+    double ax[POLY_MAX], ay[POLY_MAX], bb[POLY_MAX];
+    double bmax = 0.0, bmin_abs = INFINITY;
+    for (int j = 0; j < m; j++) {
+        ax[j] = A[2 * idx[j]];
+        ay[j] = A[2 * idx[j] + 1];
+        bb[j] = b[idx[j]];
+        bmax = mx(bmax, fabs(bb[j]));
+        bmin_abs = mn(bmin_abs, fabs(b[j]));
+    }
+    double min_len = 1e-12 * (1.0 + bmax);
+    double x1 = ax[m - 1], y1 = ay[m - 1], c1 = bb[m - 1], x2 = ax[0], y2 = ay[0], c2 = bb[0];
+    double sn = x1 * y2 - y1 * x2;
+    if (sn < POLYGON_SIN_MIN) return -1;
+    double xl = (c1 * y2 - c2 * y1) / sn, yl = (x1 * c2 - x2 * c1) / sn;
+    double x0 = xl, y0 = yl;
+    x1 = ax[0]; y1 = ay[0]; c1 = bb[0];
+    for (int j = 1; j < m; j++) {
+        x2 = ax[j]; y2 = ay[j]; c2 = bb[j];
+        sn = x1 * y2 - y1 * x2;
+        if (sn < POLYGON_SIN_MIN) return -1;
+        double x = (c1 * y2 - c2 * y1) / sn, y = (x1 * c2 - x2 * c1) / sn;
+        if (!((y - y0) * x1 - (x - x0) * y1 > min_len)) return -1;
+        V[2 * (j - 1)] = x;
+        V[2 * (j - 1) + 1] = y;
+        x0 = x; y0 = y; x1 = x2; y1 = y2; c1 = c2;
+    }
+    if (!((yl - y0) * x1 - (xl - x0) * y1 > min_len)) return -1;
+    V[2 * (m - 1)] = xl;
+    V[2 * (m - 1) + 1] = yl;
+    double worst = -INFINITY;
+    for (int j = 0; j < m; j++)
+        for (int i = 0; i < m; i++)
+            worst = mx(worst, V[2 * j] * A[2 * i] + V[2 * j + 1] * A[2 * i + 1] - b[i]);
+    if (!(worst <= 1e-10 * (1.0 + bmin_abs))) return -1;
+    for (int j = 0; j < m; j++) order[j] = idx[j];
+    return m;
+}
+
+static PyObject *polygon(PyObject *self, PyObject *args) {
+    Py_buffer Ab, bb, Vb, ob;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "y*y*w*w*", &Ab, &bb, &Vb, &ob)) return NULL;
+    long m = (long)(bb.len / (Py_ssize_t)sizeof(double)), code = -1;
+    if (Ab.len == (Py_ssize_t)(2 * m * sizeof(double)) && Vb.len == Ab.len
+        && ob.len == (Py_ssize_t)(m * sizeof(int64_t)))
+        code = run_polygon((const double *)Ab.buf, (const double *)bb.buf, (int)m,
+                           (double *)Vb.buf, (int64_t *)ob.buf);
+    PyBuffer_Release(&Ab); PyBuffer_Release(&bb); PyBuffer_Release(&Vb); PyBuffer_Release(&ob);
+    return PyLong_FromLong(code);
+}
+
 static PyMethodDef methods[] = {
     {"lines3", lines3, METH_VARARGS,
      "lines3(A, b, tol_abs, out) -> vertex count (>= 4) or a negative decline code"},
+    {"polygon", polygon, METH_VARARGS,
+     "polygon(A, b, V, order) -> m when every row is a proven edge (V, order written), else -1"},
     {"basic", basic, METH_VARARGS,
      "basic(A, b, n, out) -> count of merged feasible basic solutions, or a negative code"},
     {"radial", radial, METH_VARARGS,

@@ -12,3 +12,6 @@ def radial(V: object, A: object, b: object, n: int, tol_abs: float, /) -> bool:
 
 def basic(A: object, b: object, n: int, out: object, /) -> int:
     """Merged feasible basic solutions of every n-row subsystem written into out, or < 0."""
+
+def polygon(A: object, b: object, V: object, order: object, /) -> int:
+    """m when every row of the 2-D set is a proven edge (V and order written), else -1."""
