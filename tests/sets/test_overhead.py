@@ -351,8 +351,29 @@ def test_blas_limit_follows_blas1_rule(monkeypatch: pytest.MonkeyPatch, rows: in
     M = rng.normal(size=(2, 2)) + 3.0 * np.eye(2)
     large = P.A.size > _hv.BLAS_SMALL
     with _count_limits(monkeypatch) as calls:
-        for op in (lambda: P.pontryagin_difference(W), lambda: P + W,
-                   lambda: P.linear_image(M)):
+        for op in (lambda: P + W, lambda: P.linear_image(M)):
             before = len(calls)
             op()
             assert (len(calls) > before) == large
+        before = len(calls)
+        P.pontryagin_difference(W)  # a 1,600-term product at most: never limited
+        assert len(calls) == before
+
+
+def test_difference_limit_follows_the_product_size(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The difference takes the BLAS limit where OpenBLAS would thread the product of its
+    rows with the subtrahend's vertices (300 rows x 10 x 2^10 box corners), not before."""
+    rng = np.random.default_rng(0)
+    n = 10
+    A = rng.normal(size=(300, n))
+    P = Polytope(np.vstack([A, np.eye(n), -np.eye(n)]), np.ones(320) * 5.0)
+    W = Polytope.box(-0.01 * np.ones(n), 0.01 * np.ones(n))
+    small = Polytope(np.vstack([A[:30], np.eye(n), -np.eye(n)]), np.ones(50) * 5.0)
+    with _count_limits(monkeypatch) as calls:
+        P.pontryagin_difference(W)
+        assert len(calls) == 1
+        Polytope.box(-np.ones(3), np.ones(3)).pontryagin_difference(
+            Polytope.box(-0.1 * np.ones(3), 0.1 * np.ones(3)))
+        assert len(calls) == 1
+        small.pontryagin_difference(Polytope.box(-0.1 * np.ones(n), 0.1 * np.ones(n)))
+        assert len(calls) == 2  # 50 x 10 x 1,024 = 512,000 >= 2^18

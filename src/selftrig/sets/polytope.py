@@ -1249,7 +1249,13 @@ class Polytope:
             self ⊖ other, not minimal; R^n when ``other`` is empty.
         """
         self._check_dim(other, "other")
-        if self._A.size > _hv.BLAS_SMALL or other._A.size > _hv.BLAS_SMALL:
+        # the BLAS limit pays only where OpenBLAS would thread: the subtrahend's own
+        # enumeration (its size) or the product of self's rows with its vertices (at most
+        # 2^n of a box), against OpenBLAS's threshold m n k >= 2^18; a 60-row 5-D set
+        # minus a 6-row one paid 20 us for the limit on a 1,800-term product
+        n = self.dim
+        if other._A.size > _hv.BLAS_SMALL \
+                or self._A.shape[0] * n * max(other._A.shape[0], 2 ** min(n, 12)) >= 2 ** 18:
             return self._difference_limited(other)
         # small operands run without the BLAS limit (as _hv.blas1 decides) and without
         # its generic wrapper (2.5 us against 0.8 for this test, warm)
