@@ -23,6 +23,15 @@ def python_route(A: Arr, b: Arr) -> tuple[Arr, Arr] | None:
         _lines3._vkernel = kern
 
 
+def assert_same_as_python(A: Arr, b: Arr) -> None:
+    """The routine with the kernel gives the specification's answer, bit for bit."""
+    ref = python_route(A, b)
+    got = _hv.polygon_of_halfplanes(A, b)
+    assert (got is None) == (ref is None)
+    if ref is not None and got is not None:
+        assert np.array_equal(got[0], ref[0]) and np.array_equal(got[1], ref[1])
+
+
 def rows_of_hull(rng: np.random.Generator, k: int, shift: float) -> tuple[Arr, Arr]:
     """Edge rows of the hull of k random points (unit normals), in random order."""
     from scipy.spatial import ConvexHull
@@ -45,11 +54,7 @@ def test_same_bits_as_the_python_sweep(seed: int, k: int, shift: float, extra: i
     if extra:
         A = np.vstack([A, A[:extra]])  # parallel copies, looser: redundant
         b = np.concatenate([b, b[:extra] + rng.uniform(0.0, 1.0, size=extra)])
-    ref = python_route(A, b)
-    got = _hv.polygon_of_halfplanes(A, b)
-    assert (got is None) == (ref is None)
-    if ref is not None and got is not None:
-        assert np.array_equal(got[0], ref[0]) and np.array_equal(got[1], ref[1])
+    assert_same_as_python(A, b)
 
 
 def test_declines_what_the_python_declines() -> None:
@@ -63,11 +68,7 @@ def test_declines_what_the_python_declines() -> None:
                    [np.sqrt(0.5), np.sqrt(0.5)]]), np.array([1.0, 1.0, 1.0, 1.0, np.sqrt(2.0)])),
     ]
     for A, b in cases:
-        ref = python_route(A, b)
-        got = _hv.polygon_of_halfplanes(A, b)
-        assert (got is None) == (ref is None)
-        if ref is not None and got is not None:
-            assert np.array_equal(got[0], ref[0]) and np.array_equal(got[1], ref[1])
+        assert_same_as_python(A, b)
 
 
 def test_kernel_refuses_bad_buffers() -> None:
