@@ -81,11 +81,6 @@ def _cross_table(A: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.asarray(B[:, None, :] * D[None, :, :] - D[:, None, :] * B[None, :, :])
 
 
-def _cross(u: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Row-wise ``u x v`` of (k, 3) arrays (np.cross costs 3x more on small arrays)."""
-    return np.asarray(u[:, [1, 2, 0]] * v[:, [2, 0, 1]] - u[:, [2, 0, 1]] * v[:, [1, 2, 0]])
-
-
 def _has_parallel_triangle(ri: NDArray[np.intp], rj: NDArray[np.intp], A: NDArray[np.float64],
                            b: NDArray[np.float64], radius: float) -> bool:
     """Whether three rows that may be active at one point are pairwise skipped.

@@ -131,7 +131,11 @@ def sum_3d(A1: NDArray[np.float64], V1: NDArray[np.float64], A2: NDArray[np.floa
 
 
 def _merge_parallel(G: NDArray[np.float64]) -> NDArray[np.float64]:
-    """One row per direction (unit rows within 1e-12 of each other are one facet)."""
+    """One row per direction (unit rows within 1e-12 of each other are one facet).
+
+    Unlike ``_hv._merge_parallel`` there are no offsets to compare: they are computed from
+    the vertices after the merge (and ``_vkernel.sum3`` repeats these exact steps).
+    """
     key = np.round(G * 1e9)
     _, first = np.unique(key, axis=0, return_index=True)
     G = G[np.sort(first)]
@@ -143,7 +147,11 @@ def _merge_parallel(G: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 def _unique_rows(W: NDArray[np.float64], tol: float) -> NDArray[np.float64]:
-    """Points deduplicated within ``tol`` (max norm), the first of each cluster kept."""
+    """Points deduplicated within ``tol`` (max norm), the first of each cluster kept.
+
+    Pairwise, not ``_hv._unique_points``' rounding grid: a grid can keep two copies of one
+    vertex that straddle a cell boundary, and the sum's check would then refuse it.
+    """
     d = np.abs(W[:, None, :] - W[None, :, :]).max(axis=2)
     dup = np.triu(d <= tol, 1).any(axis=0)
     return np.asarray(W[~dup])

@@ -60,7 +60,6 @@ static double dot3(const double *u, const double *v) {
 
 typedef struct {
     double x[3];
-    double xerr;
     uint64_t key;
     long order; /* (row l, pair k) position in the reference's candidate order */
 } Cand;
@@ -310,7 +309,6 @@ static long run(const double *A, const double *b, int m, double tol_abs, double 
             }
             Cand *q = &cand[ncand++];
             memcpy(q->x, x, sizeof x);
-            q->xerr = xerr;
             q->key = key;
             q->order = (long)l * npair + k;
         }
