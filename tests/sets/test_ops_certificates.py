@@ -4,9 +4,10 @@
   basis per direction, measured residual, outward rounding) -- the supports of a fresh
   Pontryagin subtrahend -- against scipy's ``linprog`` on the defining rows;
 * ``_hv.polygon_sum`` (edge merging with the bisector check) and the full-dimensional
-  ``hrep_of_points`` route (exact merge of qhull's triangulated facets, the Python Gram
-  test) against LP supports of the operands;
-* planted faults (a corrupted inverse, an H-representation missing an edge, a key
+  ``hrep_of_points`` route (qhull's merged facets, the Gram test) against LP supports of
+  the operands;
+* ``_hv._merge_parallel``'s hash test against ``dedupe_rows``;
+* planted faults (a corrupted inverse, an H-representation missing an edge, a hash
   collision) that the checks must catch.
 
 Every random source is a seeded numpy Generator; hypothesis draws the seeds.
@@ -247,18 +248,40 @@ def test_full_dimensional_hull_route(seed: int, n: int, kind: str) -> None:
         assert A.shape[0] == 2 * n
 
 
-def test_merge_key_collision_falls_back(monkeypatch: pytest.MonkeyPatch) -> None:
-    """A planted key collision (every row with the same key) is detected by the bitwise
-    check and the grid merge gives the same rows."""
+@given(seeds, st.integers(2, 6), st.booleans())
+def test_merge_parallel_hash_matches_dedupe(seed: int, n: int, planted: bool) -> None:
+    """``_merge_parallel``'s hash test (no two rows in one 1e-12 cell) against
+    ``dedupe_rows``' ``np.unique`` on the same grid: the same rows, in the same order,
+    smallest b kept; with planted duplicates (shifted by less than the grid) and without."""
+    from selftrig.sets._redundancy import dedupe_rows
+
+    rng = np.random.default_rng(seed)
+    A = unit(rng.normal(size=(30, n)))
+    b = rng.uniform(0.5, 2.0, size=30)
+    if planted:
+        k = rng.integers(0, 30, size=5)
+        A = np.vstack([A, A[k] + 1e-15 * rng.normal(size=(5, n))])
+        b = np.concatenate([b, b[k] + rng.uniform(-0.1, 0.1, size=5)])
+    got = _hv._merge_parallel(A, b)
+    ref = dedupe_rows(A, b, DEFAULT_TOL)
+    np.testing.assert_array_equal(got[0], ref[0])
+    np.testing.assert_array_equal(got[1], ref[1])
+
+
+def test_merge_parallel_hash_collision_falls_back(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A planted hash collision (every cell hashed to 0) goes to the lexsort, which keeps
+    the distinct rows: a collision never merges two different rows."""
     rng = np.random.default_rng(5)
-    V = np.vstack([np.array(np.meshgrid(*[[0.0, 1.0]] * 3)).reshape(3, -1).T,
-                   rng.uniform(0.2, 0.8, size=(4, 3))])
-    A1, _, _ = _hv.hrep_of_points(V, DEFAULT_TOL)
-    monkeypatch.setattr(_hv, "_ROW_KEY", np.zeros(40))
-    A2, _, _ = _hv.hrep_of_points(V, DEFAULT_TOL)
-    assert A1.shape[0] == A2.shape[0] == 6
-    np.testing.assert_array_equal(np.sort(np.round(A1, 12), axis=0),
-                                  np.sort(np.round(A2, 12), axis=0))
+    A = unit(rng.normal(size=(12, 3)))
+    b = rng.uniform(0.5, 2.0, size=12)
+    A = np.vstack([A, A[:2]])
+    b = np.concatenate([b, b[:2] - 0.25])
+    monkeypatch.setattr(_hv, "_CELL_KEY", np.zeros(64, dtype=np.int64))
+    G, g = _hv._merge_parallel(A, b)
+    assert G.shape[0] == 12
+    # the tighter copies (rows 12, 13) survive; the survivors keep their order
+    np.testing.assert_array_equal(G, A[2:])
+    np.testing.assert_array_equal(g, b[2:])
 
 
 @given(seeds, st.sampled_from([1.0, 1e-2, 1e-4, 1e-7, 0.0]))

@@ -881,8 +881,8 @@ SMALL_BASES = 4_000
 SMALL_ROWS_PER_DIM = 16
 
 
-def vertices_small(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance
-                   ) -> NDArray[np.float64] | None:
+def vertices_small(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance, *,
+                   fast_tried: bool = False) -> NDArray[np.float64] | None:
     """Vertices of a small compact full-dimensional {A x <= b} without any LP, or ``None``.
 
     Parameters
@@ -893,6 +893,10 @@ def vertices_small(A: NDArray[np.float64], b: NDArray[np.float64], tol: Toleranc
         Right-hand sides.
     tol : Tolerance
         Tolerance policy of the completeness proofs.
+    fast_tried : bool
+        The caller has already run the compiled route of this shape (3-D lines up to
+        ``_lines3.FAST_ROWS`` rows, :func:`vertices_basic` from 4-D) and it declined:
+        not run again.
 
     Returns
     -------
@@ -909,12 +913,12 @@ def vertices_small(A: NDArray[np.float64], b: NDArray[np.float64], tol: Toleranc
         # declines (empty, unbounded, flat, numerically hard) goes to the LP route
         poly = polygon_of_halfplanes(A, b)
         return None if poly is None else poly[0]
-    return _vertices_small_nd(A, b, tol)
+    return _vertices_small_nd(A, b, tol, fast_tried=fast_tried)
 
 
 @blas1
-def _vertices_small_nd(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance
-                       ) -> NDArray[np.float64] | None:
+def _vertices_small_nd(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance, *,
+                       fast_tried: bool = False) -> NDArray[np.float64] | None:
     """Vertices of a small compact full-dimensional {A x <= b} without any LP, or ``None``.
 
     Notes
@@ -950,7 +954,7 @@ def _vertices_small_nd(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tole
         return None if poly is None else poly[0]
     from math import comb
 
-    if n == 3 and _lines3.HAVE_KERNEL and m <= _lines3.FAST_ROWS:
+    if n == 3 and _lines3.HAVE_KERNEL and m <= _lines3.FAST_ROWS and not fast_tried:
         # the compiled line clipping lists every vertex by construction (its guards
         # decline what rounding could break): no cdd call and no certificate
         V3 = _lines3.vertices_3d_fast(A, b, tol)
@@ -958,7 +962,7 @@ def _vertices_small_nd(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tole
             return V3
     if n >= 4 and m <= SMALL_ROWS_PER_DIM * n:
         # few rows: every subsystem's solution (compiled), proven by the radial cycle
-        V4 = vertices_basic(A, b, tol)
+        V4 = None if fast_tried else vertices_basic(A, b, tol)
         if V4 is not None:
             return V4
         # qhull's merged polar facets as candidates, then the radial / simple-vertex /
@@ -1052,9 +1056,7 @@ SIGN_DET = 1e-8
 #: generic weights that turn a row of numbers (a qhull facet equation, a rounded point)
 #: into one sortable number: equal rows give equal keys; a collision of two different
 #: rows merges two groups, which the tightness test of the proof then rejects
-_ROW_KEY = np.array([0.7548776662466927, 0.5698402909980532, 0.4301597090019468,
-                     0.3247179572447460, 0.2451223337533073, 0.1850513765813924,
-                     0.1396904200636648, 0.1054483119540120])
+_ROW_KEY = np.sqrt(np.arange(2.0, 40.0))
 
 
 @functools.lru_cache(maxsize=8)
@@ -2056,17 +2058,24 @@ def _gram_round(Vc: NDArray[np.float64], k: int, n: int, scale: float) -> bool:
         det = a * (d * f - e * e) - b * (b * f - e * c) + c * (b * e - d * c)
         if det > 0.0 and tr > 0.0 and det > 1e-6 * max(tr, floor) * tr * tr:
             return True
+    elif n <= 6:
+        # the same bound from LAPACK's determinant (3.6 us against eigvalsh's 8.3 on a
+        # 4 x 4 Gram matrix): smallest eigenvalue >= det / tr^(n-1)
+        tr = float(np.trace(G))
+        det = float(np.linalg.det(G))
+        if det > 0.0 and tr > 0.0 and det > 1e-6 * max(tr, floor) * tr ** (n - 1):
+            return True
     ev = np.linalg.eigvalsh(G)
     return bool(ev[0] > 1e-6 * max(ev[-1], floor) and ev[0] > 0.0)
 
 
-@blas1
 def qhull_merged(P: NDArray[np.float64], options: bytes
                  ) -> tuple[list[list[int]], NDArray[np.float64]] | None:
     """qhull's merged (untriangulated) facets of conv(P): vertex lists and equations.
 
     One call of scipy's private ``_Qhull`` with ``options`` and no ``Qt``, so a
-    non-simplicial facet comes back once (its equation ``w'x + o = 0``); ``None`` when
+    non-simplicial facet comes back once (its equation ``w'x + o = 0``). No BLAS limit:
+    qhull makes no BLAS call (the limit's get/set calls were 5% of a 4-D sum); ``None`` when
     qhull fails or the private interface is missing (the callers then take another
     route). Shared by the hull of points (:func:`hrep_of_points`) and the 4-D vertex
     route (``_vertex4``).
@@ -2102,7 +2111,6 @@ def _merged_hull(V: NDArray[np.float64]
     if got is None:
         return None
     facets, eq = got
-    eq = np.asarray(eq, dtype=np.float64)
     used = np.zeros(V.shape[0], dtype=bool)
     used[np.fromiter(itertools.chain.from_iterable(facets), dtype=np.intp)] = True
     A, b = _merge_parallel(eq[:, :-1], -eq[:, -1])
@@ -2115,9 +2123,8 @@ def hrep_of_points(V: NDArray[np.float64], tol: Tolerance
 
     Degenerate point sets get equality rows (as pairs of inequalities) for their affine hull.
     Cost: a few planar points take the monotone chain; a well-rounded cloud (Gram test,
-    :func:`_gram_round`: Python floats in 3-D, ``eigvalsh`` otherwise) one qhull call in
-    the ambient coordinates, its triangulated facets merged by their bit-identical
-    equations (:func:`_merge_parallel` with ``exact``); anything else one economy SVD
+    :func:`_gram_round`) one qhull call in the ambient coordinates for its merged facets
+    (:func:`_merged_hull`); anything else one economy SVD
     (only the n x n factor is formed) and one qhull call in the intrinsic dimension.
     The hull's vertices are the extreme points (no second hull).
 
@@ -2213,32 +2220,32 @@ def hrep_of_points(V: NDArray[np.float64], tol: Tolerance
     return A, b, ext
 
 
-def _merge_parallel(A: NDArray[np.float64], b: NDArray[np.float64], *, exact: bool = False
+def _merge_parallel(A: NDArray[np.float64], b: NDArray[np.float64]
                     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """:func:`dedupe_rows` (same 1e-12 grid, smallest b kept) by one lexsort, no np.unique.
+    """:func:`dedupe_rows` (same 1e-12 grid, smallest b kept, order kept), no np.unique.
 
     np.unique(axis=0) cost 0.17 ms on a 30-row hull, as much as the hull itself. Exact:
-    of two rows with the same normal only the tighter one binds. With ``exact`` (qhull's
-    triangulated facets, whose simplices of one merged facet carry bit-identical
-    equations), identical rows ``(a, b)`` are grouped by one sort of a scalar key and
-    every group is checked to be bit-identical (a key collision of different rows falls
-    back to the grid): 4x cheaper than the lexsort of n + 1 rounded keys.
+    of two rows with the same normal only the tighter one binds. The common case, no two
+    rows in one grid cell, is decided by one sort of a scalar hash of the cells (equal
+    cells hash equal; a collision of different cells only sends the set to the lexsort of
+    :func:`_merge_cells`): 6 us against 25 for the lexsort of 106 4-D rows.
     """
     m, n = A.shape
     if m <= 1:
         return A, b
-    if exact:
-        key = A @ _ROW_KEY[:n] + b * _ROW_KEY[n]
-        order = np.argsort(key, kind="stable")
-        ks = key[order]
-        new = np.empty(m, dtype=bool)
-        new[0] = True
-        np.not_equal(ks[1:], ks[:-1], out=new[1:])
-        rep = order[new][np.cumsum(new) - 1]  # each sorted row's group representative
-        if bool((A[order] == A[rep]).all() and (b[order] == b[rep]).all()):
-            first = np.sort(order[new])
-            return A[first], b[first]
-    key = np.round(A * 1e12).astype(np.int64)
+    cells = np.rint(A * 1e12).astype(np.int64)  # np.round's values, without its wrapper
+    if n <= _CELL_KEY.size:
+        hs = cells @ _CELL_KEY[:n]
+        hs.sort()
+        if bool((hs[1:] != hs[:-1]).all()):
+            return A, b
+    return _merge_cells(A, b, cells)
+
+
+def _merge_cells(A: NDArray[np.float64], b: NDArray[np.float64], key: NDArray[np.int64]
+                 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The rows of ``A`` with distinct grid cells ``key``, smallest ``b`` kept, in order."""
+    n = A.shape[1]
     order = np.lexsort((b, *(key[:, j] for j in range(n - 1, -1, -1))))
     ks = key[order]
     first = order[np.concatenate([[True], np.any(ks[1:] != ks[:-1], axis=1)])]
@@ -2246,5 +2253,6 @@ def _merge_parallel(A: NDArray[np.float64], b: NDArray[np.float64], *, exact: bo
     return A[first], b[first]
 
 
-#: a fixed generic direction: equal keys of different rows are a coincidence (and checked)
-_ROW_KEY = np.sqrt(np.arange(2.0, 40.0))
+#: fixed odd multipliers of the grid-cell hash (int64 products wrap: still a hash)
+_CELL_KEY = np.random.default_rng(20261225).integers(1, 2 ** 62, size=64,
+                                                     dtype=np.int64) | 1

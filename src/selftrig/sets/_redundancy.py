@@ -13,6 +13,21 @@ from selftrig.sets._lp import lp_chebyshev
 from selftrig.tolerance import Tolerance
 
 
+def row_norms(A: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Euclidean norms of the rows of ``A`` (m, n >= 1), the squares summed column by column.
+
+    The order is fixed (``a_1^2 + a_2^2 + ...``, each term rounded, left to right), so the
+    norms are the same bits on every machine and in the compiled constructor kernel
+    (``_vkernel.unit_rows``); numpy's ``einsum`` sums in SIMD lanes whose width depends on
+    the CPU. Overflows to inf for entries beyond ~1e154 (callers rescale those rows).
+    """
+    with np.errstate(over="ignore", invalid="ignore"):  # inf / NaN are the callers' test
+        s = A[:, 0] * A[:, 0]
+        for j in range(1, A.shape[1]):
+            s += A[:, j] * A[:, j]
+        return np.sqrt(s)
+
+
 def normalise_rows(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance
                    ) -> tuple[NDArray[np.float64], NDArray[np.float64], bool]:
     """Scale rows to unit 2-norm, drop ``0 <= b`` rows; return ``(A, b, trivially_empty)``.
@@ -21,7 +36,7 @@ def normalise_rows(A: NDArray[np.float64], b: NDArray[np.float64], tol: Toleranc
     otherwise the set is empty. Norms of rows with entries beyond ~1e154 are computed on the
     row scaled by its largest entry (the plain sum of squares overflows).
     """
-    norms = np.sqrt(np.einsum("ij,ij->i", A, A))
+    norms = row_norms(A) if A.shape[1] else np.zeros(A.shape[0])
     if not np.all(np.isfinite(norms)):
         # squares above ~1e308 overflow (rows of norm >~ 1e154): an inf norm would turn the
         # row into 0 x <= 0 and drop a real constraint (a set too large); scale first

@@ -938,6 +938,46 @@ static PyObject *polygon(PyObject *self, PyObject *args) {
     return PyLong_FromLong(code);
 }
 
+/* unit_rows(A, b, n, zero) -> True when every row of the (m, n) float64 buffer A has a
+ * norm above zero, and the norms and the scaled b are finite: then A and b are divided
+ * in place by
+ * the norms; else False and nothing is written (the caller takes the exact tests of
+ * normalise_rows). The norm is the square root of the squares summed in column order,
+ * as _redundancy.row_norms sums them; sqrt and the divisions are correctly rounded, so
+ * the result is the reference's bit for bit (polytope._unit_rows_numpy;
+ * tests/sets/test_unit_rows_kernel.py). Compiled without FP contraction (-std=c99). */
+static double row_norm(const double *a, int n) {
+    double s = 0.0;
+    for (int j = 0; j < n; j++) s += a[j] * a[j];
+    return sqrt(s);
+}
+
+static PyObject *unit_rows(PyObject *self, PyObject *args) {
+    Py_buffer Ab, bb;
+    int n, ok = 0;
+    double zero;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "w*w*id", &Ab, &bb, &n, &zero)) return NULL;
+    Py_ssize_t m = bb.len / (Py_ssize_t)sizeof(double);
+    if (n >= 1 && bb.len == m * (Py_ssize_t)sizeof(double)
+        && Ab.len == m * n * (Py_ssize_t)sizeof(double)) {
+        double *A = (double *)Ab.buf, *b = (double *)bb.buf;
+        ok = 1;
+        for (Py_ssize_t i = 0; i < m && ok; i++) {
+            double r = row_norm(A + i * n, n);
+            if (!(r > zero && isfinite(r) && isfinite(b[i] / r))) ok = 0;
+        }
+        for (Py_ssize_t i = 0; i < m && ok; i++) { /* the same norms, recomputed */
+            double r = row_norm(A + i * n, n);
+            for (int j = 0; j < n; j++) A[i * n + j] /= r;
+            b[i] /= r;
+        }
+    }
+    PyBuffer_Release(&Ab);
+    PyBuffer_Release(&bb);
+    return PyBool_FromLong(ok);
+}
+
 static PyMethodDef methods[] = {
     {"lines3", lines3, METH_VARARGS,
      "lines3(A, b, tol_abs, out) -> vertex count (>= 4) or a negative decline code"},
@@ -950,6 +990,9 @@ static PyMethodDef methods[] = {
     {"sum3", sum3, METH_VARARGS,
      "sum3(A1, V1, A2, V2, G, g, W) -> (rows, vertices) of the 3-D Minkowski sum, or "
      "(negative code, 0)"},
+    {"unit_rows", unit_rows, METH_VARARGS,
+     "unit_rows(A, b, n, zero) -> whether every row was finite and non-zero (then A and b "
+     "are scaled to unit rows in place)"},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_vkernel",

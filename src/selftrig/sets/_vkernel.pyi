@@ -15,3 +15,6 @@ def basic(A: object, b: object, n: int, out: object, /) -> int:
 
 def polygon(A: object, b: object, V: object, order: object, /) -> int:
     """m when every row of the 2-D set is a proven edge (V and order written), else -1."""
+
+def unit_rows(A: object, b: object, n: int, zero: float, /) -> bool:
+    """Whether every row is finite and non-zero; then A and b are scaled in place."""

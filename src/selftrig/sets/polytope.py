@@ -32,7 +32,7 @@ from selftrig.sets._lp import (
     lp_support,
 )
 from selftrig.sets._projection import DEFAULT_ROW_LIMIT, adjacency_eliminate, fm_eliminate
-from selftrig.sets._redundancy import normalise_rows, remove_redundant
+from selftrig.sets._redundancy import normalise_rows, remove_redundant, row_norms
 from selftrig.tolerance import DEFAULT_TOL, Tolerance, resolve
 
 __all__ = ["AUTO_FM_MAX_DIM", "Polytope", "support_of_vertices"]
@@ -194,10 +194,8 @@ def _unit_rows_2d(A: NDArray[np.float64], b: NDArray[np.float64], zero: float
     ``None`` when a row has a norm ``<= zero``, or a norm or right-hand side that is not
     finite (NaN or inf in the input, or an overflow): the caller then takes the exact
     tests. Bit for bit: ``normalise_rows`` takes the norm of ``(x, y)`` as
-    ``sqrt(x*x + y*y)`` with both squares rounded (``einsum``'s SIMD loop squares each
-    entry in its own lane, a multiply-add onto an exact zero, and sums the lanes; the
-    other lanes hold exact zeros, so the order does not matter), and ``sqrt`` and the
-    divisions are correctly rounded in numpy and in Python alike
+    ``sqrt(x*x + y*y)`` with both squares rounded (:func:`row_norms`), and ``sqrt`` and
+    the divisions are correctly rounded in numpy and in Python alike
     (``tests/sets/test_overhead.py`` checks it on extreme values).
     """
     sqrt, finite = math.sqrt, math.isfinite
@@ -214,6 +212,31 @@ def _unit_rows_2d(A: NDArray[np.float64], b: NDArray[np.float64], zero: float
     # in place, not a reshape: a view's writeable base would outlive _init's freeze
     An.resize((len(bn), 2), refcheck=False)
     return An, np.array(bn)
+
+
+def _unit_rows_numpy(A: NDArray[np.float64], b: NDArray[np.float64], zero: float) -> bool:
+    """``normalise_rows``' common case in place, bit for bit: whether it applied.
+
+    True when every row has a norm above ``zero`` and the norms and the scaled ``b`` are
+    finite; then ``A`` and ``b`` (fresh copies) are divided by the norms (the same norms
+    and divisions as ``normalise_rows``). False, with nothing written, sends the caller
+    to the exact tests. The specification of the compiled ``_vkernel.unit_rows``
+    (tests/sets/test_unit_rows_kernel.py: the same decisions, the same bits).
+    """
+    norms = row_norms(A)
+    nl = norms.tolist()
+    # NaN or inf in A or b makes this sum NaN or inf (sqrt keeps both), so can an
+    # overflow of finite data, which then takes the exact tests (no error); Python sums
+    # of m floats cost less than two numpy reductions
+    if not (math.isfinite(sum(nl) + sum(b.tolist())) and min(nl) > zero):
+        return False
+    with np.errstate(over="ignore"):
+        bn = b / norms
+    if not math.isfinite(sum(bn.tolist())):  # an offset beyond the float range
+        return False
+    np.divide(A, norms[:, None], out=A)
+    b[:] = bn
+    return True
 
 
 def _cond_below(M: NDArray[np.float64], limit: float) -> bool:
@@ -340,7 +363,7 @@ class Polytope:
         # small operation (2-D, 12 rows, A/B in one process at load 2: 17.9 -> 12.6 us,
         # beside 77 us for cdd's vertex enumeration; benchmarks/bench_overhead.py)
         try:
-            Am = np.array(A, dtype=np.float64)
+            Am = np.array(A, dtype=np.float64, order="C")
         except (TypeError, ValueError) as exc:
             raise InvalidInputError(
                 f"`A` must be numeric; got {type(A).__name__}") from exc
@@ -353,27 +376,25 @@ class Polytope:
                 bv = np.array(b, dtype=np.float64)
             except (TypeError, ValueError):
                 bv = None  # the checks below raise the typed error
+            kern = _lines3._vkernel
             if bv is None or bv.ndim != 1 or bv.shape[0] != m:
                 pass  # the checks below raise the typed error
+            elif kern is not None:
+                # the compiled common case (one pass, in the fresh copies: 1.3 us against
+                # 8 for the numpy calls of an 8 x 3 set); what it declines (a non-finite
+                # entry, an overflow, a zero row) takes the exact tests below
+                if kern.unit_rows(Am, bv, Am.shape[1], t.zero):
+                    self._init(Am, bv, _FRESH)
+                    return
             elif Am.shape[1] == 2 and m <= UNIT_ROWS_PY:
                 unit = _unit_rows_2d(Am, bv, t.zero)
                 if unit is not None:
                     self._init(unit[0], unit[1], _FRESH)
                     return
                 # a non-finite entry, an overflow or a zero row: the exact tests below
-            else:
-                norms = np.sqrt(np.einsum("ij,ij->i", Am, Am))
-                nl = norms.tolist()
-                # NaN or inf in A or b makes this sum NaN or inf (sqrt keeps both), so
-                # can an overflow of finite data, which then takes the exact tests below
-                # (no error); Python sums of m floats cost less than two numpy reductions
-                if math.isfinite(sum(nl) + sum(bv.tolist())) and min(nl) > t.zero:
-                    # normalise_rows' common case, bit for bit (same norms, same division,
-                    # written into the fresh copies)
-                    np.divide(Am, norms[:, None], out=Am)
-                    np.divide(bv, norms, out=bv)
-                    self._init(Am, bv, _FRESH)
-                    return
+            elif _unit_rows_numpy(Am, bv, t.zero):
+                self._init(Am, bv, _FRESH)
+                return
         if not np.isfinite(Am).all():
             raise InvalidInputError("`A` contains NaN or inf")
         bv = as_vector(b, "b", size=m) if m else np.zeros(0)
@@ -988,11 +1009,26 @@ class Polytope:
             C = np.where(bits, hi, lo)
             return C if np.all(hi > lo) else np.unique(C, axis=0)
         if n >= 2 and f.empty is not True and f.bounded is not False:
-            if n == 2 and self._A.shape[0] > 2:
+            A, b = self._A, self._b
+            m = A.shape[0]
+            if n == 2 and m > 2:
                 # vertices_small's 2-D branch, called directly (one call less per set)
-                poly = _hv.polygon_of_halfplanes(self._A, self._b)
+                poly = _hv.polygon_of_halfplanes(A, b)
                 return None if poly is None else poly[0]
-            return _hv.vertices_small(self._A, self._b, t)
+            # vertices_small's compiled routes, called directly: its dispatch and BLAS
+            # wrapper (neither kernel calls BLAS) were a third of the 3-D lines route
+            # on an 8-row subtrahend; what they decline takes the rest of vertices_small
+            fast = False
+            if _lines3.HAVE_KERNEL and m > n:
+                if n == 3 and m <= _lines3.FAST_ROWS:
+                    fast = True
+                    V = _lines3.vertices_3d_fast(A, b, t)
+                elif 4 <= n <= 6 and m <= _hv.SMALL_ROWS_PER_DIM * n:
+                    fast = True
+                    V = _hv.vertices_basic(A, b, t)
+                if fast and V is not None:
+                    return V
+            return _hv.vertices_small(A, b, t, fast_tried=fast)
         return None
 
     def generators(self, tol: Tolerance | None = None
