@@ -221,7 +221,9 @@ def _unit_rows_numpy(A: NDArray[np.float64], b: NDArray[np.float64], zero: float
     finite; then ``A`` and ``b`` (fresh copies) are divided by the norms (the same norms
     and divisions as ``normalise_rows``). False, with nothing written, sends the caller
     to the exact tests. The specification of the compiled ``_vkernel.unit_rows``
-    (tests/sets/test_unit_rows_kernel.py: the same decisions, the same bits).
+    (tests/sets/test_unit_rows_kernel.py: the same bits, and the same decisions except
+    that a sum of finite values beyond the float range declines here, where the kernel
+    tests entry by entry; the exact tests then give the same bits).
     """
     norms = row_norms(A)
     nl = norms.tolist()
