@@ -133,3 +133,30 @@ def test_bad_buffers() -> None:
     ro.setflags(write=False)
     with pytest.raises((TypeError, BufferError)):
         kern.unit_rows(ro, np.ones(4), 3, ZERO)
+
+
+@pytest.mark.parametrize("n", [3, 4])
+def test_direct_kernel_route_declined_once(monkeypatch: pytest.MonkeyPatch, n: int) -> None:
+    """``_vertices_closed_form`` calls the small-set kernel of its dimension directly (3-D
+    lines, basic solutions from 4-D); when it declines, ``vertices_small`` takes the rest of
+    its chain without running that kernel again, and the vertices are still complete."""
+    from scipy.spatial import ConvexHull
+
+    from selftrig.sets import _hv
+
+    rng = np.random.default_rng(40 + n)
+    h = ConvexHull(rng.normal(size=(10, n)))
+    A, b = h.equations[:, :-1], -h.equations[:, -1]
+    calls = []
+    name, owner = ("vertices_3d_fast", _lines3) if n == 3 else ("vertices_basic", _hv)
+
+    def declined(*args: object) -> None:
+        calls.append(1)
+        return None
+
+    monkeypatch.setattr(owner, name, declined)
+    V = Polytope(A, b).vertices()
+    assert len(calls) == 1
+    got = {tuple(np.round(v, 9)) for v in V}
+    want = {tuple(np.round(v, 9)) for v in h.points[h.vertices]}
+    assert got == want
