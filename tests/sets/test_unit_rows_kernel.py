@@ -20,7 +20,7 @@ from selftrig.sets._redundancy import normalise_rows
 from selftrig.sets.polytope import _unit_rows_numpy
 from selftrig.tolerance import DEFAULT_TOL
 
-pytestmark = pytest.mark.skipif(not _lines3.HAVE_KERNEL, reason="compiled kernel not built")
+needs_kernel = pytest.mark.skipif(not _lines3.HAVE_KERNEL, reason="compiled kernel not built")
 
 ZERO = DEFAULT_TOL.zero
 SPECIAL = [0.0, -0.0, 1e-300, 1e-160, 1e154, 1e200, 1.7e308, np.inf, -np.inf, np.nan]
@@ -35,6 +35,7 @@ def both(A: Arr, b: Arr) -> tuple[bool, Arr, Arr, bool, Arr, Arr]:
     return ok_k, Ak, bk, ok_s, As, bs
 
 
+@needs_kernel
 @settings(max_examples=150, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), m=st.integers(1, 60), n=st.integers(1, 12),
        scale=st.sampled_from([1e-150, 1e-8, 1.0, 1e8, 1e150]))
@@ -51,6 +52,7 @@ def test_same_bits(seed: int, m: int, n: int, scale: float) -> None:
         np.testing.assert_allclose(np.linalg.norm(Ak, axis=1), 1.0, rtol=1e-15)
 
 
+@needs_kernel
 def test_mixed_scales_bit_for_bit() -> None:
     """Rows of very different scales (1e-5 to 1e100) in one set: the same bits."""
     rng = np.random.default_rng(3)
@@ -61,6 +63,7 @@ def test_mixed_scales_bit_for_bit() -> None:
     assert np.array_equal(Ak, As) and np.array_equal(bk, bs)
 
 
+@needs_kernel
 @pytest.mark.parametrize("value", SPECIAL)
 @pytest.mark.parametrize("where", ["A", "b"])
 def test_same_decision_on_special_values(value: float, where: str) -> None:
@@ -122,6 +125,7 @@ def test_fortran_order_and_views() -> None:
     assert np.array_equal(P.A, Q.A) and np.array_equal(P.b, Q.b)
 
 
+@needs_kernel
 def test_bad_buffers() -> None:
     """Shapes that do not match (A of another size than m n, read-only buffers) are
     refused: False or a TypeError, never a write out of bounds."""
@@ -135,6 +139,7 @@ def test_bad_buffers() -> None:
         kern.unit_rows(ro, np.ones(4), 3, ZERO)
 
 
+@needs_kernel
 @pytest.mark.parametrize("n", [3, 4])
 def test_direct_kernel_route_declined_once(monkeypatch: pytest.MonkeyPatch, n: int) -> None:
     """``_vertices_closed_form`` calls the small-set kernel of its dimension directly (3-D
@@ -160,3 +165,27 @@ def test_direct_kernel_route_declined_once(monkeypatch: pytest.MonkeyPatch, n: i
     got = {tuple(np.round(v, 9)) for v in V}
     want = {tuple(np.round(v, 9)) for v in h.points[h.vertices]}
     assert got == want
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 25))
+def test_row_norms_sum_left_to_right(seed: int, n: int) -> None:
+    """``row_norms`` is the square root of the squares summed left to right, each term
+    rounded (the order the kernel and ``normalise_rows`` share), bit for bit against a
+    Python loop; overflowing rows give inf (the callers rescale those)."""
+    import math
+
+    from selftrig.sets._redundancy import row_norms
+
+    rng = np.random.default_rng(seed)
+    A = rng.normal(size=(20, n)) * 10.0 ** rng.integers(-3, 4, size=(20, 1))
+    A[0] = 1e200
+    want = []
+    for row in A.tolist():
+        acc = 0.0
+        for a in row:
+            acc += a * a
+        want.append(math.sqrt(acc))
+    got = row_norms(A)
+    assert got[0] == np.inf and want[0] == math.inf
+    assert got.tolist() == want

@@ -1110,6 +1110,27 @@ def _dets(M: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.asarray(minor[:, 0])
 
 
+#: qhull runs on points of magnitude at most this; larger clouds are first scaled by a
+#: power of two (exact). Measured with scipy 1.17's qhull on 12-30 random points: typed
+#: precision errors from ~1e60 in 4-D, a segmentation fault from ~1e120 in 4-D and 5-D
+QHULL_MAGNITUDE = 2.0 ** 64
+
+
+def qhull_scale(P: NDArray[np.float64]) -> float:
+    """The power of two ``s`` by which ``P`` is divided before a qhull call (1.0 if none).
+
+    ``s`` is the smallest power of two above ``max |P|`` when that exceeds
+    :data:`QHULL_MAGNITUDE`, so ``P / s`` has entries in [-1, 1]. Dividing by a power of
+    two is exact (an entry below ``s`` times the smallest subnormal becomes 0, far below
+    the rounding of the largest ones), so qhull sees the same geometry: facet normals are
+    unchanged and offsets scale back by ``s``. NaN or inf are left to the caller's checks.
+    """
+    big = float(np.abs(P).max()) if P.size else 0.0
+    if not QHULL_MAGNITUDE < big < math.inf:
+        return 1.0
+    return math.ldexp(1.0, math.frexp(big)[1])
+
+
 def _hull_facets(P: NDArray[np.float64]) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
     """qhull's triangulated facets of conv(P): simplices (f, n) and equations (f, n + 1).
 
@@ -1124,6 +1145,11 @@ def _hull_facets(P: NDArray[np.float64]) -> tuple[NDArray[np.int64], NDArray[np.
         from scipy.spatial._qhull import _Qhull
     except ImportError:  # pragma: no cover - a scipy without the private class
         _Qhull = None
+    sc = qhull_scale(P)
+    if sc != 1.0:  # huge polar points (a facet very close to the origin)
+        S, eq = _hull_facets(P / sc)
+        eq[:, -1] *= sc
+        return S, eq
     if _Qhull is not None:
         try:
             q = _Qhull(b"i", np.ascontiguousarray(P), b"", required_options=b"Qt")
@@ -2060,11 +2086,13 @@ def _gram_round(Vc: NDArray[np.float64], k: int, n: int, scale: float) -> bool:
             return True
     elif n <= 6:
         # the same bound from LAPACK's determinant (3.6 us against eigvalsh's 8.3 on a
-        # 4 x 4 Gram matrix): smallest eigenvalue >= det / tr^(n-1)
+        # 4 x 4 Gram matrix): smallest eigenvalue >= det / tr^(n-1), on G / tr (entries
+        # at most 1: tr^(n-1) itself overflows for coordinates of ~1e70 in 4-D)
         tr = float(np.trace(G))
-        det = float(np.linalg.det(G))
-        if det > 0.0 and tr > 0.0 and det > 1e-6 * max(tr, floor) * tr ** (n - 1):
-            return True
+        if 0.0 < tr < math.inf:
+            det = float(np.linalg.det(G / tr))
+            if det > 1e-6 * max(1.0, floor / tr):
+                return True
     ev = np.linalg.eigvalsh(G)
     return bool(ev[0] > 1e-6 * max(ev[-1], floor) and ev[0] > 0.0)
 
@@ -2084,6 +2112,12 @@ def qhull_merged(P: NDArray[np.float64], options: bytes
         from scipy.spatial._qhull import _Qhull
     except ImportError:  # pragma: no cover - a scipy without the private class
         return None
+    sc = qhull_scale(P)
+    if sc != 1.0:  # qhull fails or crashes on huge coordinates: the same hull at 1/sc
+        got = qhull_merged(P / sc, options)
+        if got is not None:
+            got[1][:, -1] *= sc
+        return got
     try:
         q = _Qhull(b"i", np.ascontiguousarray(P), options, required_options=b"")
     except (QhullError, ValueError, TypeError):
@@ -2147,6 +2181,12 @@ def hrep_of_points(V: NDArray[np.float64], tol: Tolerance
         The extreme points of conv(V) (a subset of the rows of V).
     """
     k, n = V.shape
+    sc = qhull_scale(V)
+    if sc != 1.0:
+        # huge coordinates: the hull of V / sc (exact scaling, so the same normals), its
+        # offsets scaled back and rounded outward over the original points
+        A, b, ext = hrep_of_points(V / sc, tol)
+        return A, np.maximum(b * sc, _max_dot(A, V)), ext * sc
     if n == 2 and 3 <= k <= 32:
         # a few planar points: the monotone chain beats qhull's fixed cost (11 vs 28 us on
         # 12 points); offsets from every point, so conv(V) is contained (outward)

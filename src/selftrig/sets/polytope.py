@@ -277,6 +277,13 @@ def _hull_volume(V: NDArray[np.float64]) -> float:
     """Volume of conv(V) by qhull: exact hull, else near-duplicates merged, else joggled."""
     from scipy.spatial import ConvexHull, QhullError
 
+    sc = _hv.qhull_scale(V)
+    if sc != 1.0:  # huge coordinates (qhull fails or crashes): scale by 1/sc^n back
+        vol = _hull_volume(V / sc)
+        try:
+            return math.ldexp(vol, math.frexp(sc)[1] * V.shape[1] - V.shape[1])
+        except OverflowError:
+            return math.inf
     try:
         return float(ConvexHull(V).volume)
     except (QhullError, ValueError):
@@ -953,6 +960,15 @@ class Polytope:
             return freeze(np.zeros((0, self.dim)))
         if not self.is_bounded():
             raise UnboundedSetError("vertices() requires a bounded polytope; this one is unbounded")
+        sc = _hv.qhull_scale(self._b)
+        if sc != 1.0:
+            # a set reaching beyond 2^64: the vertices of the set scaled by 1/sc (the same
+            # rows, offsets divided exactly), scaled back; qhull fails or crashes there
+            V = self._scaled_down(sc)._enumerate(backend, tol) * sc
+            V = freeze(np.ascontiguousarray(V))
+            if backend == "auto":
+                self._learn(vertices=V, empty=False, bounded=True)
+            return V
         t = resolve(tol)
         if backend == "cdd":
             V = _hv.vertices_cdd(self._A, self._b, t)
@@ -971,6 +987,10 @@ class Polytope:
         if backend == "auto":
             self._learn(vertices=V, empty=False, bounded=True)
         return V
+
+    def _scaled_down(self, sc: float) -> Polytope:
+        """The set divided by the power of two ``sc`` (same rows, ``b / sc``, exact)."""
+        return Polytope._raw(self._A, self._b / sc, unit_rows=True)
 
     def _small_vertices(self) -> NDArray[np.float64] | None:
         """:meth:`_cheap_vertices`, tried only on small sets (``SUPPORT_VERTEX_ROWS`` per dim)."""
@@ -1011,6 +1031,10 @@ class Polytope:
             C = np.where(bits, hi, lo)
             return C if np.all(hi > lo) else np.unique(C, axis=0)
         if n >= 2 and f.empty is not True and f.bounded is not False:
+            sc = _hv.qhull_scale(self._b)
+            if sc != 1.0:  # a set reaching beyond 2^64: see _enumerate
+                V = self._scaled_down(sc)._vertices_closed_form(t)
+                return None if V is None else V * sc
             A, b = self._A, self._b
             m = A.shape[0]
             if n == 2 and m > 2:
