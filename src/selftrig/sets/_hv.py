@@ -1125,7 +1125,11 @@ def qhull_scale(P: NDArray[np.float64]) -> float:
     the rounding of the largest ones), so qhull sees the same geometry: facet normals are
     unchanged and offsets scale back by ``s``. NaN or inf are left to the caller's checks.
     """
-    big = float(np.abs(P).max()) if P.size else 0.0
+    return pow2_above(float(np.abs(P).max()) if P.size else 0.0)
+
+
+def pow2_above(big: float) -> float:
+    """:func:`qhull_scale` of a cloud whose largest magnitude ``big`` is known."""
     if not QHULL_MAGNITUDE < big < math.inf:
         return 1.0
     return math.ldexp(1.0, math.frexp(big)[1])
@@ -2181,7 +2185,8 @@ def hrep_of_points(V: NDArray[np.float64], tol: Tolerance
         The extreme points of conv(V) (a subset of the rows of V).
     """
     k, n = V.shape
-    sc = qhull_scale(V)
+    big = float(np.abs(V).max())
+    sc = pow2_above(big)
     if sc != 1.0:
         # huge coordinates: the hull of V / sc (exact scaling, so the same normals), its
         # offsets scaled back and rounded outward over the original points
@@ -2198,7 +2203,7 @@ def hrep_of_points(V: NDArray[np.float64], tol: Tolerance
                 A2, _ = edges
                 return A2, (A2 @ V.T).max(axis=1), ext
     c = V.sum(axis=0) / k
-    scale = max(1.0, float(np.abs(V).max()))
+    scale = max(1.0, big)
     # a well-rounded cloud (the n x n Gram matrix's eigenvalues, s^2, far from 0) needs no
     # SVD and no rotation; the Gram test cannot resolve s below ~1e-8 scale, so anything
     # less clear-cut goes through the SVD

@@ -1031,10 +1031,6 @@ class Polytope:
             C = np.where(bits, hi, lo)
             return C if np.all(hi > lo) else np.unique(C, axis=0)
         if n >= 2 and f.empty is not True and f.bounded is not False:
-            sc = _hv.qhull_scale(self._b)
-            if sc != 1.0:  # a set reaching beyond 2^64: see _enumerate
-                V = self._scaled_down(sc)._vertices_closed_form(t)
-                return None if V is None else V * sc
             A, b = self._A, self._b
             m = A.shape[0]
             if n == 2 and m > 2:
@@ -1054,6 +1050,13 @@ class Polytope:
                     V = _hv.vertices_basic(A, b, t)
                 if fast and V is not None:
                     return V
+            # the kernels make no qhull call (and decline huge sets: their error bounds
+            # are absolute); the rest of vertices_small may, so a set reaching beyond 2^64
+            # is enumerated on its scaled copy (see _enumerate)
+            sc = _hv.qhull_scale(b)
+            if sc != 1.0:
+                V = self._scaled_down(sc)._vertices_closed_form(t)
+                return None if V is None else V * sc
             return _hv.vertices_small(A, b, t, fast_tried=fast)
         return None
 
