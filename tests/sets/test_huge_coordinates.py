@@ -28,9 +28,11 @@ def cloud(n: int, seed: int = 2) -> np.ndarray:
 
 
 def same_points(P: np.ndarray, Q: np.ndarray) -> bool:
-    """The same point sets (rows in any order), to 1e-9 relative."""
-    key = lambda X: sorted(map(tuple, np.round(X, 9)))  # noqa: E731
-    return key(P) == key(Q)
+    """The same point sets (rows in any order, as many), each within 1e-9 of the other's."""
+    if P.shape != Q.shape:
+        return False
+    D = np.abs(P[:, None, :] - Q[None, :, :]).max(axis=2)
+    return bool(D.min(axis=1).max() <= 1e-9 and D.min(axis=0).max() <= 1e-9)
 
 
 @pytest.mark.parametrize("n", [2, 3, 4, 5])
@@ -86,3 +88,20 @@ def test_qhull_scale() -> None:
     assert _hv.qhull_scale(np.array([[np.inf, 1.0]])) == 1.0
     s = _hv.qhull_scale(np.array([[-3e30, 1.0]]))
     assert s == 2.0 ** math.frexp(3e30)[1] and 3e30 <= s < 6e30
+
+
+@pytest.mark.parametrize("backend", ["auto", "qhull", "cdd"])
+def test_enumeration_route_of_a_huge_set(backend: str) -> None:
+    """The general enumeration (no closed form: 5-D, 60 rows) of a set scaled by 2^200:
+    the moderate set's vertices times the scale, its emptiness and boundedness decided on
+    the scaled copy (HiGHS rejects the original's bounds)."""
+    rng = np.random.default_rng(8)
+    V = rng.normal(size=(40, 5))
+    P0 = Polytope.from_vertices(V)
+    s = 2.0**200
+    big = Polytope(P0.A, P0.b * s)
+    got = np.asarray(big.vertices(backend=backend)) / s
+    assert same_points(got, np.asarray(P0.vertices()))
+    # a_0 x >= (b_0 + 1) s beside a_0 x <= b_0 s: empty
+    empty = Polytope(np.vstack([P0.A, -P0.A[:1]]), np.concatenate([P0.b, -P0.b[:1] - 1.0]) * s)
+    assert np.asarray(empty.vertices(backend=backend)).shape == (0, 5)

@@ -956,19 +956,19 @@ class Polytope:
     def _enumerate(self, backend: VertexBackend, tol: Tolerance | None
                    ) -> NDArray[np.float64]:
         """:meth:`vertices` by qhull or cdd (after the cached and LP-free routes)."""
+        sc = _hv.qhull_scale(self._b)
+        if sc != 1.0:
+            # a set reaching beyond 2^64: the vertices of the set scaled by 1/sc (the same
+            # rows, offsets divided exactly), scaled back; qhull fails or crashes there,
+            # and HiGHS rejects the emptiness LP's bounds from 1e20
+            V = freeze(np.ascontiguousarray(self._scaled_down(sc)._enumerate(backend, tol) * sc))
+            if backend == "auto" and V.shape[0]:
+                self._learn(vertices=V, empty=False, bounded=True)
+            return V
         if self.is_empty():
             return freeze(np.zeros((0, self.dim)))
         if not self.is_bounded():
             raise UnboundedSetError("vertices() requires a bounded polytope; this one is unbounded")
-        sc = _hv.qhull_scale(self._b)
-        if sc != 1.0:
-            # a set reaching beyond 2^64: the vertices of the set scaled by 1/sc (the same
-            # rows, offsets divided exactly), scaled back; qhull fails or crashes there
-            V = self._scaled_down(sc)._enumerate(backend, tol) * sc
-            V = freeze(np.ascontiguousarray(V))
-            if backend == "auto":
-                self._learn(vertices=V, empty=False, bounded=True)
-            return V
         t = resolve(tol)
         if backend == "cdd":
             V = _hv.vertices_cdd(self._A, self._b, t)
