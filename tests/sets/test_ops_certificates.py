@@ -311,3 +311,87 @@ def test_linear_image_onto_fewer_dims(seed: int, n: int) -> None:
     D = dirs(rng, n - 1)
     truth = scipy_support(A, b, D @ M)
     np.testing.assert_allclose(Y.support(D), truth, atol=1e-7 * (1 + np.abs(truth).max()))
+
+
+@given(seeds, st.integers(1, 6), st.integers(0, 8))
+def test_merge_identical_rows_is_exact(seed: int, n: int, copies: int) -> None:
+    """``merge_identical_rows`` against brute force: rows with bit-identical normals
+    merged to the smallest offset, nothing else touched (a normal moved by one ulp stays),
+    the order kept."""
+    rng = np.random.default_rng(seed)
+    A = unit(rng.normal(size=(10, n)))
+    b = rng.uniform(0.5, 2.0, size=10)
+    k = rng.integers(0, 10, size=copies)
+    A = np.vstack([A, A[k], np.nextafter(A[:1], 2.0)])  # exact copies, and a near one
+    b = np.concatenate([b, b[k] + rng.uniform(-0.5, 0.5, size=copies), b[:1]])
+    G, g = _hv.merge_identical_rows(A, b)
+    keep = []
+    for i in range(A.shape[0]):
+        same = [j for j in range(A.shape[0]) if np.array_equal(A[j], A[i])]
+        best = min(same, key=lambda j: (b[j], j))
+        if best == i:
+            keep.append(i)
+    np.testing.assert_array_equal(G, A[keep])
+    np.testing.assert_array_equal(g, b[keep])
+
+
+def test_kernel_retry_after_merging_copies(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A 3-D box with loosened copies of its rows (the lines kernel declines three
+    same-direction rows): the vertices come from the kernel on the merged rows."""
+    from selftrig.sets import _lines3
+
+    if not _lines3.HAVE_KERNEL:
+        pytest.skip("compiled kernel not built")
+    A = np.vstack([np.eye(3), -np.eye(3)])
+    b = np.array([1.0, 2.0, 3.0, 0.0, 0.0, 0.0])
+    A2 = np.vstack([A, A[[0, 0, 1, 4]]])
+    b2 = np.concatenate([b, b[[0, 0, 1, 4]] + np.array([0.5, 1.0, 0.25, 2.0])])
+    calls: list[int] = []
+    real = _lines3.vertices_3d_fast
+
+    def counted(A: Arr, b: Arr, tol: object) -> Arr | None:
+        calls.append(A.shape[0])
+        return real(A, b, tol)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(_lines3, "vertices_3d_fast", counted)
+    V = Polytope(A2, b2).vertices()
+    assert calls == [10, 6]
+    want = np.array(np.meshgrid([0.0, 1.0], [0.0, 2.0], [0.0, 3.0])).reshape(3, -1).T
+    assert sorted(map(tuple, np.round(V, 12))) == sorted(map(tuple, want))
+
+
+@given(seeds, st.integers(1, 6), st.booleans())
+def test_box_given_by_rows(seed: int, n: int, flat: bool) -> None:
+    """A box given only by shuffled +-e_i rows (with looser copies, one side possibly
+    degenerate): vertices are its corners, minimal() is its 2n tightest rows and is
+    idempotent; from 4-D the box fact is learnt."""
+    rng = np.random.default_rng(seed)
+    lo = rng.uniform(-2.0, 0.0, size=n)
+    hi = lo + rng.uniform(0.1, 2.0, size=n)
+    if flat:
+        hi[0] = lo[0]
+    A = np.vstack([np.eye(n), -np.eye(n), np.eye(n), -np.eye(n)])
+    b = np.concatenate([hi, -lo, hi + 0.5, -lo + 0.25])
+    p = rng.permutation(A.shape[0])
+    P = Polytope(A[p], b[p])
+    V = P.vertices()
+    want = Polytope.box(lo, hi).vertices()
+    assert sorted(map(tuple, np.round(V, 12))) == sorted(map(tuple, np.round(want, 12)))
+    M = P.minimal()
+    assert M.n_constraints == 2 * n and M.minimal() is M
+    assert M.is_equivalent(Polytope.box(lo, hi))
+    if n >= 4:  # learnt before the basic kernel (2-D/3-D: the sweep or lines answer first)
+        assert P._facts.box is not None
+
+
+def test_not_a_box_and_empty_box() -> None:
+    """A row with two non-zeros, or a coordinate bounded on one side only, is not a box
+    (the general routes answer); lo > hi makes minimal() empty."""
+    from selftrig.sets.polytope import _axis_box
+
+    A = np.vstack([np.eye(2), -np.eye(2)])
+    assert _axis_box(np.vstack([A, [[0.6, 0.8]]]), np.ones(5)) is None
+    assert _axis_box(A[:3], np.ones(3)) is None
+    assert Polytope(A, np.array([1.0, 1.0, -2.0, 0.0])).minimal().is_empty()
+    half = Polytope([[1.0, 2.0]], [1.0])
+    assert half.minimal() is half and half._facts.minimal and half._facts.bounded is False

@@ -241,6 +241,55 @@ def _unit_rows_numpy(A: NDArray[np.float64], b: NDArray[np.float64], zero: float
     return True
 
 
+def _box_corners(lo: NDArray[np.float64], hi: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The 2^n corners of [lo, hi] (degenerate sides merged)."""
+    n = lo.size
+    bits = ((np.arange(2 ** n)[:, None] >> np.arange(n)[None, :]) & 1).astype(bool)
+    C = np.where(bits, hi, lo)
+    return C if np.all(hi > lo) else np.unique(C, axis=0)
+
+
+def _axis_box(A: NDArray[np.float64], b: NDArray[np.float64], *, empty_ok: bool = False
+              ) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+    """``(lo, hi)`` when every row is ``+-e_i`` and every coordinate is bounded both ways.
+
+    The rows are unit, so an axis row is exactly one ``+-1.0`` and zeros: one
+    ``count_nonzero`` decides the common case (not a box) in about 0.5 us. The tightest
+    row of each side gives the bound (exactly the same set). ``None`` for any other
+    row set, an unbounded coordinate, or (unless ``empty_ok``) ``lo > hi`` somewhere.
+    """
+    m, n = A.shape
+    if m < 2 * n or np.count_nonzero(A) != m:
+        return None
+    bc = b[:, None]
+    hi = np.where(A > 0.0, bc, np.inf).min(axis=0)
+    lo = np.where(A < 0.0, -bc, -np.inf).max(axis=0)
+    if not (np.isfinite(hi).all() and np.isfinite(lo).all()):
+        return None
+    if not empty_ok and np.any(lo > hi):
+        return None
+    return lo, hi
+
+
+def _kernel_vertices(A: NDArray[np.float64], b: NDArray[np.float64], t: Tolerance
+                     ) -> tuple[bool, NDArray[np.float64] | None]:
+    """``(tried, V)``: the compiled small-set route of this shape, if there is one.
+
+    3-D: the lines kernel up to ``_lines3.FAST_ROWS`` rows; 4-6-D: the basic solutions
+    proven by the radial certificate, up to ``SMALL_ROWS_PER_DIM`` rows per dimension.
+    ``tried`` is False when no kernel applies (not built, another shape); ``V`` is None
+    when it declined.
+    """
+    m, n = A.shape
+    if not _lines3.HAVE_KERNEL or m <= n:
+        return False, None
+    if n == 3 and m <= _lines3.FAST_ROWS:
+        return True, _lines3.vertices_3d_fast(A, b, t)
+    if 4 <= n <= 6 and m <= _hv.SMALL_ROWS_PER_DIM * n:
+        return True, _hv.vertices_basic(A, b, t)
+    return False, None
+
+
 def _cond_below(M: NDArray[np.float64], limit: float) -> bool:
     """``np.linalg.cond(M) < limit`` for a finite square M, the same test bit for bit.
 
@@ -884,14 +933,18 @@ class Polytope:
         Cost: 2n LPs (bounding box prefilter) plus one LP per remaining row. Compact
         2-D sets take an LP-free route instead: the angular sweep
         :func:`selftrig.sets._hv.polygon_of_halfplanes`, O(m log m), which also caches
-        the vertices. An empty set returns :meth:`empty`. Direction: a removed row can
-        enlarge the set by at most ``tol.abs (1 + |b_i|)`` (1e-9 by default) along its
-        normal.
+        the vertices. Rows that are all ``+-e_i`` (a box, degenerate or not) and a
+        single row are minimal in closed form. An empty set returns :meth:`empty`.
+        Direction: a removed row can enlarge the set by at most ``tol.abs (1 + |b_i|)``
+        (1e-9 by default) along its normal.
         """
         f = self._facts
         if f.minimal:
             return self
         t = resolve(tol)
+        if self._A.shape[0] == 1:  # one non-zero row: a half-space, non-empty, unbounded
+            self._learn(minimal=True, empty=False, bounded=False)
+            return self
         if self.dim == 2 and f.empty is not True and f.bounded is not False and t.abs >= 1e-10:
             # LP-free: the angular sweep keeps exactly the rows that carry an edge and drops
             # rows implied within 1e-10 (1 + |b|) <= tol.abs (its own proof, no LP)
@@ -903,6 +956,9 @@ class Polytope:
                                      empty=False, bounded=True, minimal=True,
                                      vertices=self._facts.vertices, generators=f.generators,
                                      box=f.box, prepared=f.prepared)
+        boxed = self._minimal_box()  # after the 2-D sweep, which is faster on boxes
+        if boxed is not None:
+            return boxed
         red = remove_redundant(self._A, self._b, t)
         if red is None:
             return Polytope.empty(self.dim)
@@ -910,6 +966,25 @@ class Polytope:
         return Polytope._raw(*red, empty=False, minimal=True, bounded=f.bounded,
                              vertices=f.vertices, generators=f.generators, box=f.box,
                              prepared=f.prepared)
+
+    def _minimal_box(self) -> Polytope | None:
+        """:meth:`minimal` of a set whose rows are all ``+-e_i`` (a box), else ``None``."""
+        f = self._facts
+        box = f.box if f.box is not None else _axis_box(self._A, self._b, empty_ok=True)
+        if box is None:
+            return None
+        # rows +-e_i only: the tightest bound of each side, the same set; each of the 2n
+        # rows is the only bound of its side, so none is redundant (also when a side is
+        # degenerate, lo_i = hi_i)
+        lo, hi = box
+        if np.any(lo > hi):
+            return Polytope.empty(self.dim)
+        n = self.dim
+        if self._A.shape[0] == 2 * n and f.box is not None:
+            return self
+        return Polytope._raw(np.vstack([np.eye(n), -np.eye(n)]), np.concatenate([hi, -lo]),
+                             unit_rows=True, empty=False, bounded=True, minimal=True,
+                             box=(freeze(np.array(lo)), freeze(np.array(hi))))
 
     def vertices(self, backend: VertexBackend = "auto",
                  tol: Tolerance | None = None) -> NDArray[np.float64]:
@@ -1018,47 +1093,66 @@ class Polytope:
     def _vertices_closed_form(self, t: Tolerance) -> NDArray[np.float64] | None:
         """Vertices without any LP when that is cheap and provable, else ``None``.
 
-        Boxes: the 2^n corners (n <= 12; degenerate sides merged). Small sets (n <= 6, few
-        row subsets): :func:`selftrig.sets._hv.vertices_small`, which returns a list only
-        when it has proven it is the whole set. Saves the emptiness, boundedness and
-        Chebyshev LPs (about 1 ms each of fixed cost) of the general route.
+        Boxes: the 2^n corners (n <= 12; degenerate sides merged), also for a box given
+        by its rows once the faster kernels decline (a degenerate or 4-D+ box). Small sets
+        (n <= 6, few row subsets): the compiled kernels, then
+        :func:`selftrig.sets._hv.vertices_small`, which returns a list only when it has
+        proven it is the whole set. Saves the emptiness, boundedness and Chebyshev LPs
+        (about 1 ms each of fixed cost) of the general route.
         """
         n = self.dim
         f = self._facts
         if f.box is not None and n <= 12:
-            lo, hi = f.box
-            bits = ((np.arange(2 ** n)[:, None] >> np.arange(n)[None, :]) & 1).astype(bool)
-            C = np.where(bits, hi, lo)
-            return C if np.all(hi > lo) else np.unique(C, axis=0)
-        if n >= 2 and f.empty is not True and f.bounded is not False:
-            A, b = self._A, self._b
-            m = A.shape[0]
-            if n == 2 and m > 2:
-                # vertices_small's 2-D branch, called directly (one call less per set)
-                poly = _hv.polygon_of_halfplanes(A, b)
-                return None if poly is None else poly[0]
-            # vertices_small's compiled routes, called directly: its dispatch and BLAS
-            # wrapper (neither kernel calls BLAS) were a third of the 3-D lines route
-            # on an 8-row subtrahend; what they decline takes the rest of vertices_small
-            fast = False
-            if _lines3.HAVE_KERNEL and m > n:
-                if n == 3 and m <= _lines3.FAST_ROWS:
-                    fast = True
-                    V = _lines3.vertices_3d_fast(A, b, t)
-                elif 4 <= n <= 6 and m <= _hv.SMALL_ROWS_PER_DIM * n:
-                    fast = True
-                    V = _hv.vertices_basic(A, b, t)
-                if fast and V is not None:
+            return _box_corners(*f.box)
+        if n < 2 or f.empty is True or f.bounded is False:
+            return None
+        A, b = self._A, self._b
+        m = A.shape[0]
+        if n == 2 and m > 2:
+            # vertices_small's 2-D branch, called directly (one call less per set)
+            poly = _hv.polygon_of_halfplanes(A, b)
+            return poly[0] if poly is not None else self._row_box_corners()
+        # vertices_small's compiled routes, called directly: its dispatch and BLAS
+        # wrapper (neither kernel calls BLAS) were a third of the 3-D lines route on an
+        # 8-row subtrahend; what they decline takes the rest of vertices_small
+        if n >= 4:  # the basic kernel's proof is refused on boxes (non-simplex facets)
+            V = self._row_box_corners() if n <= 12 else None
+            if V is not None:
+                return V
+        fast, V = _kernel_vertices(A, b, t)
+        if V is not None:
+            return V
+        if fast:
+            # copies of a row with other offsets (only the tightest binds) make the lines
+            # kernel decline (its guard against three possibly co-active parallel rows)
+            # and inflate the basic count: once more on the rows with bit-identical
+            # normals merged, exactly the same set (the zoo's 3-D box with 12 redundant
+            # rows, benchmarks/bench_zoo.py: 414 -> 94 us)
+            Am, bm = _hv.merge_identical_rows(A, b)
+            if Am.shape[0] < m:
+                V = _kernel_vertices(Am, bm, t)[1]
+                if V is not None:
                     return V
-            # the kernels make no qhull call (and decline huge sets: their error bounds
-            # are absolute); the rest of vertices_small may, so a set reaching beyond 2^64
-            # is enumerated on its scaled copy (see _enumerate)
-            sc = _hv.qhull_scale(b)
-            if sc != 1.0:
-                V = self._scaled_down(sc)._vertices_closed_form(t)
-                return None if V is None else V * sc
-            return _hv.vertices_small(A, b, t, fast_tried=fast)
-        return None
+        V = self._row_box_corners() if n == 3 else None
+        if V is not None:
+            return V
+        # the kernels make no qhull call (and decline huge sets: their error bounds are
+        # absolute); the rest of vertices_small may, so a set reaching beyond 2^64 is
+        # enumerated on its scaled copy (see _enumerate)
+        sc = _hv.qhull_scale(b)
+        if sc != 1.0:
+            V = self._scaled_down(sc)._vertices_closed_form(t)
+            return None if V is None else V * sc
+        return _hv.vertices_small(A, b, t, fast_tried=fast)
+
+    def _row_box_corners(self) -> NDArray[np.float64] | None:
+        """The corners of a box given by its rows (its box fact learnt), else ``None``."""
+        box = _axis_box(self._A, self._b)
+        if box is None:
+            return None
+        lo, hi = freeze(box[0]), freeze(box[1])
+        self._learn(box=(lo, hi), empty=False, bounded=True)
+        return _box_corners(lo, hi)
 
     def generators(self, tol: Tolerance | None = None
                    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
