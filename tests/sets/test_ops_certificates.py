@@ -395,3 +395,47 @@ def test_not_a_box_and_empty_box() -> None:
     assert Polytope(A, np.array([1.0, 1.0, -2.0, 0.0])).minimal().is_empty()
     half = Polytope([[1.0, 2.0]], [1.0])
     assert half.minimal() is half and half._facts.minimal and half._facts.bounded is False
+
+
+@given(seeds, st.booleans(), st.integers(0, 6))
+def test_flat_polygon_against_the_lp_route(seed: int, point: bool, extra: int) -> None:
+    """A 2-D segment or point given by two opposite rows, bounding rows and redundant
+    ones: ``flat_polygon_vertices`` gives the LP route's vertices (``backend="qhull"``,
+    which finds the affine hull by LPs) to 1e-9, and so does ``vertices()``."""
+    rng = np.random.default_rng(seed)
+    p, q = rng.uniform(-2.0, 2.0, size=2), rng.uniform(-2.0, 2.0, size=2)
+    if point:
+        q = p
+    d = (q - p) if not point else rng.normal(size=2)
+    a = unit(np.array([[-d[1], d[0]]]))[0]
+    t = unit(d[None, :])[0]
+    rows = [a, -a, t, -t]
+    rhs = [a @ p, -(a @ p), max(t @ p, t @ q), -min(t @ p, t @ q)]
+    for _ in range(extra):  # redundant rows: random directions above the support
+        g = unit(rng.normal(size=(1, 2)))[0]
+        rows.append(g)
+        rhs.append(max(g @ p, g @ q) + rng.uniform(0.01, 1.0))
+    A, b = np.array(rows), np.array(rhs)
+    P = Polytope(A, b)
+    V = _hv.flat_polygon_vertices(P.A, P.b)
+    assert V is not None
+    ref = np.asarray(Polytope(A, b).vertices(backend="qhull"))
+    assert V.shape == ref.shape
+    D = np.abs(V[:, None, :] - ref[None, :, :]).max(axis=2)
+    assert D.min(axis=1).max() <= 1e-9
+    got = np.asarray(P.vertices())
+    D2 = np.abs(got[:, None, :] - ref[None, :, :]).max(axis=2)
+    assert got.shape == ref.shape and D2.min(axis=1).max() <= 1e-9
+
+
+def test_flat_polygon_declines() -> None:
+    """Not flat, a ray (unbounded), an empty line, a pair of rows not exactly opposite:
+    None (the LP route decides)."""
+    sq = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+    assert _hv.flat_polygon_vertices(sq, np.ones(4)) is None
+    ray = np.array([[0.0, 1.0], [0.0, -1.0], [1.0, 0.0]])
+    assert _hv.flat_polygon_vertices(ray, np.array([0.0, 0.0, 1.0])) is None
+    assert _hv.flat_polygon_vertices(sq, np.array([1.0, -2.0, 0.0, 0.0])) is None
+    tilt = sq.copy()
+    tilt[3] = unit(np.array([[1e-9, -1.0]]))[0]
+    assert _hv.flat_polygon_vertices(tilt, np.array([1.0, 1.0, 0.0, 0.0])) is None

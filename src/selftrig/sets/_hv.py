@@ -881,6 +881,73 @@ SMALL_BASES = 4_000
 SMALL_ROWS_PER_DIM = 16
 
 
+def flat_polygon_vertices(A: NDArray[np.float64], b: NDArray[np.float64]
+                          ) -> NDArray[np.float64] | None:
+    """Vertices of a 2-D set lying on a line (a segment or a point), without any LP.
+
+    The line is given by two opposite rows, ``a_j = -a_i`` bit for bit with
+    ``0 <= b_i + b_j <= EXACT_FLAT (1 + |b_i|)`` (a width the LP route treats as an
+    equality too): the set is ``{x : a_i x = c} ∩ {the other rows}`` up to that width,
+    with ``c`` the middle of the slab. On the line ``x = c a_i + t d`` (``d`` the unit
+    normal of ``a_i``) every other row bounds ``t`` on one side (or is a constant test);
+    the two ends of the interval are the vertices (one when they meet within
+    ``1e-12 (1 + |t|)``). Exact up to rounding: the set is that segment. ``None`` when no
+    such pair exists, the interval is unbounded or empty, a constant row fails, or a
+    vertex is outside a row by more than ``1e-10 (1 + |b|)`` (the LP route decides).
+
+    Parameters
+    ----------
+    A : ndarray, shape (m, 2)
+        Unit constraint rows.
+    b : ndarray, shape (m,)
+        Right-hand sides.
+
+    Returns
+    -------
+    ndarray, shape (1, 2) or (2, 2), or None
+    """
+    m = A.shape[0]
+    if A.shape[1] != 2 or m < 3:
+        return None
+    neg = -A
+    pair = None
+    for i in range(m - 1):  # small sets only: one pass over the rows per row
+        hit = np.flatnonzero((A[i + 1:] == neg[i]).all(axis=1))
+        for j in (hit + i + 1).tolist():
+            w = b[i] + b[j]
+            if 0.0 <= w <= EXACT_FLAT * (1.0 + abs(b[i])):
+                pair = (i, j)
+                break
+        if pair is not None:
+            break
+    if pair is None:
+        return None
+    i, j = pair
+    a = A[i]
+    c = 0.5 * (b[i] - b[j])  # the middle of the slab  a x in [-b_j, b_i]
+    d = np.array([-a[1], a[0]])
+    others = np.ones(m, dtype=bool)
+    others[[i, j]] = False
+    ad = A[others] @ d
+    slack = b[others] - c * (A[others] @ a)
+    lo, hi = -math.inf, math.inf
+    for s_k, g in zip(slack.tolist(), ad.tolist(), strict=True):
+        if abs(g) <= 1e-12:  # parallel to the line: a constant test
+            if s_k < -1e-10 * (1.0 + abs(s_k)):
+                return None
+        elif g > 0.0:
+            hi = min(hi, s_k / g)
+        else:
+            lo = max(lo, s_k / g)
+    if not (math.isfinite(lo) and math.isfinite(hi)) or lo > hi + 1e-12 * (1.0 + abs(hi)):
+        return None
+    ends = [lo, hi] if hi - lo > 1e-12 * (1.0 + abs(lo) + abs(hi)) else [0.5 * (lo + hi)]
+    V = c * a[None, :] + np.array(ends)[:, None] * d[None, :]
+    if not ((A @ V.T - b[:, None]) <= 1e-10 * (1.0 + np.abs(b))[:, None]).all():
+        return None
+    return V
+
+
 def vertices_small(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance, *,
                    fast_tried: bool = False) -> NDArray[np.float64] | None:
     """Vertices of a small compact full-dimensional {A x <= b} without any LP, or ``None``.

@@ -1111,7 +1111,13 @@ class Polytope:
         if n == 2 and m > 2:
             # vertices_small's 2-D branch, called directly (one call less per set)
             poly = _hv.polygon_of_halfplanes(A, b)
-            return poly[0] if poly is not None else self._row_box_corners()
+            if poly is not None:
+                return poly[0]
+            # the sweep declines flat sets: a box given by its rows (a point), else a
+            # segment or point on the line of two opposite rows (the zoo's 2-D flat
+            # members took the LP route's 20 LPs, 2-4 ms, for this)
+            V = self._row_box_corners()
+            return V if V is not None else _hv.flat_polygon_vertices(A, b)
         # vertices_small's compiled routes, called directly: its dispatch and BLAS
         # wrapper (neither kernel calls BLAS) were a third of the 3-D lines route on an
         # 8-row subtrahend; what they decline takes the rest of vertices_small
