@@ -2359,39 +2359,25 @@ def merge_identical_rows(A: NDArray[np.float64], b: NDArray[np.float64]
     """Rows with bit-identical normals merged, the smallest ``b`` kept, order kept.
 
     Exactly the same set (of two rows ``a x <= b1``, ``a x <= b2`` only the tighter one
-    binds), unlike :func:`_merge_parallel`'s 1e-12 grid. One sort of a hash of the bits;
-    equal hashes are checked bitwise (a collision merges nothing). ``(A, b)`` itself when
-    no two normals are identical.
+    binds), unlike :func:`_merge_parallel`'s 1e-12 grid. One lexsort by a hash of the
+    bits and the offset; neighbours are compared bitwise (a hash collision can only leave
+    copies unmerged). ``(A, b)`` itself when no two normals are identical.
     """
     m, n = A.shape
     if m <= 1 or n > _CELL_KEY.size:
         return A, b
     bits = np.ascontiguousarray(A).view(np.int64)
     h = bits @ _CELL_KEY[:n]
-    order = np.argsort(h, kind="stable")
-    hs = h[order]
-    starts = np.flatnonzero(np.r_[True, hs[1:] != hs[:-1]])
-    if starts.size == m:
+    # by hash, then by offset: copies of one normal come in one run, tightest first (two
+    # normals whose hashes collide may interleave: then nothing of theirs is merged)
+    order = np.lexsort((b, h))
+    bo = bits[order]
+    later = (bo[1:] == bo[:-1]).all(axis=1)
+    if not later.any():
         return A, b
-    ends = np.r_[starts[1:], m]
-    drop = np.zeros(m, dtype=bool)
-    for s0, e0 in zip(starts.tolist(), ends.tolist(), strict=True):
-        if e0 - s0 < 2:
-            continue
-        best: dict[bytes, int] = {}  # the tightest row of each exact normal in the run
-        for i in order[s0:e0].tolist():
-            key = bits[i].tobytes()
-            k = best.get(key)
-            if k is None:
-                best[key] = i
-            elif b[i] < b[k]:
-                drop[k] = True
-                best[key] = i
-            else:
-                drop[i] = True
-    if not drop.any():
-        return A, b
-    return A[~drop], b[~drop]
+    keep = np.ones(m, dtype=bool)
+    keep[order[1:][later]] = False
+    return A[keep], b[keep]
 
 
 def _merge_cells(A: NDArray[np.float64], b: NDArray[np.float64], key: NDArray[np.int64]
