@@ -1128,12 +1128,14 @@ class Polytope:
         fast, V = _kernel_vertices(A, b, t)
         if V is not None:
             return V
-        if fast:
+        if fast and n == 3:
             # copies of a row with other offsets (only the tightest binds) make the lines
-            # kernel decline (its guard against three possibly co-active parallel rows)
-            # and inflate the basic count: once more on the rows with bit-identical
-            # normals merged, exactly the same set (the zoo's 3-D box with 12 redundant
-            # rows, benchmarks/bench_zoo.py: 414 -> 94 us)
+            # kernel decline (its guard against three possibly co-active parallel rows):
+            # once more on the rows with bit-identical normals merged, exactly the same
+            # set (the zoo's 3-D box with 12 redundant rows, benchmarks/bench_zoo.py:
+            # 414 -> 94 us). Not from 4-D: there the basic kernel declines by its
+            # subsystem count, which the merge rarely brings down, and the merge's 15 us
+            # showed in the 4-D peer rows
             Am, bm = _hv.merge_identical_rows(A, b)
             if Am.shape[0] < m:
                 V = _kernel_vertices(Am, bm, t)[1]
