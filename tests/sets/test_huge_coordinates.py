@@ -16,6 +16,7 @@ import math
 import numpy as np
 import pytest
 
+import strategies
 from selftrig.sets import Polytope, _hv
 from selftrig.tolerance import DEFAULT_TOL
 
@@ -28,11 +29,8 @@ def cloud(n: int, seed: int = 2) -> np.ndarray:
 
 
 def same_points(P: np.ndarray, Q: np.ndarray) -> bool:
-    """The same point sets (rows in any order, as many), each within 1e-9 of the other's."""
-    if P.shape != Q.shape:
-        return False
-    D = np.abs(P[:, None, :] - Q[None, :, :]).max(axis=2)
-    return bool(D.min(axis=1).max() <= 1e-9 and D.min(axis=0).max() <= 1e-9)
+    """The same point sets (as many rows, in any order), each within 1e-9 of the other's."""
+    return P.shape == Q.shape and strategies.same_points(P, Q, tol=1e-9)
 
 
 @pytest.mark.parametrize("n", [2, 3, 4, 5])

@@ -24,6 +24,7 @@ from set_cases import scipy_support
 
 from selftrig.sets import Polytope, _hv, _lp
 from selftrig.tolerance import DEFAULT_TOL
+from strategies import same_points
 
 Arr = NDArray[np.float64]
 seeds = st.integers(0, 2**32 - 1)
@@ -420,12 +421,9 @@ def test_flat_polygon_against_the_lp_route(seed: int, point: bool, extra: int) -
     V = _hv.flat_polygon_vertices(P.A, P.b)
     assert V is not None
     ref = np.asarray(Polytope(A, b).vertices(backend="qhull"))
-    assert V.shape == ref.shape
-    D = np.abs(V[:, None, :] - ref[None, :, :]).max(axis=2)
-    assert D.min(axis=1).max() <= 1e-9
+    assert V.shape == ref.shape and same_points(V, ref, tol=1e-9)
     got = np.asarray(P.vertices())
-    D2 = np.abs(got[:, None, :] - ref[None, :, :]).max(axis=2)
-    assert got.shape == ref.shape and D2.min(axis=1).max() <= 1e-9
+    assert got.shape == ref.shape and same_points(got, ref, tol=1e-9)
 
 
 def test_flat_polygon_declines() -> None:
