@@ -1636,6 +1636,9 @@ def vertices_polar(A: NDArray[np.float64], b: NDArray[np.float64], tol: Toleranc
 #: vertex of two lines at angle θ carries rounding ~eps |b| / sin θ; below it: decline)
 POLYGON_SIN_MIN = 1e-7
 
+#: most rows the compiled sweep takes (``POLY_MAX`` in ``_vkernel.c``; above, the Python)
+POLYGON_KERNEL_ROWS = 256
+
 
 def polygon_of_halfplanes(A: NDArray[np.float64], b: NDArray[np.float64]
                           ) -> tuple[NDArray[np.float64], NDArray[np.int64]] | None:
@@ -1673,15 +1676,21 @@ def polygon_of_halfplanes(A: NDArray[np.float64], b: NDArray[np.float64]
     if m < 3:
         return None
     kern = _lines3._vkernel
-    if kern is not None and m <= 64:
-        # the optimistic path below (every row an edge) compiled: same formulas in the
-        # same order, so the same bits (tests/sets/test_polygon_kernel.py); on any
-        # failure the Python routine runs from the start
+    if kern is not None and m <= POLYGON_KERNEL_ROWS:
+        # this routine compiled: same formulas in the same order, so the same bits and
+        # the same decisions (tests/sets/test_polygon_kernel.py); what it does not take
+        # (a non-finite entry) runs below
         Vk = np.empty((m, 2))
         rows_k = np.empty(m, dtype=np.int64)
         c = np.ascontiguousarray
-        if kern.polygon(c(A, dtype=np.float64), c(b, dtype=np.float64), Vk, rows_k) > 0:
+        k = kern.polygon(c(A, dtype=np.float64), c(b, dtype=np.float64), Vk, rows_k)
+        if k > 0:
+            if k < m:
+                Vk.resize((k, 2), refcheck=False)
+                rows_k.resize(k, refcheck=False)
             return Vk, rows_k
+        if k == 0:
+            return None
     # pure-Python floats: numpy's per-call overhead dominates on the 4-50 rows of a set
     ax_all, ay_all = A.T.tolist()
     b_all = b.tolist()

@@ -860,16 +860,23 @@ static PyObject *basic(PyObject *self, PyObject *args) {
 }
 
 /* ------------------------------------------------------------------------------------
- * polygon: the optimistic path of selftrig.sets._hv.polygon_of_halfplanes (every row an
- * edge) -- rows sorted by angle, then _polygon_certify's proof (turns with sine >=
- * POLYGON_SIN_MIN, every edge longer than 1e-12 (1 + |b|), every vertex feasible to
- * 1e-10 (1 + min |b|)). Same formulas in the same order as the Python, so the vertices are
- * bit-identical; any failure returns -1 and the caller runs the Python routine (sweep).
+ * polygon: selftrig.sets._hv.polygon_of_halfplanes (the specification), the whole
+ * routine: the optimistic path (every row an edge: rows sorted by angle, then
+ * _polygon_certify's proof), then the rows sorted by (angle, b, index), near-parallel
+ * rows merged to the tightest, the proof on the merged rows, the gap test, the deque
+ * sweep and the proof on its rows. Same formulas in the same order as the Python, so the
+ * vertices are bit-identical and every decision is the same (tests/sets/
+ * test_polygon_kernel.py). Returns the vertex count (V, order written), 0 where the
+ * Python returns None, or -1 when the kernel does not take the input (more than
+ * POLY_MAX rows, a non-finite entry, bad buffers): the caller then runs the Python.
  */
 #define POLYGON_SIN_MIN 1e-7
-#define POLY_MAX 64
+#define POLY_MAX 256
+#define POLY_OPTIMISTIC 64 /* the Python tries the two early proofs only up to 64 rows */
+static const double PI = 3.141592653589793; /* math.pi, the double nearest pi */
 
-static const double *g_ang; /* qsort key (the GIL serialises the calls) */
+static const double *g_ang; /* qsort keys (the GIL serialises the calls) */
+static const double *g_b;
 
 static int cmp_ang(const void *pa, const void *pb) {
     int a = *(const int *)pa, b = *(const int *)pb;
@@ -877,52 +884,162 @@ static int cmp_ang(const void *pa, const void *pb) {
     return (a > b) - (a < b); /* stable, as Python's sort */
 }
 
-static long run_polygon(const double *A, const double *b, int m, double *V, int64_t *order) {
-    if (m < 3 || m > POLY_MAX) return -1;
-    double ang[POLY_MAX];
-    int idx[POLY_MAX];
-    for (int i = 0; i < m; i++) {
-        ang[i] = atan2(A[2 * i + 1], A[2 * i]);
-        idx[i] = i;
-    }
-    g_ang = ang;
-    qsort(idx, (size_t)m, sizeof(int), cmp_ang);
-    double ax[POLY_MAX], ay[POLY_MAX], bb[POLY_MAX];
-    double bmax = 0.0, bmin_abs = INFINITY;
-    for (int j = 0; j < m; j++) {
-        ax[j] = A[2 * idx[j]];
-        ay[j] = A[2 * idx[j] + 1];
-        bb[j] = b[idx[j]];
-        bmax = mx(bmax, fabs(bb[j]));
-        bmin_abs = mn(bmin_abs, fabs(b[j]));
-    }
+static int cmp_ang_b(const void *pa, const void *pb) { /* the Python's tuple order */
+    int a = *(const int *)pa, b = *(const int *)pb;
+    if (g_ang[a] != g_ang[b]) return g_ang[a] < g_ang[b] ? -1 : 1;
+    if (g_b[a] != g_b[b]) return g_b[a] < g_b[b] ? -1 : 1;
+    return (a > b) - (a < b);
+}
+
+/* _polygon_certify on the k kept rows (ax, ay, bb in increasing angle order) against all
+ * m rows (A, b): 1 with the k vertices in V, else 0. */
+static int polygon_certify(const double *ax, const double *ay, const double *bb, int k,
+                           const double *A, const double *b, int m, double bmin_abs,
+                           double *V) {
+    double bmax = 0.0;
+    for (int j = 0; j < k; j++) bmax = mx(bmax, fabs(bb[j]));
     double min_len = 1e-12 * (1.0 + bmax);
-    double x1 = ax[m - 1], y1 = ay[m - 1], c1 = bb[m - 1], x2 = ax[0], y2 = ay[0], c2 = bb[0];
+    double x1 = ax[k - 1], y1 = ay[k - 1], c1 = bb[k - 1], x2 = ax[0], y2 = ay[0], c2 = bb[0];
     double sn = x1 * y2 - y1 * x2;
-    if (sn < POLYGON_SIN_MIN) return -1;
+    if (sn < POLYGON_SIN_MIN) return 0;
     double xl = (c1 * y2 - c2 * y1) / sn, yl = (x1 * c2 - x2 * c1) / sn;
     double x0 = xl, y0 = yl;
     x1 = ax[0]; y1 = ay[0]; c1 = bb[0];
-    for (int j = 1; j < m; j++) {
+    for (int j = 1; j < k; j++) {
         x2 = ax[j]; y2 = ay[j]; c2 = bb[j];
         sn = x1 * y2 - y1 * x2;
-        if (sn < POLYGON_SIN_MIN) return -1;
+        if (sn < POLYGON_SIN_MIN) return 0;
         double x = (c1 * y2 - c2 * y1) / sn, y = (x1 * c2 - x2 * c1) / sn;
-        if (!((y - y0) * x1 - (x - x0) * y1 > min_len)) return -1;
+        if (!((y - y0) * x1 - (x - x0) * y1 > min_len)) return 0;
         V[2 * (j - 1)] = x;
         V[2 * (j - 1) + 1] = y;
         x0 = x; y0 = y; x1 = x2; y1 = y2; c1 = c2;
     }
-    if (!((yl - y0) * x1 - (xl - x0) * y1 > min_len)) return -1;
-    V[2 * (m - 1)] = xl;
-    V[2 * (m - 1) + 1] = yl;
+    if (!((yl - y0) * x1 - (xl - x0) * y1 > min_len)) return 0;
+    V[2 * (k - 1)] = xl;
+    V[2 * (k - 1) + 1] = yl;
     double worst = -INFINITY;
-    for (int j = 0; j < m; j++)
+    for (int j = 0; j < k; j++)
         for (int i = 0; i < m; i++)
             worst = mx(worst, V[2 * j] * A[2 * i] + V[2 * j + 1] * A[2 * i + 1] - b[i]);
-    if (!(worst <= 1e-10 * (1.0 + bmin_abs))) return -1;
-    for (int j = 0; j < m; j++) order[j] = idx[j];
-    return m;
+    return worst <= 1e-10 * (1.0 + bmin_abs);
+}
+
+/* the kept rows idx[0..k) gathered into ax, ay, bb */
+static void gather_rows(const double *A, const double *b, const int *idx, int k, double *ax,
+                        double *ay, double *bb) {
+    for (int j = 0; j < k; j++) {
+        ax[j] = A[2 * idx[j]];
+        ay[j] = A[2 * idx[j] + 1];
+        bb[j] = b[idx[j]];
+    }
+}
+
+static int polygon_success(const int *idx, int k, int64_t *order) {
+    for (int j = 0; j < k; j++) order[j] = idx[j];
+    return k;
+}
+
+/* the meet of lines i and j (the Python's meet): 0 when nearly parallel (|det| < 1e-14) */
+static int meet(const double *ax, const double *ay, const double *bb, int i, int j,
+                double *p) {
+    double det = ax[i] * ay[j] - ay[i] * ax[j];
+    if (fabs(det) < 1e-14) return 0;
+    p[0] = (bb[i] * ay[j] - bb[j] * ay[i]) / det;
+    p[1] = (ax[i] * bb[j] - ax[j] * bb[i]) / det;
+    return 1;
+}
+
+static long run_polygon(const double *A, const double *b, int m, double *V, int64_t *order) {
+    if (m > POLY_MAX) return -1;
+    for (int i = 0; i < 2 * m; i++)
+        if (!isfinite(A[i])) return -1;
+    for (int i = 0; i < m; i++)
+        if (!isfinite(b[i])) return -1;
+    if (m < 3) return 0;
+    double ang[POLY_MAX], ax[POLY_MAX], ay[POLY_MAX], bb[POLY_MAX];
+    int idx[POLY_MAX];
+    double babs_max = 0.0, bmin_abs = INFINITY;
+    for (int i = 0; i < m; i++) {
+        ang[i] = atan2(A[2 * i + 1], A[2 * i]);
+        idx[i] = i;
+        babs_max = mx(babs_max, fabs(b[i]));
+        bmin_abs = mn(bmin_abs, fabs(b[i]));
+    }
+    g_ang = ang;
+    g_b = b;
+    if (m <= POLY_OPTIMISTIC) { /* optimistic: every row an edge, sorted by angle alone */
+        qsort(idx, (size_t)m, sizeof(int), cmp_ang);
+        gather_rows(A, b, idx, m, ax, ay, bb);
+        if (polygon_certify(ax, ay, bb, m, A, b, m, bmin_abs, V))
+            return polygon_success(idx, m, order);
+        for (int i = 0; i < m; i++) idx[i] = i;
+    }
+    qsort(idx, (size_t)m, sizeof(int), cmp_ang_b);
+    double sa[POLY_MAX];
+    int k = m;
+    for (int j = 0; j < m; j++) sa[j] = ang[idx[j]];
+    double dmin = INFINITY;
+    for (int j = 1; j < m; j++) dmin = mn(dmin, sa[j] - sa[j - 1]);
+    if (dmin <= 1e-12) { /* (nearly) parallel rows: the first, tightest of each direction */
+        double last = -10.0;
+        k = 0;
+        for (int j = 0; j < m; j++)
+            if (sa[j] - last > 1e-12) {
+                idx[k] = idx[j];
+                sa[k++] = sa[j];
+                last = sa[j];
+            }
+        if (k < 3) return 0;
+        if (k <= POLY_OPTIMISTIC) {
+            gather_rows(A, b, idx, k, ax, ay, bb);
+            if (polygon_certify(ax, ay, bb, k, A, b, m, bmin_abs, V))
+                return polygon_success(idx, k, order);
+        }
+    }
+    gather_rows(A, b, idx, k, ax, ay, bb);
+    double gap = -INFINITY;
+    for (int j = 1; j < k; j++) gap = mx(gap, sa[j] - sa[j - 1]);
+    if (mx(gap, sa[0] + 2.0 * PI - sa[k - 1]) >= PI - 1e-9) return 0;
+    double eps_in = 1e-13 * (1.0 + babs_max);
+    int dq[POLY_MAX], lo = 0, hi = 0; /* the deque dq[lo..hi) */
+    double p[2];
+    for (int r = 0; r < k; r++) {
+        while (hi - lo >= 2) {
+            if (!meet(ax, ay, bb, dq[hi - 2], dq[hi - 1], p)) return 0;
+            if (!(ax[r] * p[0] + ay[r] * p[1] >= bb[r] - eps_in)) break;
+            hi--;
+        }
+        while (hi - lo >= 2) {
+            if (!meet(ax, ay, bb, dq[lo], dq[lo + 1], p)) return 0;
+            if (!(ax[r] * p[0] + ay[r] * p[1] >= bb[r] - eps_in)) break;
+            lo++;
+        }
+        dq[hi++] = r;
+    }
+    while (hi - lo >= 3) {
+        if (!meet(ax, ay, bb, dq[hi - 2], dq[hi - 1], p)) return 0;
+        int f = dq[lo];
+        if (!(ax[f] * p[0] + ay[f] * p[1] >= bb[f] - eps_in)) break;
+        hi--;
+    }
+    while (hi - lo >= 3) {
+        if (!meet(ax, ay, bb, dq[lo], dq[lo + 1], p)) return 0;
+        int l = dq[hi - 1];
+        if (!(ax[l] * p[0] + ay[l] * p[1] >= bb[l] - eps_in)) break;
+        lo++;
+    }
+    int kk = hi - lo;
+    if (kk < 3) return 0;
+    double kx[POLY_MAX], ky[POLY_MAX], kb[POLY_MAX];
+    int rows[POLY_MAX];
+    for (int j = 0; j < kk; j++) {
+        int r = dq[lo + j];
+        kx[j] = ax[r]; ky[j] = ay[r]; kb[j] = bb[r];
+        rows[j] = idx[r];
+    }
+    if (!polygon_certify(kx, ky, kb, kk, A, b, m, bmin_abs, V)) return 0;
+    return polygon_success(rows, kk, order);
 }
 
 static PyObject *polygon(PyObject *self, PyObject *args) {
@@ -982,7 +1099,8 @@ static PyMethodDef methods[] = {
     {"lines3", lines3, METH_VARARGS,
      "lines3(A, b, tol_abs, out) -> vertex count (>= 4) or a negative decline code"},
     {"polygon", polygon, METH_VARARGS,
-     "polygon(A, b, V, order) -> m when every row is a proven edge (V, order written), else -1"},
+     "polygon(A, b, V, order) -> k > 0 proven vertices and edge rows (V, order written), 0 "
+     "where polygon_of_halfplanes returns None, -1 when the kernel does not take the input"},
     {"basic", basic, METH_VARARGS,
      "basic(A, b, n, out) -> count of merged feasible basic solutions, or a negative code"},
     {"radial", radial, METH_VARARGS,
