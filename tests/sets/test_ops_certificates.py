@@ -398,6 +398,77 @@ def test_not_a_box_and_empty_box() -> None:
     assert half.minimal() is half and half._facts.minimal and half._facts.bounded is False
 
 
+def box_with_rows(rng: np.random.Generator, n: int, k: int, gap: float
+                  ) -> tuple[Arr, Arr, Arr, Arr]:
+    """A box's shuffled +-e_i rows and k random rows whose offset is the box's support
+    (by LP, independent of the closed form) plus ``gap``."""
+    from scipy.optimize import linprog
+
+    lo = rng.uniform(-2.0, 0.0, size=n)
+    hi = lo + rng.uniform(0.1, 2.0, size=n)
+    G = unit(rng.normal(size=(k, n)))
+    h = np.array([-linprog(-g, bounds=list(zip(lo, hi, strict=True)), method="highs").fun
+                  for g in G])
+    A = np.vstack([np.eye(n), -np.eye(n), G])
+    b = np.concatenate([hi, -lo, h + gap])
+    p = rng.permutation(A.shape[0])
+    return A[p], b[p], lo, hi
+
+
+@given(seeds, st.integers(2, 6), st.integers(1, 12), st.sampled_from([1e-6, 0.01, 1.0]))
+def test_box_with_redundant_rows(seed: int, n: int, k: int, gap: float) -> None:
+    """A box plus rows above its support (by gap): the vertices are its corners (as the
+    cdd route finds them; from 4-D by the box fact), minimal() keeps the 2n box rows."""
+    from selftrig.sets.polytope import _axis_box
+
+    rng = np.random.default_rng(seed)
+    A, b, lo, hi = box_with_rows(rng, n, k, gap)
+    box = _axis_box(A, b, others=True)
+    assert box is not None
+    np.testing.assert_array_equal(box[0], lo)
+    np.testing.assert_array_equal(box[1], hi)
+    assert _axis_box(A, b) is None  # not without others
+    P = Polytope(A, b)
+    V = np.asarray(P.vertices())
+    if _hv.have_cdd():
+        ref = np.asarray(Polytope(A, b).vertices(backend="cdd"))
+        assert same_points(V, ref, tol=1e-9)
+    assert V.shape[0] == 2 ** n
+    if n >= 4:  # 2-D/3-D: the sweep or the lines kernel answers first
+        assert P._facts.box is not None
+    M = Polytope(A, b).minimal()
+    assert M.n_constraints == 2 * n and M.is_equivalent(Polytope.box(lo, hi))
+
+
+@given(seeds, st.integers(2, 5), st.sampled_from([0.0, -1e-9, -1e-3]))
+def test_box_with_a_touching_or_cutting_row(seed: int, n: int, gap: float) -> None:
+    """A row tangent to the box (offset equal to its support) or cutting a corner is not
+    proven redundant: no box fact, and the vertices are still right (the LP route)."""
+    from selftrig.sets.polytope import _axis_box
+
+    rng = np.random.default_rng(seed)
+    lo = rng.uniform(-2.0, 0.0, size=n)
+    hi = lo + rng.uniform(0.5, 2.0, size=n)
+    g = unit(rng.uniform(0.2, 1.0, size=(1, n)))[0]  # all positive: the corner hi binds
+    A = np.vstack([np.eye(n), -np.eye(n), g])
+    b = np.concatenate([hi, -lo, [float(g @ hi) + gap]])
+    assert _axis_box(A, b, others=True) is None
+    P = Polytope(A, b)
+    V = np.asarray(P.vertices())
+    assert P._facts.box is None
+    ref = np.asarray(Polytope(A, b).vertices(backend="qhull"))
+    assert same_points(V, ref, tol=1e-7)
+    if gap == -1e-3:  # the corner hi is cut off: n new vertices instead of one
+        assert V.shape[0] == 2 ** n - 1 + n
+
+
+def test_empty_box_with_other_rows() -> None:
+    """lo > hi on one side makes the set empty whatever the other rows are."""
+    A = np.vstack([np.eye(2), -np.eye(2), unit(np.array([[1.0, 1.0]]))])
+    P = Polytope(A, np.array([1.0, 1.0, -2.0, 0.0, 5.0]))
+    assert P.minimal().is_empty()
+
+
 @given(seeds, st.booleans(), st.integers(0, 6))
 def test_flat_polygon_against_the_lp_route(seed: int, point: bool, extra: int) -> None:
     """A 2-D segment or point given by two opposite rows, bounding rows and redundant

@@ -909,29 +909,23 @@ def flat_polygon_vertices(A: NDArray[np.float64], b: NDArray[np.float64]
     m = A.shape[0]
     if A.shape[1] != 2 or m < 3:
         return None
-    neg = -A
-    pair = None
-    for i in range(m - 1):  # small sets only: one pass over the rows per row
-        hit = np.flatnonzero((A[i + 1:] == neg[i]).all(axis=1))
-        for j in (hit + i + 1).tolist():
-            w = b[i] + b[j]
-            if 0.0 <= w <= EXACT_FLAT * (1.0 + abs(b[i])):
-                pair = (i, j)
-                break
-        if pair is not None:
-            break
+    # Python floats: numpy's per-call cost dominated on the 4-20 rows of a flat set
+    # (70 us of numpy calls for 4 rows); every product is one rounding, as written
+    ax, ay = A.T.tolist()
+    bl = b.tolist()
+    pair = _opposite_pair(ax, ay, bl)
     if pair is None:
         return None
     i, j = pair
-    a = A[i]
-    c = 0.5 * (b[i] - b[j])  # the middle of the slab  a x in [-b_j, b_i]
-    d = np.array([-a[1], a[0]])
-    others = np.ones(m, dtype=bool)
-    others[[i, j]] = False
-    ad = A[others] @ d
-    slack = b[others] - c * (A[others] @ a)
+    a0, a1 = ax[i], ay[i]
+    c = 0.5 * (bl[i] - bl[j])  # the middle of the slab  a x in [-b_j, b_i]
+    d0, d1 = -a1, a0
     lo, hi = -math.inf, math.inf
-    for s_k, g in zip(slack.tolist(), ad.tolist(), strict=True):
+    for k in range(m):
+        if k in (i, j):
+            continue
+        g = ax[k] * d0 + ay[k] * d1
+        s_k = bl[k] - c * (ax[k] * a0 + ay[k] * a1)
         if abs(g) <= 1e-12:  # parallel to the line: a constant test
             if s_k < -1e-10 * (1.0 + abs(s_k)):
                 return None
@@ -942,10 +936,27 @@ def flat_polygon_vertices(A: NDArray[np.float64], b: NDArray[np.float64]
     if not (math.isfinite(lo) and math.isfinite(hi)) or lo > hi + 1e-12 * (1.0 + abs(hi)):
         return None
     ends = [lo, hi] if hi - lo > 1e-12 * (1.0 + abs(lo) + abs(hi)) else [0.5 * (lo + hi)]
-    V = c * a[None, :] + np.array(ends)[:, None] * d[None, :]
-    if not ((A @ V.T - b[:, None]) <= 1e-10 * (1.0 + np.abs(b))[:, None]).all():
-        return None
-    return V
+    pts = [(c * a0 + t * d0, c * a1 + t * d1) for t in ends]
+    for x, y in pts:
+        for k in range(m):
+            if not ax[k] * x + ay[k] * y - bl[k] <= 1e-10 * (1.0 + abs(bl[k])):
+                return None
+    return np.array(pts)
+
+
+def _opposite_pair(ax: list[float], ay: list[float], bl: list[float]
+                   ) -> tuple[int, int] | None:
+    """The first rows ``i < j`` with ``a_j = -a_i`` exactly and a slab of width at most
+    ``EXACT_FLAT (1 + |b_i|)`` between them (the line of a flat 2-D set), else ``None``."""
+    m = len(ax)
+    for i in range(m - 1):  # small sets only: one pass over the rows per row
+        nx, ny = -ax[i], -ay[i]
+        for j in range(i + 1, m):
+            if ax[j] == nx and ay[j] == ny:
+                w = bl[i] + bl[j]
+                if 0.0 <= w <= EXACT_FLAT * (1.0 + abs(bl[i])):
+                    return i, j
+    return None
 
 
 def vertices_small(A: NDArray[np.float64], b: NDArray[np.float64], tol: Tolerance, *,

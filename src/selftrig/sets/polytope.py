@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+import itertools
 import logging
 import math
 from collections.abc import Callable, Sequence
@@ -241,34 +243,110 @@ def _unit_rows_numpy(A: NDArray[np.float64], b: NDArray[np.float64], zero: float
     return True
 
 
+_EPS = float(np.finfo(np.float64).eps)
+
+
+@functools.lru_cache(maxsize=16)
+def _corner_bits(k: int) -> NDArray[np.bool_]:
+    """Row c is the binary digits of c (least significant first): the 2^k corner choices."""
+    bits = ((np.arange(2 ** k)[:, None] >> np.arange(k)[None, :]) & 1).astype(bool)
+    bits.setflags(write=False)
+    return bits
+
+
 def _box_corners(lo: NDArray[np.float64], hi: NDArray[np.float64]) -> NDArray[np.float64]:
     """The 2^n corners of [lo, hi] (degenerate sides merged)."""
-    n = lo.size
-    bits = ((np.arange(2 ** n)[:, None] >> np.arange(n)[None, :]) & 1).astype(bool)
-    C = np.where(bits, hi, lo)
-    return C if np.all(hi > lo) else np.unique(C, axis=0)
+    free = hi > lo
+    k = int(np.count_nonzero(free))
+    if k == 0:  # a point
+        return lo[None, :].copy()
+    if k == lo.size:
+        return np.where(_corner_bits(k), hi, lo)
+    # a degenerate side (lo_i = hi_i) has one value: the corners of the free sides only
+    # (np.unique over all 2^n corners was 55 us of a 2-D point)
+    C = np.repeat(lo[None, :], 2 ** k, axis=0)
+    C[:, free] = np.where(_corner_bits(k), hi[free], lo[free])
+    return C
 
 
-def _axis_box(A: NDArray[np.float64], b: NDArray[np.float64], *, empty_ok: bool = False
-              ) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
-    """``(lo, hi)`` when every row is ``+-e_i`` and every coordinate is bounded both ways.
+def _axis_box(A: NDArray[np.float64], b: NDArray[np.float64], *, empty_ok: bool = False,
+              others: bool = False) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+    """``(lo, hi)`` when the set is the box of its ``+-e_i`` rows, else ``None``.
 
     The rows are unit, so an axis row is exactly one ``+-1.0`` and zeros: one
     ``count_nonzero`` decides the common case (not a box) in about 0.5 us. The tightest
-    row of each side gives the bound (exactly the same set). ``None`` for any other
-    row set, an unbounded coordinate, or (unless ``empty_ok``) ``lo > hi`` somewhere.
+    row of each side gives the bound (exactly the same set). With ``others``, rows that
+    are not axis rows are allowed when each is proven redundant for the box of the axis
+    rows (:func:`_box_implies`; a box with redundant rows is still that box). ``None``
+    for any other row set, an unbounded coordinate, or (unless ``empty_ok``) ``lo > hi``
+    somewhere (an empty box: the set is empty whatever the other rows). Python floats:
+    numpy's per-call cost dominated on the 4-30 rows of a zoo set.
     """
     m, n = A.shape
-    if m < 2 * n or np.count_nonzero(A) != m:
+    if m < 2 * n:
         return None
-    bc = b[:, None]
-    hi = np.where(A > 0.0, bc, np.inf).min(axis=0)
-    lo = np.where(A < 0.0, -bc, -np.inf).max(axis=0)
-    if not (np.isfinite(hi).all() and np.isfinite(lo).all()):
+    pure = np.count_nonzero(A) == m
+    if not pure and (not others or (m * n > 256 and np.count_nonzero(
+            np.count_nonzero(A, axis=1) == 1) < 2 * n)):
+        return None  # (a large set with too few axis rows: no Python pass)
+    rows, bl = A.tolist(), b.tolist()
+    if pure:
+        bounds = _axis_bounds(rows, bl, n)
+        rest: list[int] = []
+    else:
+        axis = [r.count(0.0) == n - 1 for r in rows]
+        bounds = _axis_bounds(list(itertools.compress(rows, axis)),
+                              list(itertools.compress(bl, axis)), n)
+        rest = [i for i, a in enumerate(axis) if not a]
+    if bounds is None:
         return None
-    if not empty_ok and np.any(lo > hi):
+    lo, hi = bounds
+    if any(map(float.__gt__, lo, hi)):
+        return (np.array(lo), np.array(hi)) if empty_ok else None
+    if rest and not _box_implies(lo, hi, [rows[i] for i in rest], [bl[i] for i in rest]):
+        return None
+    return np.array(lo), np.array(hi)
+
+
+def _axis_bounds(rows: list[list[float]], bl: list[float], n: int
+                 ) -> tuple[list[float], list[float]] | None:
+    """The tightest bounds ``(lo, hi)`` of axis rows (each exactly one ``+-1.0``), or
+    None when a coordinate is not bounded both ways."""
+    hi = [math.inf] * n
+    lo = [-math.inf] * n
+    for row, bi in zip(rows, bl, strict=True):
+        for c, v in enumerate(row):
+            if v > 0.0:
+                hi[c] = min(hi[c], bi)
+            elif v < 0.0:
+                lo[c] = max(lo[c], -bi)
+    if not (all(map(math.isfinite, hi)) and all(map(math.isfinite, lo))):
         return None
     return lo, hi
+
+
+def _box_implies(lo: list[float], hi: list[float], G: list[list[float]], g: list[float]
+                 ) -> bool:
+    """Whether every row ``G_i x <= g_i`` holds on all of [lo, hi], proven in floating point.
+
+    The support of a box is ``sum_j max(G_ij lo_j, G_ij hi_j)``; its computed value is
+    within ``(n + 1) eps sum_j |G_ij| max(|lo_j|, |hi_j|)`` of the true one (one rounding
+    per product, n - 1 additions). Rounded toward safety: a row is accepted only when the
+    computed support plus four times that bound is at most ``g_i``, so a row that touches
+    the box (a tangent row, support equal to ``g_i``) or cuts it is refused. Stops at the
+    first row refused (in a tube set with box rows, usually the first).
+    """
+    k = 4.0 * (len(lo) + 1) * _EPS
+    big = list(map(max, map(abs, lo), map(abs, hi)))
+    for row, gi in zip(G, g, strict=True):
+        h = mag = 0.0
+        for a, lj, uj, w in zip(row, lo, hi, big, strict=True):
+            p, q = a * lj, a * uj
+            h += p if p > q else q
+            mag += abs(a) * w
+        if not h + k * mag + 1e-300 <= gi:
+            return False
+    return True
 
 
 def _kernel_vertices(A: NDArray[np.float64], b: NDArray[np.float64], t: Tolerance
@@ -970,7 +1048,8 @@ class Polytope:
     def _minimal_box(self) -> Polytope | None:
         """:meth:`minimal` of a set whose rows are all ``+-e_i`` (a box), else ``None``."""
         f = self._facts
-        box = f.box if f.box is not None else _axis_box(self._A, self._b, empty_ok=True)
+        box = (f.box if f.box is not None
+               else _axis_box(self._A, self._b, empty_ok=True, others=True))
         if box is None:
             return None
         # rows +-e_i only: the tightest bound of each side, the same set; each of the 2n
@@ -1087,6 +1166,8 @@ class Polytope:
         if fast is None:
             self._learn(cheap_tried=True)  # declined once: do not pay again on every support()
             return None
+        if self._facts.vertices is not None:  # learnt on the way (a box given by its rows)
+            return self._facts.vertices
         self._learn(vertices=freeze(np.ascontiguousarray(fast)), empty=False, bounded=True)
         return self._facts.vertices
 
@@ -1116,7 +1197,7 @@ class Polytope:
             # the sweep declines flat sets: a box given by its rows (a point), else a
             # segment or point on the line of two opposite rows (the zoo's 2-D flat
             # members took the LP route's 20 LPs, 2-4 ms, for this)
-            V = self._row_box_corners()
+            V = self._row_box_corners(others=True)
             return V if V is not None else _hv.flat_polygon_vertices(A, b)
         # vertices_small's compiled routes, called directly: its dispatch and BLAS
         # wrapper (neither kernel calls BLAS) were a third of the 3-D lines route on an
@@ -1141,7 +1222,9 @@ class Polytope:
                 V = _kernel_vertices(Am, bm, t)[1]
                 if V is not None:
                     return V
-        V = self._row_box_corners() if n == 3 else None
+        # a box with other rows, each proven redundant (the zoo's 5-D box with 12
+        # redundant rows: the basic kernel declines its 26,334 subsystems)
+        V = self._row_box_corners(others=True) if n <= 12 else None
         if V is not None:
             return V
         # the kernels make no qhull call (and decline huge sets: their error bounds are
@@ -1153,14 +1236,16 @@ class Polytope:
             return None if V is None else V * sc
         return _hv.vertices_small(A, b, t, fast_tried=fast)
 
-    def _row_box_corners(self) -> NDArray[np.float64] | None:
-        """The corners of a box given by its rows (its box fact learnt), else ``None``."""
-        box = _axis_box(self._A, self._b)
+    def _row_box_corners(self, others: bool = False) -> NDArray[np.float64] | None:
+        """The corners of a box given by its rows (its box fact learnt), else ``None``;
+        with ``others``, also of a box with other rows proven redundant (``_axis_box``)."""
+        box = _axis_box(self._A, self._b, others=others)
         if box is None:
             return None
         lo, hi = freeze(box[0]), freeze(box[1])
-        self._learn(box=(lo, hi), empty=False, bounded=True)
-        return _box_corners(lo, hi)
+        V = freeze(_box_corners(lo, hi))
+        self._learn(box=(lo, hi), empty=False, bounded=True, vertices=V)
+        return V
 
     def generators(self, tol: Tolerance | None = None
                    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
