@@ -395,7 +395,8 @@ def test_not_a_box_and_empty_box() -> None:
     assert _axis_box(A[:3], np.ones(3)) is None
     assert Polytope(A, np.array([1.0, 1.0, -2.0, 0.0])).minimal().is_empty()
     half = Polytope([[1.0, 2.0]], [1.0])
-    assert half.minimal() is half and half._facts.minimal and half._facts.bounded is False
+    assert half.minimal() is half
+    assert not half.is_empty() and not half.is_bounded()
 
 
 def box_with_rows(rng: np.random.Generator, n: int, k: int, gap: float

@@ -295,6 +295,8 @@ def _axis_box(A: NDArray[np.float64], b: NDArray[np.float64], *, empty_ok: bool 
         rest: list[int] = []
     else:
         axis = [r.count(0.0) == n - 1 for r in rows]
+        if sum(axis) < 2 * n:
+            return None
         bounds = _axis_bounds(list(itertools.compress(rows, axis)),
                               list(itertools.compress(bl, axis)), n)
         rest = [i for i, a in enumerate(axis) if not a]
@@ -849,7 +851,9 @@ class Polytope:
         tolerance (1e-7); sets thinner than that may be reported non-empty.
         """
         if self._facts.empty is None:
-            self._learn(empty=lp_feasible_point(self._A, self._b) is None)
+            # one non-zero row (the constructor drops zero rows): a half-space, not empty
+            self._learn(empty=self._A.shape[0] > 1
+                        and lp_feasible_point(self._A, self._b) is None)
         return bool(self._facts.empty)
 
     def is_bounded(self) -> bool:
@@ -992,7 +996,6 @@ class Polytope:
         self._learn(empty=False)
         return c, r
 
-    @_hv.blas1
     def minimal(self, tol: Tolerance | None = None) -> Polytope:
         """Return the same set with every redundant row removed.
 
@@ -1019,10 +1022,12 @@ class Polytope:
         f = self._facts
         if f.minimal:
             return self
-        t = resolve(tol)
-        if self._A.shape[0] == 1:  # one non-zero row: a half-space, non-empty, unbounded
-            self._learn(minimal=True, empty=False, bounded=False)
+        if self._A.shape[0] == 1:
+            # one non-zero row: a half-space, minimal. Nothing learnt: this test is
+            # cheaper than the record's constructor (2 of 3 us), and is_empty() and
+            # is_bounded() decide a one-row set in closed form too
             return self
+        t = resolve(tol)
         if self.dim == 2 and f.empty is not True and f.bounded is not False and t.abs >= 1e-10:
             # LP-free: the angular sweep keeps exactly the rows that carry an edge and drops
             # rows implied within 1e-10 (1 + |b|) <= tol.abs (its own proof, no LP)
@@ -1037,6 +1042,13 @@ class Polytope:
         boxed = self._minimal_box()  # after the 2-D sweep, which is faster on boxes
         if boxed is not None:
             return boxed
+        return self._minimal_by_lp(t)
+
+    @_hv.blas1
+    def _minimal_by_lp(self, t: Tolerance) -> Polytope:
+        """:meth:`minimal` by one LP per row (after the closed forms; the BLAS limit only
+        here: the closed forms make no BLAS call worth limiting)."""
+        f = self._facts
         red = remove_redundant(self._A, self._b, t)
         if red is None:
             return Polytope.empty(self.dim)
