@@ -62,3 +62,8 @@ def same_points(U: Arr, W: Arr, atol: float = 1e-7) -> bool:
         return False
     d = np.abs(U[:, None, :] - W[None, :, :]).max(axis=2)
     return bool(np.all(d.min(axis=1) <= atol) and np.all(d.min(axis=0) <= atol))
+
+
+def unit(A: Arr) -> Arr:
+    """Rows scaled to unit 2-norm."""
+    return np.asarray(A / np.linalg.norm(A, axis=1, keepdims=True), dtype=np.float64)

@@ -20,7 +20,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 from numpy.typing import NDArray
-from set_cases import scipy_support
+from set_cases import scipy_support, unit
 
 from selftrig.sets import Polytope, _hv, _lp
 from selftrig.tolerance import DEFAULT_TOL
@@ -28,11 +28,6 @@ from strategies import same_points
 
 Arr = NDArray[np.float64]
 seeds = st.integers(0, 2**32 - 1)
-
-
-def unit(A: Arr) -> Arr:
-    """Rows scaled to unit 2-norm."""
-    return np.asarray(A / np.linalg.norm(A, axis=1, keepdims=True), dtype=np.float64)
 
 
 def dirs(rng: np.random.Generator, n: int, k: int = 20) -> Arr:

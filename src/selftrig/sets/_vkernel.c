@@ -1095,6 +1095,239 @@ static PyObject *unit_rows(PyObject *self, PyObject *args) {
     return PyBool_FromLong(ok);
 }
 
+/* ------------------------------------------------------------------------------------
+ * pivot: selftrig.sets._pivot.vertices_pivot (the specification): the vertices of a
+ * simple polytope by a walk from the inside point x0 to a vertex (n ray shots along c
+ * projected off the rows hit), then a breadth-first search over the edges (leave row
+ * I[p] along A_I d = -e_p, the first row hit closes the edge), each vertex re-solved on
+ * its rows and verified (s_min >= 1e-6; every other row slack beyond the solve's error
+ * bound and 1e-9 (1 + |b_i|)). Same steps in the same order as the Python; the LU here
+ * and LAPACK's may differ in the last bits (tests/sets/test_pivot.py compares the sets).
+ * pivot(A, b, x0, c, out) -> k vertices written (out: cap x n), or a negative code.
+ */
+#define PIV_DIM 8
+#define PIV_INTERIOR 1e-9
+#define PIV_CONDITION 1e-6
+#define PIV_ACTIVE 1e-9
+
+/* LU with partial pivoting of the n x n row-major M in place; the determinant */
+static double lu_factor(double *M, int n, int *perm) {
+    double det = 1.0;
+    for (int i = 0; i < n; i++) perm[i] = i;
+    for (int k = 0; k < n; k++) {
+        int p = k;
+        for (int i = k + 1; i < n; i++)
+            if (fabs(M[i * n + k]) > fabs(M[p * n + k])) p = i;
+        if (M[p * n + k] == 0.0) return 0.0;
+        if (p != k) {
+            for (int j = 0; j < n; j++) {
+                double t = M[k * n + j]; M[k * n + j] = M[p * n + j]; M[p * n + j] = t;
+            }
+            int t = perm[k]; perm[k] = perm[p]; perm[p] = t;
+            det = -det;
+        }
+        det *= M[k * n + k];
+        for (int i = k + 1; i < n; i++) {
+            double f = M[i * n + k] / M[k * n + k];
+            M[i * n + k] = f;
+            for (int j = k + 1; j < n; j++) M[i * n + j] -= f * M[k * n + j];
+        }
+    }
+    return det;
+}
+
+static void lu_solve(const double *M, const int *perm, int n, const double *rhs, double *x) {
+    double y[PIV_DIM];
+    for (int i = 0; i < n; i++) {
+        double s = rhs[perm[i]];
+        for (int j = 0; j < i; j++) s -= M[i * n + j] * y[j];
+        y[i] = s;
+    }
+    for (int i = n - 1; i >= 0; i--) {
+        double s = y[i];
+        for (int j = i + 1; j < n; j++) s -= M[i * n + j] * x[j];
+        x[i] = s / M[i * n + i];
+    }
+}
+
+static double dotn(const double *u, const double *v, int n) {
+    double s = 0.0;
+    for (int j = 0; j < n; j++) s += u[j] * v[j];
+    return s;
+}
+
+static int in_rows(const int *rows, int n, int i) {
+    for (int t = 0; t < n; t++)
+        if (rows[t] == i) return 1;
+    return 0;
+}
+
+static void sort_small(int *r, int n) { /* insertion sort of n <= PIV_DIM ints */
+    for (int i = 1; i < n; i++) {
+        int v = r[i], j = i - 1;
+        while (j >= 0 && r[j] > v) { r[j + 1] = r[j]; j--; }
+        r[j + 1] = v;
+    }
+}
+
+/* the sorted rows of the first vertex reached from x0 (0), or a negative code */
+static int first_vertex(const double *A, const double *b, int m, int n, const double *x0,
+                        const double *c, int *hit) {
+    double x[PIV_DIM], Q[PIV_DIM][PIV_DIM], d[PIV_DIM], u[PIV_DIM];
+    memcpy(x, x0, (size_t)n * sizeof(double));
+    for (int k = 0; k < n; k++) {
+        memcpy(d, c, (size_t)n * sizeof(double));
+        for (int q = 0; q < k; q++) {
+            double t = dotn(Q[q], d, n);
+            for (int j = 0; j < n; j++) d[j] -= t * Q[q][j];
+        }
+        if (!(sqrt(dotn(d, d, n)) > 1e-9)) return D_FLAT;
+        double best = INFINITY;
+        int arg = -1;
+        for (int i = 0; i < m; i++) {
+            if (in_rows(hit, k, i)) continue;
+            double ad = dotn(A + (size_t)i * n, d, n);
+            if (ad > 0.0) {
+                double t = (b[i] - dotn(A + (size_t)i * n, x, n)) / ad;
+                if (t < best) { best = t; arg = i; }
+            }
+        }
+        if (arg < 0) return D_UNBOUNDED;
+        for (int j = 0; j < n; j++) x[j] += best * d[j];
+        memcpy(u, A + (size_t)arg * n, (size_t)n * sizeof(double));
+        for (int q = 0; q < k; q++) {
+            double t = dotn(Q[q], u, n);
+            for (int j = 0; j < n; j++) u[j] -= t * Q[q][j];
+        }
+        double nu = sqrt(dotn(u, u, n));
+        if (!(nu > 1e-9)) return D_FLAT;
+        for (int j = 0; j < n; j++) Q[k][j] = u[j] / nu;
+        hit[k] = arg;
+    }
+    sort_small(hit, n);
+    return 0;
+}
+
+static uint64_t rows_key(const int *r, int n, int m) {
+    uint64_t key = 0, w = 1;
+    for (int t = 0; t < n; t++) { key += (uint64_t)r[t] * w; w *= (uint64_t)m; }
+    return key;
+}
+
+/* insert key into the open-addressing set (size a power of two, 0 = free): 1 if new */
+static int set_insert(uint64_t *tab, uint64_t mask, uint64_t key) {
+    uint64_t h = (key + 1) * 0x9E3779B97F4A7C15ULL, i = (h >> 17) & mask;
+    while (tab[i]) {
+        if (tab[i] == key + 1) return 0;
+        i = (i + 1) & mask;
+    }
+    tab[i] = key + 1;
+    return 1;
+}
+
+static long run_pivot(const double *A, const double *b, int m, int n, const double *x0,
+                      const double *c, double *out, long cap) {
+    if (n < 2 || n > PIV_DIM || m <= n || cap < 1) return D_SHAPE;
+    if ((double)n * log2((double)m) > 62.0) return D_CAP;
+    for (int i = 0; i < m; i++)
+        if (!(b[i] - dotn(A + (size_t)i * n, x0, n) > PIV_INTERIOR * (1.0 + fabs(b[i]))))
+            return D_EMPTY; /* x0 not inside */
+    long tsize = 16;
+    while (tsize < 2 * cap) tsize *= 2;
+    int *queue = malloc((size_t)cap * (size_t)n * sizeof(int));
+    uint64_t *tab = calloc((size_t)tsize, sizeof(uint64_t));
+    double *slack = malloc((size_t)m * sizeof(double));
+    double *anorm = malloc((size_t)m * sizeof(double));
+    long code = D_MEMORY;
+    if (!queue || !tab || !slack || !anorm) goto done;
+    for (int i = 0; i < m; i++) anorm[i] = sqrt(dotn(A + (size_t)i * n, A + (size_t)i * n, n));
+    code = first_vertex(A, b, m, n, x0, c, queue);
+    if (code < 0) goto done;
+    set_insert(tab, (uint64_t)(tsize - 1), rows_key(queue, n, m));
+    long head = 0, tail = 1;
+    while (head < tail) {
+        const int *rows = queue + head * n;
+        double M[PIV_DIM * PIV_DIM], bI[PIV_DIM], x[PIV_DIM], d[PIV_DIM];
+        int perm[PIV_DIM];
+        double fro = 0.0, xmax = 0.0, bmax = 0.0;
+        for (int t = 0; t < n; t++) {
+            for (int j = 0; j < n; j++) {
+                double a = A[(size_t)rows[t] * n + j];
+                M[t * n + j] = a;
+                fro += a * a;
+            }
+            bI[t] = b[rows[t]];
+            bmax = mx(bmax, fabs(bI[t]));
+        }
+        double det = lu_factor(M, n, perm);
+        double smin = fabs(det) / pow(fro, 0.5 * (n - 1));
+        if (!(smin >= PIV_CONDITION)) { code = D_SOLVE; goto done; }
+        lu_solve(M, perm, n, bI, x);
+        double rr = 0.0;
+        for (int t = 0; t < n; t++) {
+            double rt = dotn(A + (size_t)rows[t] * n, x, n) - bI[t];
+            rr += rt * rt;
+            xmax = mx(xmax, fabs(x[t]));
+        }
+        double err = (sqrt(rr) + 1e-14 * (1.0 + xmax + bmax)) / smin;
+        for (int i = 0; i < m; i++) {
+            slack[i] = b[i] - dotn(A + (size_t)i * n, x, n);
+            if (in_rows(rows, n, i)) continue;
+            double need = mx(err * anorm[i] + 1e-14 * (1.0 + fabs(b[i])),
+                             PIV_ACTIVE * (1.0 + fabs(b[i])));
+            if (!(slack[i] > need)) { code = D_GRAY; goto done; }
+        }
+        memcpy(out + head * n, x, (size_t)n * sizeof(double));
+        for (int p = 0; p < n; p++) {
+            double e[PIV_DIM] = {0};
+            e[p] = -1.0;
+            /* lu_solve permutes the right-hand side: e in the rows' order */
+            lu_solve(M, perm, n, e, d);
+            double best = INFINITY;
+            int arg = -1;
+            for (int i = 0; i < m; i++) {
+                if (in_rows(rows, n, i)) continue;
+                double ad = dotn(A + (size_t)i * n, d, n);
+                if (ad > 0.0 && slack[i] / ad < best) { best = slack[i] / ad; arg = i; }
+            }
+            if (arg < 0) { code = D_UNBOUNDED; goto done; }
+            int nxt[PIV_DIM], k = 0;
+            for (int t = 0; t < n; t++)
+                if (t != p) nxt[k++] = rows[t];
+            nxt[k] = arg;
+            sort_small(nxt, n);
+            if (set_insert(tab, (uint64_t)(tsize - 1), rows_key(nxt, n, m))) {
+                if (tail >= cap) { code = D_CAP; goto done; }
+                memcpy(queue + tail * n, nxt, (size_t)n * sizeof(int));
+                rows = queue + head * n; /* (the queue does not move: no realloc) */
+                tail++;
+            }
+        }
+        head++;
+    }
+    code = head;
+done:
+    free(queue); free(tab); free(slack); free(anorm);
+    return code;
+}
+
+static PyObject *pivot(PyObject *self, PyObject *args) {
+    Py_buffer Ab, bb, xb, cb, ob;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "y*y*y*y*w*", &Ab, &bb, &xb, &cb, &ob)) return NULL;
+    long code = D_SHAPE;
+    Py_ssize_t n = xb.len / (Py_ssize_t)sizeof(double);
+    Py_ssize_t m = bb.len / (Py_ssize_t)sizeof(double);
+    if (n >= 1 && cb.len == xb.len && Ab.len == m * n * (Py_ssize_t)sizeof(double)
+        && ob.len % (n * (Py_ssize_t)sizeof(double)) == 0)
+        code = run_pivot((const double *)Ab.buf, (const double *)bb.buf, (int)m, (int)n,
+                         (const double *)xb.buf, (const double *)cb.buf, (double *)ob.buf,
+                         (long)(ob.len / (n * (Py_ssize_t)sizeof(double))));
+    PyBuffer_Release(&Ab); PyBuffer_Release(&bb); PyBuffer_Release(&xb);
+    PyBuffer_Release(&cb); PyBuffer_Release(&ob);
+    return PyLong_FromLong(code);
+}
+
 static PyMethodDef methods[] = {
     {"lines3", lines3, METH_VARARGS,
      "lines3(A, b, tol_abs, out) -> vertex count (>= 4) or a negative decline code"},
@@ -1108,6 +1341,8 @@ static PyMethodDef methods[] = {
     {"sum3", sum3, METH_VARARGS,
      "sum3(A1, V1, A2, V2, G, g, W) -> (rows, vertices) of the 3-D Minkowski sum, or "
      "(negative code, 0)"},
+    {"pivot", pivot, METH_VARARGS,
+     "pivot(A, b, x0, c, out) -> vertex count of the proven edge walk, or a negative code"},
     {"unit_rows", unit_rows, METH_VARARGS,
      "unit_rows(A, b, n, zero) -> whether every row was finite and non-zero (then A and b "
      "are scaled to unit rows in place)"},

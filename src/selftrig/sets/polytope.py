@@ -21,7 +21,7 @@ from selftrig.errors import (
     SolverError,
     UnboundedSetError,
 )
-from selftrig.sets import _hv, _lines3, _sum3
+from selftrig.sets import _hv, _lines3, _pivot, _sum3
 from selftrig.sets._lp import (
     BASIS_MAX,
     Bases,
@@ -349,6 +349,24 @@ def _box_implies(lo: list[float], hi: list[float], G: list[list[float]], g: list
         if not h + k * mag + 1e-300 <= gi:
             return False
     return True
+
+
+#: the edge walk (:mod:`selftrig.sets._pivot`) is tried on sets with at most this many rows
+PIVOT_MAX_ROWS = 128
+#: in 3-D the lines kernel comes first up to this many rows (12 rows: 8 against 16 us;
+#: 20 rows: 27 against 20 us; the walk declines degenerate sets, the lines kernel not)
+PIVOT_AFTER_LINES = 16
+
+
+def _pivot_vertices(A: NDArray[np.float64], b: NDArray[np.float64]
+                    ) -> NDArray[np.float64] | None:
+    """The vertices by the compiled edge walk from the origin, when it applies and proves
+    them (``_pivot.vertices_pivot_fast``), else ``None``."""
+    m, n = A.shape
+    if (not _lines3.HAVE_KERNEL or n > _pivot.PIVOT_MAX_DIM or m > PIVOT_MAX_ROWS
+            or not _pivot.origin_inside(b)):
+        return None
+    return _pivot.vertices_pivot_fast(A, b, np.zeros(n))
 
 
 def _kernel_vertices(A: NDArray[np.float64], b: NDArray[np.float64], t: Tolerance
@@ -1216,6 +1234,12 @@ class Polytope:
         # 8-row subtrahend; what they decline takes the rest of vertices_small
         if n >= 4:  # the basic kernel's proof is refused on boxes (non-simplex facets)
             V = self._row_box_corners() if n <= 12 else None
+            if V is not None:
+                return V
+        if n >= 4 or m > PIVOT_AFTER_LINES:
+            # the proven edge walk: generic (simple) sets around the origin; degenerate
+            # ones decline at their first degenerate vertex
+            V = _pivot_vertices(A, b)
             if V is not None:
                 return V
         fast, V = _kernel_vertices(A, b, t)

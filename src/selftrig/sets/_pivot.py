@@ -1,0 +1,240 @@
+"""Vertices of a simple polytope by a walk on its edge graph, proven as it goes (#16).
+
+From a point strictly inside ``P = {x : A x <= b}``, a walk of n ray shots reaches a
+vertex; from there a breadth-first search follows every edge: at a vertex with active
+rows ``I`` (exactly n), leaving row ``j`` moves along the direction ``d`` with
+``A_I d = -e_j``, and the first row hit (the ratio test) closes the edge at the
+neighbour with rows ``I - {j} + {i*}``. Each vertex popped from the queue is re-solved on
+its rows and *verified*: well conditioned (``s_min >= INC_CONDITION``) and every other
+row strictly slack beyond the solve's error bound and the incidence window
+``INC_ACTIVE (1 + |b_i|)``. That is the simple-vertex proof of
+:func:`selftrig.sets._hv.certify_complete`: a verified vertex is a non-degenerate vertex
+of P, each of its edges ends at a verified listed vertex (which shares the n - 1 rows of
+the edge, so it is that edge's other end), and a list closed under edges holds every
+vertex (a simplex path from a listed vertex to any vertex, the unique maximiser of some
+c, never leaves it). The ratio test only guides the search; a wrong guess (a near tie)
+fails the verification, and the walk declines (``None``): degenerate vertices, rays
+(unbounded sets), ill-conditioned rows, more than ``cap`` vertices.
+
+Cost: O(k n (n^2 + m)) for k vertices, no LP, no hull: for the random 4-D sets with
+16-24 rows of ``benchmarks``, a few microseconds compiled against 240-390 us for cdd.
+
+:func:`vertices_pivot` is the plain reference (the specification); the compiled kernel
+``_vkernel.pivot`` follows it step by step on the same input record (A, b, the inside
+point x0, the walk direction c, cap) and :func:`vertices_pivot_fast` calls it
+(``tests/sets/test_pivot.py`` holds the two together).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from selftrig.sets import _lines3
+
+#: largest dimension walked (the kernel's fixed-size arrays)
+PIVOT_MAX_DIM = 8
+#: x0 must be inside every row by this (relative, ``1 + |b_i|``)
+PIVOT_INTERIOR = 1e-9
+#: a vertex's rows must have ``s_min >= INC_CONDITION`` (as the simple-vertex proof)
+INC_CONDITION = 1e-6
+#: an inactive row must be slack by more than this (relative), as the proof's incidence
+INC_ACTIVE = 1e-9
+#: the walk declines when more vertices are found
+PIVOT_CAP = 4096
+
+
+@functools.lru_cache(maxsize=16)
+def walk_direction(n: int) -> NDArray[np.float64]:
+    """The fixed direction of the walk to the first vertex (generic: irrational, distinct
+    components, so that no axis-aligned or symmetric row set gives a tie; read-only,
+    cached)."""
+    c = np.sqrt(np.arange(2.0, n + 2.0)) % 1.0 + 0.1 * np.arange(1.0, n + 1.0)
+    c /= np.linalg.norm(c)
+    c.setflags(write=False)
+    return c
+
+
+def _key(rows: list[int], m: int) -> int:
+    """The sorted rows as digits in base m (Python ints: no overflow in the reference)."""
+    return sum(r * m ** t for t, r in enumerate(rows))
+
+
+def _first_vertex(A: NDArray[np.float64], b: NDArray[np.float64], x0: NDArray[np.float64],
+                  c: NDArray[np.float64]) -> list[int] | None:
+    """The rows of the vertex reached from x0 by n ray shots (each along c projected off
+    the rows hit so far), sorted; None on a ray or a degenerate step."""
+    m, n = A.shape
+    x = x0.copy()
+    hit: list[int] = []
+    Q: list[NDArray[np.float64]] = []  # orthonormal basis of the rows hit
+    for _ in range(n):
+        d = c.copy()
+        for q in Q:
+            d = d - (q @ d) * q
+        if not np.linalg.norm(d) > 1e-9:
+            return None
+        s = b - A @ x
+        ad = A @ d
+        best, arg = math.inf, -1
+        for i in range(m):
+            if i not in hit and ad[i] > 0.0 and s[i] / ad[i] < best:
+                best, arg = s[i] / ad[i], i
+        if arg < 0:
+            return None  # a ray: unbounded
+        x = x + best * d
+        u = A[arg].copy()
+        for q in Q:
+            u = u - (q @ u) * q
+        nu = float(np.linalg.norm(u))
+        if not nu > 1e-9:
+            return None
+        Q.append(u / nu)
+        hit.append(arg)
+    return sorted(hit)
+
+
+def _verified(A: NDArray[np.float64], b: NDArray[np.float64], rows: list[int]
+              ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None:
+    """``(x, slack, A_I)`` of the vertex on ``rows`` if it is verified (see the module
+    docstring), else None."""
+    n = A.shape[1]
+    AI, bI = A[rows], b[rows]
+    det = float(np.linalg.det(AI))
+    smin = abs(det) / float((AI * AI).sum()) ** (0.5 * (n - 1))
+    if not smin >= INC_CONDITION:
+        return None
+    x = np.asarray(np.linalg.solve(AI, bI), dtype=np.float64)
+    r = AI @ x - bI
+    err = (float(np.sqrt(r @ r)) + 1e-14 * (1.0 + float(np.abs(x).max())
+                                            + float(np.abs(bI).max()))) / smin
+    slack = b - A @ x
+    anorm = np.sqrt((A * A).sum(axis=1))
+    need = np.maximum(err * anorm + 1e-14 * (1.0 + np.abs(b)), INC_ACTIVE * (1.0 + np.abs(b)))
+    ok = slack > need
+    ok[rows] = True
+    if not ok.all():
+        return None
+    return x, slack, AI
+
+
+def vertices_pivot(A: NDArray[np.float64], b: NDArray[np.float64], x0: NDArray[np.float64],
+                   cap: int = PIVOT_CAP) -> NDArray[np.float64] | None:
+    """Every vertex of the simple polytope ``{A x <= b}`` by the proven edge walk, or None.
+
+    Parameters
+    ----------
+    A : ndarray, shape (m, n)
+        Constraint rows (unit rows expected), ``2 <= n <= PIVOT_MAX_DIM``.
+    b : ndarray, shape (m,)
+        Finite right-hand sides.
+    x0 : ndarray, shape (n,)
+        A point inside every row by ``PIVOT_INTERIOR (1 + |b_i|)``.
+    cap : int
+        Most vertices listed (more: None); at most :func:`max_vertices` ``(m, n)``.
+
+    Returns
+    -------
+    ndarray, shape (k, n), or None
+        The vertices in the order of the search (each re-solved on its n rows), complete
+        by the simple-vertex proof; None when x0 is not inside, at a ray (unbounded), a
+        degenerate or ill-conditioned vertex, or beyond ``cap`` vertices.
+
+    Notes
+    -----
+    The plain specification of ``_vkernel.pivot`` (module docstring). Direction: each
+    vertex is exact up to ``|A_I x - b_I| / s_min`` plus ``1e-14`` relative.
+    """
+    m, n = A.shape
+    if not 2 <= n <= PIVOT_MAX_DIM or m <= n:
+        return None
+    if not np.all(b - A @ x0 > PIVOT_INTERIOR * (1.0 + np.abs(b))):
+        return None
+    cap = min(cap, max_vertices(m, n))
+    start = _first_vertex(A, b, x0, walk_direction(n))
+    if start is None:
+        return None
+    queue = [start]
+    seen = {_key(start, m)}
+    out: list[NDArray[np.float64]] = []
+    head = 0
+    while head < len(queue):
+        rows = queue[head]
+        head += 1
+        ver = _verified(A, b, rows)
+        if ver is None:
+            return None
+        x, slack, AI = ver
+        out.append(x)
+        for p in range(n):
+            e = np.zeros(n)
+            e[p] = -1.0
+            d = np.linalg.solve(AI, e)  # along the rows I - {I[p]}, off row I[p]
+            ad = A @ d
+            best, arg = math.inf, -1
+            for i in range(m):
+                if i not in rows and ad[i] > 0.0 and slack[i] / ad[i] < best:
+                    best, arg = slack[i] / ad[i], i
+            if arg < 0:
+                return None  # a ray: unbounded
+            nxt = sorted(rows[:p] + rows[p + 1:] + [arg])
+            key = _key(nxt, m)
+            if key not in seen:
+                if len(seen) >= cap:
+                    return None
+                seen.add(key)
+                queue.append(nxt)
+    return np.array(out)
+
+
+def max_vertices(m: int, n: int) -> int:
+    """McMullen's upper bound: the most vertices of an n-polytope with m facets (the
+    cyclic polytope's dual), ``C(m - ceil(n/2), floor(n/2)) + C(m - floor(n/2) - 1,
+    ceil(n/2) - 1)``; a set with m rows, redundant or not, has no more."""
+    h, f = (n + 1) // 2, n // 2
+    return math.comb(m - h, f) + math.comb(m - f - 1, h - 1)
+
+
+def origin_inside(b: NDArray[np.float64]) -> bool:
+    """Whether the origin is inside every row by ``PIVOT_INTERIOR (1 + |b_i|)`` (only b
+    is needed: ``a_i 0 = 0``); the walk's usual start (tube sets contain the equilibrium)."""
+    return all(bi > PIVOT_INTERIOR * (1.0 + abs(bi)) for bi in b.tolist())
+
+
+def vertices_pivot_fast(A: NDArray[np.float64], b: NDArray[np.float64],
+                        x0: NDArray[np.float64], cap: int = PIVOT_CAP
+                        ) -> NDArray[np.float64] | None:
+    """:func:`vertices_pivot` by the compiled kernel (``_vkernel.pivot``), or None.
+
+    Parameters
+    ----------
+    A : ndarray, shape (m, n)
+        Unit constraint rows.
+    b : ndarray, shape (m,)
+        Finite right-hand sides.
+    x0 : ndarray, shape (n,)
+        A point strictly inside (see :func:`vertices_pivot`).
+    cap : int
+        Most vertices listed.
+
+    Returns
+    -------
+    ndarray or None
+        As :func:`vertices_pivot` (the kernel also declines when ``m^n`` exceeds 2^62,
+        its key range, or the kernel is not built).
+    """
+    kern = _lines3._vkernel
+    m, n = A.shape
+    if kern is None or not 2 <= n <= PIVOT_MAX_DIM or m <= n:
+        return None
+    out = np.empty((min(cap, max_vertices(m, n)), n))
+    c = np.ascontiguousarray
+    k = kern.pivot(c(A, dtype=np.float64), c(b, dtype=np.float64),
+                   c(x0, dtype=np.float64), walk_direction(n), out)
+    if k <= n:
+        return None
+    out.resize((k, n), refcheck=False)
+    return out
