@@ -198,10 +198,13 @@ def max_vertices(m: int, n: int) -> int:
     return math.comb(m - h, f) + math.comb(m - f - 1, h - 1)
 
 
-def origin_inside(b: NDArray[np.float64]) -> bool:
-    """Whether the origin is inside every row by ``PIVOT_INTERIOR (1 + |b_i|)`` (only b
-    is needed: ``a_i 0 = 0``); the walk's usual start (tube sets contain the equilibrium)."""
-    return all(bi > PIVOT_INTERIOR * (1.0 + abs(bi)) for bi in b.tolist())
+@functools.lru_cache(maxsize=16)
+def origin(n: int) -> NDArray[np.float64]:
+    """The origin of R^n (read-only, cached): the walk's usual start (tube sets contain
+    the equilibrium; the kernel declines at once when it is not inside)."""
+    z = np.zeros(n)
+    z.setflags(write=False)
+    return z
 
 
 def vertices_pivot_fast(A: NDArray[np.float64], b: NDArray[np.float64],

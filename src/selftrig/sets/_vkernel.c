@@ -1232,6 +1232,9 @@ static long run_pivot(const double *A, const double *b, int m, int n, const doub
     for (int i = 0; i < m; i++)
         if (!(b[i] - dotn(A + (size_t)i * n, x0, n) > PIV_INTERIOR * (1.0 + fabs(b[i]))))
             return D_EMPTY; /* x0 not inside */
+    int start[PIV_DIM];
+    int walk = first_vertex(A, b, m, n, x0, c, start); /* before any allocation */
+    if (walk < 0) return walk;
     long tsize = 16;
     while (tsize < 2 * cap) tsize *= 2;
     int *queue = malloc((size_t)cap * (size_t)n * sizeof(int));
@@ -1241,8 +1244,7 @@ static long run_pivot(const double *A, const double *b, int m, int n, const doub
     long code = D_MEMORY;
     if (!queue || !tab || !slack || !anorm) goto done;
     for (int i = 0; i < m; i++) anorm[i] = sqrt(dotn(A + (size_t)i * n, A + (size_t)i * n, n));
-    code = first_vertex(A, b, m, n, x0, c, queue);
-    if (code < 0) goto done;
+    memcpy(queue, start, (size_t)n * sizeof(int));
     set_insert(tab, (uint64_t)(tsize - 1), rows_key(queue, n, m));
     long head = 0, tail = 1;
     while (head < tail) {

@@ -269,6 +269,10 @@ def _box_corners(lo: NDArray[np.float64], hi: NDArray[np.float64]) -> NDArray[np
     return C
 
 
+#: a box with other rows (each proven redundant) is recognised up to this many entries
+BOX_OTHERS_ENTRIES = 256
+
+
 def _axis_box(A: NDArray[np.float64], b: NDArray[np.float64], *, empty_ok: bool = False,
               others: bool = False) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
     """``(lo, hi)`` when the set is the box of its ``+-e_i`` rows, else ``None``.
@@ -277,7 +281,8 @@ def _axis_box(A: NDArray[np.float64], b: NDArray[np.float64], *, empty_ok: bool 
     ``count_nonzero`` decides the common case (not a box) in about 0.5 us. The tightest
     row of each side gives the bound (exactly the same set). With ``others``, rows that
     are not axis rows are allowed when each is proven redundant for the box of the axis
-    rows (:func:`_box_implies`; a box with redundant rows is still that box). ``None``
+    rows (:func:`_box_implies`; a box with redundant rows is still that box), on sets of
+    at most ``BOX_OTHERS_ENTRIES`` entries. ``None``
     for any other row set, an unbounded coordinate, or (unless ``empty_ok``) ``lo > hi``
     somewhere (an empty box: the set is empty whatever the other rows). Python floats:
     numpy's per-call cost dominated on the 4-30 rows of a zoo set.
@@ -285,10 +290,15 @@ def _axis_box(A: NDArray[np.float64], b: NDArray[np.float64], *, empty_ok: bool 
     m, n = A.shape
     if m < 2 * n:
         return None
-    pure = np.count_nonzero(A) == m
-    if not pure and (not others or (m * n > 256 and np.count_nonzero(
-            np.count_nonzero(A, axis=1) == 1) < 2 * n)):
-        return None  # (a large set with too few axis rows: no Python pass)
+    nz = np.count_nonzero(A)
+    pure = nz == m
+    # a rows of one non-zero and m - a of at most n: nz <= a + n (m - a), so at least 2n
+    # axis rows need n m - nz >= 2n (n - 1) zeros (a dense set is refused here). Other
+    # rows only on small sets: a tube set has the box rows of X and hundreds of others,
+    # and the Python pass over them cost 24 of 720 ms of a 4x3x10 tube
+    if not pure and (not others or m * n > BOX_OTHERS_ENTRIES
+                     or n * m - nz < 2 * n * (n - 1)):
+        return None
     rows, bl = A.tolist(), b.tolist()
     if pure:
         bounds = _axis_bounds(rows, bl, n)
@@ -356,6 +366,9 @@ PIVOT_MAX_ROWS = 128
 #: in 3-D the lines kernel comes first up to this many rows (12 rows: 8 against 16 us;
 #: 20 rows: 27 against 20 us; the walk declines degenerate sets, the lines kernel not)
 PIVOT_AFTER_LINES = 16
+#: from 4-D the basic solutions come first when there are at most this many subsystems
+#: (a few us, and they also prove simplicial sets, which the walk declines)
+BASIC_BEFORE_WALK = 256
 
 
 def _pivot_vertices(A: NDArray[np.float64], b: NDArray[np.float64]
@@ -363,10 +376,11 @@ def _pivot_vertices(A: NDArray[np.float64], b: NDArray[np.float64]
     """The vertices by the compiled edge walk from the origin, when it applies and proves
     them (``_pivot.vertices_pivot_fast``), else ``None``."""
     m, n = A.shape
-    if (not _lines3.HAVE_KERNEL or n > _pivot.PIVOT_MAX_DIM or m > PIVOT_MAX_ROWS
-            or not _pivot.origin_inside(b)):
+    if not _lines3.HAVE_KERNEL or n > _pivot.PIVOT_MAX_DIM or m > PIVOT_MAX_ROWS:
         return None
-    return _pivot.vertices_pivot_fast(A, b, np.zeros(n))
+    # the kernel tests the origin itself first (declines when it is not inside, in
+    # about 1 us: cheaper than a test here)
+    return _pivot.vertices_pivot_fast(A, b, _pivot.origin(n))
 
 
 def _kernel_vertices(A: NDArray[np.float64], b: NDArray[np.float64], t: Tolerance
@@ -1236,15 +1250,22 @@ class Polytope:
             V = self._row_box_corners() if n <= 12 else None
             if V is not None:
                 return V
-        if n >= 4 or m > PIVOT_AFTER_LINES:
-            # the proven edge walk: generic (simple) sets around the origin; degenerate
-            # ones decline at their first degenerate vertex
+        # the proven edge walk: generic (simple) sets around the origin; degenerate ones
+        # (a hull's facets) decline at their first vertex, in about 4 us. First, unless
+        # a kernel is cheaper: the lines kernel up to PIVOT_AFTER_LINES rows in 3-D, the
+        # basic solutions when they are few (a small subtrahend: 70 subsystems)
+        walk_first = m > PIVOT_AFTER_LINES if n == 3 else math.comb(m, n) > BASIC_BEFORE_WALK
+        if walk_first:
             V = _pivot_vertices(A, b)
             if V is not None:
                 return V
         fast, V = _kernel_vertices(A, b, t)
         if V is not None:
             return V
+        if not walk_first:
+            V = _pivot_vertices(A, b)
+            if V is not None:
+                return V
         if fast and n == 3:
             # copies of a row with other offsets (only the tightest binds) make the lines
             # kernel decline (its guard against three possibly co-active parallel rows):
