@@ -1,7 +1,7 @@
 """Redundancy removal and vertex enumeration over the canonical zoo (issue #16).
 
 Usage: ``python benchmarks/bench_zoo.py [--rounds 200] [--redundant 12] [--seed 0]
-[--profile NAME]``.
+[--profile NAME] [--no-random]``.
 
 The zoo is ``tests/sets/conftest.py``'s ``ZOO`` (boxes, a simplex, a thin rotated
 rectangle, a 1e-6 slab, a point, segments in V- and H-form, the empty set, a half-plane,
@@ -22,7 +22,10 @@ Routes (median microseconds over the rounds):
 
 Every result is checked: the kept row count against the member's hand-derived range
 (``min_rows``), the vertex set against the hand-derived one (1e-7), and the plain route's
-row count against selftrig's. Figures, not assertions. ``--profile NAME`` runs cProfile
+row count against selftrig's. A second table times ``vertices()`` of seeded random
+H-sets (n = 2..5: 8-64 random rows around the origin plus a box, and the facets of a
+random hull, whose vertices are degenerate) against raw cdd, each checked against cdd's
+vertex set. Figures, not assertions. ``--profile NAME`` runs cProfile
 over selftrig's ``minimal()`` and ``vertices()`` of the members whose name contains NAME.
 """
 
@@ -203,6 +206,47 @@ def profile(name: str, k_redundant: int, seed: int) -> None:
     pstats.Stats(pr).sort_stats("tottime").print_stats(25)
 
 
+def random_set(rng: np.random.Generator, n: int, m: int, degenerate: bool) -> tuple[Arr, Arr]:
+    """m random unit rows (offsets 0.5-1.5, many redundant) and the box [-2, 2]^n; with
+    ``degenerate``, the facets of the hull of 3n random points instead (every vertex on
+    more than n facets: the walk declines, the other routes answer)."""
+    if degenerate:
+        P = Polytope.from_vertices(rng.normal(size=(3 * n, n)))
+        return np.array(P.A), np.array(P.b)
+    A = rng.normal(size=(m, n))
+    A /= np.linalg.norm(A, axis=1, keepdims=True)
+    A = np.vstack([A, np.eye(n), -np.eye(n)])
+    b = np.concatenate([rng.uniform(0.5, 1.5, size=m), 2.0 * np.ones(2 * n)])
+    return A, b
+
+
+def run_random(rounds: int, seed: int, dims: tuple[int, ...] = (2, 3, 4, 5)) -> None:
+    """``vertices()`` of seeded random H-sets (n = 2..5, 8-64 random rows plus a box; and
+    hull facets) against raw cdd, each result checked against cdd's vertex set."""
+    rng = np.random.default_rng(seed)
+    print(f"\nrandom sets: load {os.getloadavg()}; rounds {max(3, rounds // 10)}, seed {seed}")
+    head = (f"{'set':<22} {'rows':>5} {'vertices':>8} {'vertices us':>12} {'cdd us':>9} "
+            f"{'ratio':>6}  check")
+    print(head)
+    print("-" * len(head))
+    for n in dims:
+        for m, degenerate in ((8, False), (16, False), (32, False), (64, False), (0, True)):
+            A, b = random_set(rng, n, m, degenerate)
+            V = np.asarray(Polytope(A, b).vertices())
+            try:
+                C = cdd_vertices(A, b)
+            except ImportError:
+                print("cdd missing: the random table needs pycddlib")
+                return
+            ok = same_points(V, C, 1e-7)
+            r = max(3, rounds // 10)
+            t_v = median_us(lambda A=A, b=b: Polytope(A, b).vertices(), r)
+            t_c = median_us(lambda A=A, b=b: cdd_vertices(A, b), r)
+            name = f"{n}-D hull facets" if degenerate else f"{n}-D {m} random + box"
+            print(f"{name:<22} {A.shape[0]:>5} {V.shape[0]:>8} {t_v:>12.1f} {t_c:>9.1f} "
+                  f"{t_v / t_c:>6.2f}  {'ok' if ok else 'WRONG'}")
+
+
 def main() -> None:
     """Parse the arguments and run."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -210,11 +254,14 @@ def main() -> None:
     ap.add_argument("--redundant", type=int, default=12)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--profile", metavar="NAME")
+    ap.add_argument("--no-random", action="store_true", help="skip the random-sets table")
     args = ap.parse_args()
     if args.profile is not None:
         profile(args.profile, args.redundant, args.seed)
     else:
         run(args.rounds, args.redundant, args.seed)
+        if not args.no_random:
+            run_random(args.rounds, args.seed)
 
 
 if __name__ == "__main__":

@@ -458,6 +458,28 @@ def test_box_with_a_touching_or_cutting_row(seed: int, n: int, gap: float) -> No
         assert V.shape[0] == 2 ** n - 1 + n
 
 
+@given(seeds, st.integers(2, 5), st.sampled_from(["same", "opposite", "free"]),
+       st.floats(-2.0, 2.0), st.floats(-2.0, 2.0))
+def test_two_rows_minimal_as_the_lp_route(seed: int, n: int, kind: str, b1: float,
+                                          b2: float) -> None:
+    """Two rows (the same normal, exactly opposite ones, or independent ones): minimal()
+    in closed form keeps the rows the LP route keeps and gives the same set."""
+    from selftrig.sets._redundancy import remove_redundant
+
+    rng = np.random.default_rng(seed)
+    a = unit(rng.normal(size=(1, n)))[0]
+    a2 = {"same": a, "opposite": -a, "free": unit(rng.normal(size=(1, n)))[0]}[kind]
+    A, b = np.vstack([a, a2]), np.array([b1, b2])
+    if kind == "opposite" and b1 + b2 < 0.0:  # the LP route decides (empty, or thin)
+        return
+    M = Polytope(A, b).minimal()
+    red = remove_redundant(np.array(Polytope(A, b).A), np.array(Polytope(A, b).b), DEFAULT_TOL)
+    assert red is not None
+    assert M.n_constraints == red[0].shape[0]
+    assert M.minimal() is M
+    assert M.is_equivalent(Polytope(A, b))
+
+
 def test_empty_box_with_other_rows() -> None:
     """lo > hi on one side makes the set empty whatever the other rows are."""
     A = np.vstack([np.eye(2), -np.eye(2), unit(np.array([[1.0, 1.0]]))])

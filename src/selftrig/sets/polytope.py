@@ -1046,8 +1046,9 @@ class Polytope:
         Cost: 2n LPs (bounding box prefilter) plus one LP per remaining row. Compact
         2-D sets take an LP-free route instead: the angular sweep
         :func:`selftrig.sets._hv.polygon_of_halfplanes`, O(m log m), which also caches
-        the vertices. Rows that are all ``+-e_i`` (a box, degenerate or not) and a
-        single row are minimal in closed form. An empty set returns :meth:`empty`.
+        the vertices. Rows that are all ``+-e_i`` (a box, degenerate or not, also with
+        other rows proven redundant on small sets), one row and two rows are minimal in
+        closed form. An empty set returns :meth:`empty`.
         Direction: a removed row can enlarge the set by at most ``tol.abs (1 + |b_i|)``
         (1e-9 by default) along its normal.
         """
@@ -1060,6 +1061,8 @@ class Polytope:
             # is_bounded() decide a one-row set in closed form too
             return self
         t = resolve(tol)
+        if self._A.shape[0] == 2 and self.dim > 1:
+            return self._minimal_two_rows(t)
         if self.dim == 2 and f.empty is not True and f.bounded is not False and t.abs >= 1e-10:
             # LP-free: the angular sweep keeps exactly the rows that carry an edge and drops
             # rows implied within 1e-10 (1 + |b|) <= tol.abs (its own proof, no LP)
@@ -1088,6 +1091,23 @@ class Polytope:
         return Polytope._raw(*red, empty=False, minimal=True, bounded=f.bounded,
                              vertices=f.vertices, generators=f.generators, box=f.box,
                              prepared=f.prepared)
+
+    def _minimal_two_rows(self, t: Tolerance) -> Polytope:
+        """:meth:`minimal` of two rows, exactly: the same normal keeps the tighter row;
+        otherwise, unless the normals are exactly opposite with ``b_1 + b_2 < 0`` (empty
+        or, within HiGHS's feasibility tolerance, not: the LP route decides, as
+        :meth:`is_empty` does), neither row implies the other (``a_1 x <= b_1`` follows
+        from ``a_2 x <= b_2`` only for ``a_1 = λ a_2``, λ > 0: for unit rows, the same
+        row), so both stay."""
+        (a1, a2), (b1, b2) = self._A.tolist(), self._b.tolist()
+        if a1 == a2:
+            i = 0 if b1 <= b2 else 1
+            return Polytope._raw(self._A[i:i + 1], self._b[i:i + 1], unit_rows=True,
+                                 empty=False, bounded=False, minimal=True)
+        if b1 + b2 < 0.0 and all(u == -v for u, v in zip(a1, a2, strict=True)):
+            return self._minimal_by_lp(t)
+        self._learn(minimal=True)
+        return self
 
     def _minimal_box(self) -> Polytope | None:
         """:meth:`minimal` of a set whose rows are all ``+-e_i`` (a box), else ``None``."""
