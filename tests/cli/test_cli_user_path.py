@@ -90,6 +90,66 @@ def test_check_rejects_a_method_that_cannot_apply(capsys: pytest.CaptureFixture[
     assert "internal error" not in err
 
 
+NOT_IN_X = """\
+name = "not-in-x"
+
+[problem]
+horizon = 4
+
+[system]
+A = [[1.0, 0.2], [0.0, 0.9]]
+B = [[0.02], [0.2]]
+
+[sets]
+input = { box = { lower = [-1.0], upper = [1.0] } }
+disturbance = { box = { lower = [-0.01, -0.01], upper = [0.01, 0.01] } }
+terminal = { box = { lower = [-0.5, -0.5], upper = [0.5, 0.5] } }
+
+[sets.state.hrep]
+A = [[1, 0], [-1, 0], [0, 1], [0, -1], [1, -1], [-1, 1]]
+b = [2.0, 2.0, 2.0, 2.0, 0.6, 0.6]
+
+[initial]
+x0 = [0.3, 0.1]
+
+[cost]
+Q = [[1.0, 0.0], [0.0, 1.0]]
+R = [[0.1]]
+
+[simulation]
+runs = 2
+seed = 0
+
+[comparison]
+methods = ["algorithm1-exact", "periodic"]
+"""
+
+
+def test_check_sets_up_the_baselines(capsys: pytest.CaptureFixture[str],
+                                     tmp_path: Path) -> None:
+    """A terminal box that is not RPI and not inside X (the coupling row x1 - x2 <= 0.6):
+    Algorithm 1 runs, the periodic MPC cannot be set up. check exits 2 naming the method
+    and `sets.terminal` (it said "all apply", and run failed after Algorithm 1's runs);
+    run fails before any run; with `max_rpi` both commands pass."""
+    path = write_problem(tmp_path, NOT_IN_X)
+    code, out, err = run_cli(capsys, "check", str(path), "-q")
+    assert code == 2, out
+    line = assert_one_line_error(err, "selftrig: error: ")
+    assert "'periodic'" in line and "`terminal` fails" in line and "`sets.terminal" in line
+    code, _, err = run_cli(capsys, "run", str(path), "-q", "--out", "o", "--no-report")
+    assert code == 2 and "'periodic'" in err
+    assert not (tmp_path / "o" / "not-in-x" / "runs.jsonl").exists()  # no run started
+    fixed = NOT_IN_X.replace(
+        'terminal = { box = { lower = [-0.5, -0.5], upper = [0.5, 0.5] } }',
+        "terminal = { max_rpi = {} }")
+    path = write_problem(tmp_path, fixed)
+    code, out, err = run_cli(capsys, "check", str(path))
+    assert code == 0, err
+    assert "the MPC baselines were set up" in out
+    code, _, err = run_cli(capsys, "run", str(path), "-q", "--out", "o", "--no-report")
+    assert code == 0, err
+
+
 def test_check_needs_an_initial_state(capsys: pytest.CaptureFixture[str],
                                       tmp_path: Path) -> None:
     """A file without x0: check exits 2 naming `initial.x0`."""

@@ -20,7 +20,12 @@ from selftrig.errors import (
     InvalidInputError,
     ProblemFileError,
 )
-from selftrig.experiments.common import compute_offline, method_problem, write_json
+from selftrig.experiments.common import (
+    compute_offline,
+    make_controller,
+    method_problem,
+    write_json,
+)
 from selftrig.experiments.comparison import ComparisonResult, run_comparison
 from selftrig.experiments.progress import plural
 from selftrig.scenarios import BuiltProblem, build_problem, load, scenario_path
@@ -264,6 +269,7 @@ def check_problem(problem: str, *, variant: str | None, as_json: bool = False,
         off = compute_offline(built, progress=progress, check_initial=False)
         for i, x in enumerate(scenario.x0):
             _check_state(off, x, i, len(scenario.x0))
+        _set_up_baselines(scenario.methods, off)
     except (EmptySetError, InfeasibleProblemError) as exc:
         report.update({"feasible": False, "reason": " ".join(str(exc).split())})
         if as_json:
@@ -304,10 +310,22 @@ def check_problem(problem: str, *, variant: str | None, as_json: bool = False,
     if len(scenario.x0) > 1:
         _emit(f"all {plural(len(scenario.x0), 'initial state')} of `initial.states` are in "
               "X*_0")
-    _emit(f"methods: {', '.join(scenario.methods)} (all apply to this system)")
+    baselines = any(parse_method(m).family != "algorithm1" for m in scenario.methods)
+    _emit(f"methods: {', '.join(scenario.methods)} (all apply to this system"
+          + ("; the MPC baselines were set up)" if baselines else ")"))
     if pb.nx != 2:
         _emit(f"map: n_x = {pb.nx}; `selftrig map` needs a 2-D slice: --plane i,j")
     return 0
+
+
+def _set_up_baselines(methods: Sequence[str], off: Any) -> None:
+    """Set up each MPC baseline of ``methods`` as ``run`` will (its terminal-set checks:
+    RPI, inside X, K Ω inside U); a failure is the ProblemFileError ``run`` would raise.
+    Algorithm 1's methods need only the tube, which ``check`` has computed."""
+    for name in methods:
+        spec = parse_method(name)
+        if spec.family != "algorithm1":
+            make_controller(spec, off)
 
 
 #: what the x0 margin of ``check`` measures

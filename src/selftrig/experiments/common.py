@@ -15,7 +15,7 @@ import numpy as np
 
 from selftrig import _json
 from selftrig.control.base import Controller
-from selftrig.errors import ProblemFileError
+from selftrig.errors import InvalidInputError, ProblemFileError
 from selftrig.experiments.progress import (
     heartbeat,
     is_terminal,
@@ -215,12 +215,20 @@ def make_controller(method: str | MethodSpec, offline: Offline, **overrides: Any
                   "Q": built.scenario.Q, "R": built.scenario.R, "K": built.K, "P": built.P}
         opts = _rstmpc_options(built, spec)
         opts.update(overrides)
-        if spec.family == "periodic":
-            opts = {k: v for k, v in opts.items() if k in ("horizon",)}
-            ctrl = PeriodicRobustMPC(pb.A[0], pb.B[0], **common, **opts, name=spec.name)
-        else:
-            ctrl = RobustSelfTriggeredMPC(pb.A[0], pb.B[0], **common, **opts,
-                                          name=spec.name)
+        try:
+            if spec.family == "periodic":
+                opts = {k: v for k, v in opts.items() if k in ("horizon",)}
+                ctrl = PeriodicRobustMPC(pb.A[0], pb.B[0], **common, **opts, name=spec.name)
+            else:
+                ctrl = RobustSelfTriggeredMPC(pb.A[0], pb.B[0], **common, **opts,
+                                              name=spec.name)
+        except InvalidInputError as exc:  # e.g. a terminal set that is not RPI or not in X
+            why = str(exc).split(" (pass an RPI set")[0]  # (the library's keyword hint)
+            raise ProblemFileError(
+                f"{built.scenario.source}: method {spec.name!r} in `comparison.methods` "
+                f"cannot be set up: {why}; the MPC baselines need an RPI terminal set "
+                "inside X: `sets.terminal = { mrpi = { epsilon = 1e-3 } }` or "
+                "`{ max_rpi = {} }`") from exc
     with contextlib.suppress(AttributeError):  # a read-only name keeps its own
         ctrl.name = spec.name
     result: Controller = ctrl

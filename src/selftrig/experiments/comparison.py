@@ -91,10 +91,14 @@ def run_comparison(scenario: Scenario, *, out: Path, runs: int | None = None,
         "disturbance": model.to_dict(), "offline": offline.summary(), "methods": {},
     }
     all_records: dict[str, list[RunRecord]] = {}
+    # every controller set up before any run: a method that cannot be set up (a terminal
+    # set the MPC baselines reject) stops the command before minutes of other runs
+    controllers, setup_s = [], []
     for spec in specs:
         t0 = time.perf_counter()
-        ctrl = make_controller(spec, offline)
-        offline_s = time.perf_counter() - t0
+        controllers.append(make_controller(spec, offline))
+        setup_s.append(time.perf_counter() - t0)
+    for spec, ctrl, offline_s in zip(specs, controllers, setup_s, strict=True):
         t1 = time.perf_counter()
         recs = monte_carlo(ctrl, spec, built, sequences, seed=seed, progress=progress)
         metrics = summarise(recs)
