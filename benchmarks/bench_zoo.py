@@ -1,7 +1,7 @@
 """Redundancy removal and vertex enumeration over the canonical zoo (issue #16).
 
 Usage: ``python benchmarks/bench_zoo.py [--rounds 200] [--redundant 12] [--seed 0]
-[--profile NAME] [--no-random]``.
+[--profile NAME] [--no-random] [--tube-sets]``.
 
 The zoo is ``tests/sets/conftest.py``'s ``ZOO`` (boxes, a simplex, a thin rotated
 rectangle, a 1e-6 slab, a point, segments in V- and H-form, the empty set, a half-plane,
@@ -25,8 +25,10 @@ Every result is checked: the kept row count against the member's hand-derived ra
 row count against selftrig's. A second table times ``vertices()`` of seeded random
 H-sets (n = 2..5: 8-64 random rows around the origin plus a box, and the facets of a
 random hull, whose vertices are degenerate) against raw cdd, each checked against cdd's
-vertex set. Figures, not assertions. ``--profile NAME`` runs cProfile
-over selftrig's ``minimal()`` and ``vertices()`` of the members whose name contains NAME.
+vertex set. ``--tube-sets`` adds the sets of two exact tubes (3x2x10, 4x2x10: degenerate
+vertices, nearly parallel rows; raw cdd fails on some). Figures, not assertions.
+``--profile NAME`` runs cProfile over selftrig's ``minimal()`` and ``vertices()`` of the
+members whose name contains NAME.
 """
 
 from __future__ import annotations
@@ -247,6 +249,38 @@ def run_random(rounds: int, seed: int, dims: tuple[int, ...] = (2, 3, 4, 5)) -> 
                   f"{t_v / t_c:>6.2f}  {'ok' if ok else 'WRONG'}")
 
 
+def run_tube_sets(seed: int = 20240611, configs: tuple[tuple[int, int, int], ...] = (
+        (3, 2, 10), (4, 2, 10))) -> None:
+    """``vertices()`` of the sets of exact tubes (``bench_suite.random_problem``) against
+    raw cdd: degenerate sets with nearly parallel rows, where raw cdd may fail."""
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from bench_suite import random_problem
+
+    from selftrig.reachability import compute_tube
+
+    print(f"\ntube sets: load {os.getloadavg()}; exact tubes of random_problem(n_x, n_u, N, "
+          f"{seed}), each X*_k rebuilt from its rows")
+    head = (f"{'set':<16} {'rows':>5} {'vertices':>8} {'vertices us':>12} {'cdd us':>9} "
+            f"{'ratio':>6}  check")
+    print(head)
+    print("-" * len(head))
+    for nx, nu, N in configs:
+        tube = compute_tube(random_problem(nx, nu, N, seed))
+        for k, S in enumerate(tube.sets):
+            A, b = np.array(S.A), np.array(S.b)
+            V = np.asarray(Polytope(A, b).vertices())
+            t_v = median_us(lambda A=A, b=b: Polytope(A, b).vertices(), 5)
+            try:
+                C = cdd_vertices(A, b)
+                t_c = median_us(lambda A=A, b=b: cdd_vertices(A, b), 5)
+                cells = f"{t_c:>9.1f} {t_v / t_c:>6.2f}  " + (
+                    "ok" if same_points(V, C, 1e-7) else "differs")
+            except RuntimeError as exc:  # cdd's "numerical inconsistency"
+                cells = f"{'failed':>9} {'-':>6}  cdd: {str(exc).split('.')[0][:40]}"
+            print(f"{f'{nx}x{nu}x{N} X*_{k}':<16} {A.shape[0]:>5} {V.shape[0]:>8} "
+                  f"{t_v:>12.1f} {cells}")
+
+
 def main() -> None:
     """Parse the arguments and run."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -255,6 +289,8 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--profile", metavar="NAME")
     ap.add_argument("--no-random", action="store_true", help="skip the random-sets table")
+    ap.add_argument("--tube-sets", action="store_true",
+                    help="also time vertices() of the sets of two exact tubes")
     args = ap.parse_args()
     if args.profile is not None:
         profile(args.profile, args.redundant, args.seed)
@@ -262,6 +298,8 @@ def main() -> None:
         run(args.rounds, args.redundant, args.seed)
         if not args.no_random:
             run_random(args.rounds, args.seed)
+        if args.tube_sets:
+            run_tube_sets()
 
 
 if __name__ == "__main__":
