@@ -146,6 +146,12 @@ def median_us(fn: Callable[[], Any], rounds: int) -> float:
     return statistics.median(ts) * 1e6
 
 
+def _print_head(head: str) -> None:
+    """A table's column line and its rule."""
+    print(head)
+    print("-" * len(head))
+
+
 def run(rounds: int, k_redundant: int, seed: int) -> None:
     """Print the table."""
     rng = np.random.default_rng(seed)
@@ -153,8 +159,7 @@ def run(rounds: int, k_redundant: int, seed: int) -> None:
           f"{k_redundant} redundant rows in the '+r' variants, seed {seed}")
     head = (f"{'member':<18} {'rows':>5} {'min':>7} {'plain':>6} {'minimal us':>11} "
             f"{'plain us':>9} {'ratio':>6} {'vertices us':>12} {'cdd us':>8} {'ratio':>6}  check")
-    print(head)
-    print("-" * len(head))
+    _print_head(head)
     for z in load_zoo():
         base = z.make()
         for tag, k in (("", 0), ("+r", k_redundant)):
@@ -227,10 +232,8 @@ def run_random(rounds: int, seed: int, dims: tuple[int, ...] = (2, 3, 4, 5)) -> 
     hull facets) against raw cdd, each result checked against cdd's vertex set."""
     rng = np.random.default_rng(seed)
     print(f"\nrandom sets: load {os.getloadavg()}; rounds {max(3, rounds // 10)}, seed {seed}")
-    head = (f"{'set':<22} {'rows':>5} {'vertices':>8} {'vertices us':>12} {'cdd us':>9} "
-            f"{'ratio':>6}  check")
-    print(head)
-    print("-" * len(head))
+    _print_head(f"{'set':<22} {'rows':>5} {'vertices':>8} {'vertices us':>12} {'cdd us':>9} "
+                f"{'ratio':>6}  check")
     for n in dims:
         for m, degenerate in ((8, False), (16, False), (32, False), (64, False), (0, True)):
             A, b = random_set(rng, n, m, degenerate)
@@ -260,10 +263,8 @@ def run_tube_sets(seed: int = 20240611, configs: tuple[tuple[int, int, int], ...
 
     print(f"\ntube sets: load {os.getloadavg()}; exact tubes of random_problem(n_x, n_u, N, "
           f"{seed}), each X*_k rebuilt from its rows")
-    head = (f"{'set':<16} {'rows':>5} {'vertices':>8} {'vertices us':>12} {'cdd us':>9} "
-            f"{'ratio':>6}  check")
-    print(head)
-    print("-" * len(head))
+    _print_head(f"{'set':<16} {'rows':>5} {'vertices':>8} {'vertices us':>12} {'cdd us':>9} "
+                f"{'ratio':>6}  check")
     for nx, nu, N in configs:
         tube = compute_tube(random_problem(nx, nu, N, seed))
         for k, S in enumerate(tube.sets):

@@ -63,11 +63,23 @@ def _key(rows: list[int], m: int) -> int:
     return sum(r * m ** t for t, r in enumerate(rows))
 
 
+def _first_hit(slack: NDArray[np.float64], ad: NDArray[np.float64], skip: list[int]
+               ) -> tuple[float, int]:
+    """The ratio test: the least ``slack_i / ad_i`` over the rows not in ``skip`` with
+    ``ad_i > 0`` (the first row that a ray along d meets) and that row (the first on
+    ties); ``(inf, -1)`` when no row stops the ray."""
+    best, arg = math.inf, -1
+    for i in range(slack.size):
+        if i not in skip and ad[i] > 0.0 and slack[i] / ad[i] < best:
+            best, arg = float(slack[i] / ad[i]), i
+    return best, arg
+
+
 def _first_vertex(A: NDArray[np.float64], b: NDArray[np.float64], x0: NDArray[np.float64],
                   c: NDArray[np.float64]) -> list[int] | None:
     """The rows of the vertex reached from x0 by n ray shots (each along c projected off
     the rows hit so far), sorted; None on a ray or a degenerate step."""
-    m, n = A.shape
+    n = A.shape[1]
     x = x0.copy()
     hit: list[int] = []
     Q: list[NDArray[np.float64]] = []  # orthonormal basis of the rows hit
@@ -77,12 +89,7 @@ def _first_vertex(A: NDArray[np.float64], b: NDArray[np.float64], x0: NDArray[np
             d = d - (q @ d) * q
         if not np.linalg.norm(d) > 1e-9:
             return None
-        s = b - A @ x
-        ad = A @ d
-        best, arg = math.inf, -1
-        for i in range(m):
-            if i not in hit and ad[i] > 0.0 and s[i] / ad[i] < best:
-                best, arg = s[i] / ad[i], i
+        best, arg = _first_hit(b - A @ x, A @ d, hit)
         if arg < 0:
             return None  # a ray: unbounded
         x = x + best * d
@@ -173,11 +180,7 @@ def vertices_pivot(A: NDArray[np.float64], b: NDArray[np.float64], x0: NDArray[n
             e = np.zeros(n)
             e[p] = -1.0
             d = np.linalg.solve(AI, e)  # along the rows I - {I[p]}, off row I[p]
-            ad = A @ d
-            best, arg = math.inf, -1
-            for i in range(m):
-                if i not in rows and ad[i] > 0.0 and slack[i] / ad[i] < best:
-                    best, arg = slack[i] / ad[i], i
+            arg = _first_hit(slack, A @ d, rows)[1]
             if arg < 0:
                 return None  # a ray: unbounded
             nxt = sorted(rows[:p] + rows[p + 1:] + [arg])
