@@ -16,8 +16,9 @@ c, never leaves it). The ratio test only guides the search; a wrong guess (a nea
 fails the verification, and the walk declines (``None``): degenerate vertices, rays
 (unbounded sets), ill-conditioned rows, more than ``cap`` vertices.
 
-Cost: O(k n (n^2 + m)) for k vertices, no LP, no hull: for the random 4-D sets with
-16-24 rows of ``benchmarks``, a few microseconds compiled against 240-390 us for cdd.
+Cost: O(k n (n^2 + m)) for k vertices, no LP, no hull: ``Polytope.vertices()`` by this
+route on the random 4-D sets of ``benchmarks/bench_zoo.py`` (16-24 rows, 40-52 vertices)
+takes 44-69 us, raw cdd (unchecked) 210-315 us.
 
 :func:`vertices_pivot` is the plain reference (the specification); the compiled kernel
 ``_vkernel.pivot`` follows it step by step on the same input record (A, b, the inside

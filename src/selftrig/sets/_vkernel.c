@@ -1301,7 +1301,6 @@ static long run_pivot(const double *A, const double *b, int m, int n, const doub
             if (set_insert(tab, (uint64_t)(tsize - 1), rows_key(nxt, n, m))) {
                 if (tail >= cap) { code = D_CAP; goto done; }
                 memcpy(queue + tail * n, nxt, (size_t)n * sizeof(int));
-                rows = queue + head * n; /* (the queue does not move: no realloc) */
                 tail++;
             }
         }
