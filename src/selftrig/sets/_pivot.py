@@ -105,10 +105,11 @@ def _first_vertex(A: NDArray[np.float64], b: NDArray[np.float64], x0: NDArray[np
     return sorted(hit)
 
 
-def _verified(A: NDArray[np.float64], b: NDArray[np.float64], rows: list[int]
+def _verified(A: NDArray[np.float64], b: NDArray[np.float64], anorm: NDArray[np.float64],
+              rows: list[int]
               ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None:
     """``(x, slack, A_I)`` of the vertex on ``rows`` if it is verified (see the module
-    docstring), else None."""
+    docstring), else None; ``anorm`` holds the row norms (computed once per set)."""
     n = A.shape[1]
     AI, bI = A[rows], b[rows]
     det = float(np.linalg.det(AI))
@@ -120,7 +121,6 @@ def _verified(A: NDArray[np.float64], b: NDArray[np.float64], rows: list[int]
     err = (float(np.sqrt(r @ r)) + 1e-14 * (1.0 + float(np.abs(x).max())
                                             + float(np.abs(bI).max()))) / smin
     slack = b - A @ x
-    anorm = np.sqrt((A * A).sum(axis=1))
     need = np.maximum(err * anorm + 1e-14 * (1.0 + np.abs(b)), INC_ACTIVE * (1.0 + np.abs(b)))
     ok = slack > need
     ok[rows] = True
@@ -165,6 +165,7 @@ def vertices_pivot(A: NDArray[np.float64], b: NDArray[np.float64], x0: NDArray[n
     start = _first_vertex(A, b, x0, walk_direction(n))
     if start is None:
         return None
+    anorm = np.sqrt((A * A).sum(axis=1))
     queue = [start]
     seen = {_key(start, m)}
     out: list[NDArray[np.float64]] = []
@@ -172,7 +173,7 @@ def vertices_pivot(A: NDArray[np.float64], b: NDArray[np.float64], x0: NDArray[n
     while head < len(queue):
         rows = queue[head]
         head += 1
-        ver = _verified(A, b, rows)
+        ver = _verified(A, b, anorm, rows)
         if ver is None:
             return None
         x, slack, AI = ver
