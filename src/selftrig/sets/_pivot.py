@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import functools
 import math
+from itertools import combinations
 
 import numpy as np
 from numpy.typing import NDArray
@@ -46,6 +47,23 @@ INC_CONDITION = 1e-6
 INC_ACTIVE = 1e-9
 #: the walk declines when more vertices are found
 PIVOT_CAP = 4096
+
+#: most rows the walk handles (its row sets are 128-bit masks)
+WALK_MAX_ROWS = 128
+#: most rows active at a degenerate vertex that the walk expands
+WALK_MAX_ACTIVE = 16
+#: most (n - 1)-subsets of a degenerate vertex's active rows that the walk tries (the
+#: vertices of a hull's facets lie on 14-40 rows: C(14, 3) = 364 subsets each in 4-D,
+#: where the walk would cost several cdd calls)
+WALK_MAX_SUBSETS = 128
+#: an edge direction (the null direction of n - 1 active rows) is taken only when the
+#: rows and the walk direction are this well conditioned (``s_min``)
+WALK_RAY_CONDITION = 1e-9
+#: another active row with ``|a_j'd|`` below this contains the edge (it neither blocks
+#: nor opens it)
+WALK_TANGENT = 1e-12
+#: rows hit within this (relative) of the first one tie in the walk's ratio test
+WALK_TIE = 1e-9
 
 
 @functools.lru_cache(maxsize=16)
@@ -76,6 +94,22 @@ def _first_hit(slack: NDArray[np.float64], ad: NDArray[np.float64], skip: list[i
     return best, arg
 
 
+def _first_hit_steep(slack: NDArray[np.float64], ad: NDArray[np.float64], skip: list[int]
+                     ) -> int:
+    """The walk's ratio test: the row of :func:`_first_hit`, replaced by the row with the
+    largest ``ad_i`` among those hit within ``WALK_TIE (1 + t)`` of the least step t (at
+    a degenerate vertex the steepest row gives the best-conditioned basis with the edge's
+    rows); -1 when no row stops the ray."""
+    best, arg = _first_hit(slack, ad, skip)
+    if arg < 0:
+        return -1
+    reach = best + WALK_TIE * (1.0 + abs(best))
+    for i in range(slack.size):
+        if i not in skip and ad[i] > ad[arg] and slack[i] / ad[i] <= reach:
+            arg = i
+    return arg
+
+
 def _first_vertex(A: NDArray[np.float64], b: NDArray[np.float64], x0: NDArray[np.float64],
                   c: NDArray[np.float64]) -> list[int] | None:
     """The rows of the vertex reached from x0 by n ray shots (each along c projected off
@@ -90,7 +124,11 @@ def _first_vertex(A: NDArray[np.float64], b: NDArray[np.float64], x0: NDArray[np
             d = d - (q @ d) * q
         if not np.linalg.norm(d) > 1e-9:
             return None
-        best, arg = _first_hit(b - A @ x, A @ d, hit)
+        ad = A @ d
+        # a row with a_i'd ~ 0 is parallel to the ray (rounding decides its sign): a row
+        # through x that depends on the rows hit must not stop it
+        ad[np.abs(ad) <= WALK_TANGENT * float(np.sqrt(d @ d))] = 0.0
+        best, arg = _first_hit(b - A @ x, ad, hit)
         if arg < 0:
             return None  # a ray: unbounded
         x = x + best * d
@@ -195,6 +233,157 @@ def vertices_pivot(A: NDArray[np.float64], b: NDArray[np.float64], x0: NDArray[n
     return np.array(out)
 
 
+def _edge_rays(A: NDArray[np.float64], rows: list[int], c: NDArray[np.float64]
+               ) -> list[tuple[list[int], NDArray[np.float64]]]:
+    """The edge directions at a degenerate vertex with the active rows ``rows`` (more
+    than n): for every (n - 1)-subset S, the unit null direction d of ``A_S`` (solved
+    with c as the last row) when every other active row has ``a_j'd <= WALK_TANGENT``,
+    or -d when every one has ``a_j'd >= -WALK_TANGENT``; in subset order."""
+    n = A.shape[1]
+    e = np.zeros(n)
+    e[-1] = 1.0
+    out = []
+    for S in combinations(rows, n - 1):
+        M = np.vstack([A[list(S)], c])
+        det = float(np.linalg.det(M))
+        smin = abs(det) / float((M * M).sum()) ** (0.5 * (n - 1))
+        if not smin >= WALK_RAY_CONDITION:
+            continue
+        d = np.linalg.solve(M, e)
+        d = d / float(np.sqrt(d @ d))
+        g = A[[j for j in rows if j not in S]] @ d
+        if np.all(g <= WALK_TANGENT):
+            out.append((list(S), d))
+        elif np.all(g >= -WALK_TANGENT):
+            out.append((list(S), -d))
+    return out
+
+
+def _solved(A: NDArray[np.float64], b: NDArray[np.float64], anorm: NDArray[np.float64],
+            rows: list[int]
+            ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
+                       list[int]] | None:
+    """``(x, slack, A_B, active)`` of the basic solution on ``rows`` (n rows, s_min >=
+    INC_CONDITION), with ``active`` the other rows within the solve's error bound or
+    ``INC_ACTIVE (1 + |b_i|)``; None when ill-conditioned or a row is violated beyond
+    that bound."""
+    n = A.shape[1]
+    AI, bI = A[rows], b[rows]
+    det = float(np.linalg.det(AI))
+    smin = abs(det) / float((AI * AI).sum()) ** (0.5 * (n - 1))
+    if not smin >= INC_CONDITION:
+        return None
+    x = np.asarray(np.linalg.solve(AI, bI), dtype=np.float64)
+    r = AI @ x - bI
+    err = (float(np.sqrt(r @ r)) + 1e-14 * (1.0 + float(np.abs(x).max())
+                                            + float(np.abs(bI).max()))) / smin
+    slack = b - A @ x
+    need = np.maximum(err * anorm + 1e-14 * (1.0 + np.abs(b)), INC_ACTIVE * (1.0 + np.abs(b)))
+    near = slack <= need
+    near[rows] = False
+    if np.any(slack[near] < -need[near]):
+        return None
+    return x, slack, AI, [int(i) for i in np.flatnonzero(near)]
+
+
+def vertices_walk(A: NDArray[np.float64], b: NDArray[np.float64], x0: NDArray[np.float64],
+                  cap: int = PIVOT_CAP
+                  ) -> tuple[NDArray[np.float64], bool] | None:
+    """The vertices of ``{A x <= b}`` by the edge walk through degenerate vertices too.
+
+    Parameters
+    ----------
+    A : ndarray, shape (m, n)
+        Unit constraint rows, ``2 <= n <= PIVOT_MAX_DIM``, ``m <= WALK_MAX_ROWS``.
+    b : ndarray, shape (m,)
+        Finite right-hand sides.
+    x0 : ndarray, shape (n,)
+        A point inside every row by ``PIVOT_INTERIOR (1 + |b_i|)``.
+    cap : int
+        Most vertices listed (more: None); at most :func:`max_vertices` ``(m, n)``.
+
+    Returns
+    -------
+    (V, proven) or None
+        The vertices in the order of the search. ``proven``: every basis met was
+        well conditioned and every vertex simple and verified, so V is complete by
+        the simple-vertex proof (the vertices of :func:`vertices_pivot`). Otherwise
+        V are *candidates*: a degenerate vertex (rows within the bound of its basis
+        beyond the n of it) is listed once per active set and left along every edge of its cone
+        (:func:`_edge_rays`), and the caller proves the list
+        (:func:`selftrig.sets._pulled.pulled_certificate`); an ill-conditioned basis
+        (or one with a row violated beyond its bound) is skipped. None: x0 not inside,
+        a ray, a vertex with more than ``WALK_MAX_ACTIVE`` active rows or more than
+        ``WALK_MAX_SUBSETS`` (n - 1)-subsets of them, more than ``cap`` vertices or
+        ``4 n cap`` bases.
+
+    Notes
+    -----
+    The plain specification of ``_vkernel.walk``: the same steps in the same order.
+    """
+    m, n = A.shape
+    if not 2 <= n <= PIVOT_MAX_DIM or not n < m <= WALK_MAX_ROWS:
+        return None
+    if not np.all(b - A @ x0 > PIVOT_INTERIOR * (1.0 + np.abs(b))):
+        return None
+    cap = min(cap, max_vertices(m, n))
+    start = _first_vertex(A, b, x0, walk_direction(n))
+    if start is None:
+        return None
+    c = walk_direction(n)
+    anorm = np.sqrt((A * A).sum(axis=1))
+    queue = [start]
+    queued = {frozenset(start)}
+    done: set[frozenset[int]] = set()
+    out: list[NDArray[np.float64]] = []
+    proven = True
+    head = 0
+    while head < len(queue):
+        rows = queue[head]
+        head += 1
+        sol = _solved(A, b, anorm, rows)
+        if sol is None:
+            # an ill-conditioned basis of a degenerate vertex (or a violated row): its
+            # vertex may come through another basis; no longer proven by the walk
+            proven = False
+            continue
+        x, slack, AI, near = sol
+        key = frozenset(rows + near)
+        if key in done:
+            continue
+        if len(out) >= cap:
+            return None
+        done.add(key)
+        out.append(x)
+        nxt: list[list[int]] = []
+        if not near:
+            for p in range(n):
+                e = np.zeros(n)
+                e[p] = -1.0
+                d = np.linalg.solve(AI, e)  # along the rows I - {I[p]}, off row I[p]
+                arg = _first_hit_steep(slack, A @ d, rows)
+                if arg < 0:
+                    return None  # a ray: unbounded
+                nxt.append(sorted(rows[:p] + rows[p + 1:] + [arg]))
+        else:
+            proven = False
+            active = sorted(rows + near)
+            if len(active) > WALK_MAX_ACTIVE or math.comb(len(active), n - 1) > WALK_MAX_SUBSETS:
+                return None
+            for S, d in _edge_rays(A, active, c):
+                arg = _first_hit_steep(slack, A @ d, active)
+                if arg < 0:
+                    return None
+                nxt.append(sorted([*S, arg]))
+        for r in nxt:
+            if frozenset(r) not in queued:
+                if len(queued) >= 4 * n * cap:
+                    return None
+                queued.add(frozenset(r))
+                queue.append(r)
+    return np.array(out), proven
+
+
 def max_vertices(m: int, n: int) -> int:
     """McMullen's upper bound: the most vertices of an n-polytope with m facets (the
     cyclic polytope's dual), ``C(m - ceil(n/2), floor(n/2)) + C(m - floor(n/2) - 1,
@@ -246,3 +435,39 @@ def vertices_pivot_fast(A: NDArray[np.float64], b: NDArray[np.float64],
         return None
     out.resize((k, n), refcheck=False)
     return out
+
+
+def vertices_walk_fast(A: NDArray[np.float64], b: NDArray[np.float64],
+                       x0: NDArray[np.float64], cap: int = PIVOT_CAP
+                       ) -> tuple[NDArray[np.float64], bool] | None:
+    """:func:`vertices_walk` by the compiled kernel (``_vkernel.walk``), or None.
+
+    Parameters
+    ----------
+    A : ndarray, shape (m, n)
+        Unit constraint rows.
+    b : ndarray, shape (m,)
+        Finite right-hand sides.
+    x0 : ndarray, shape (n,)
+        A point strictly inside (see :func:`vertices_walk`).
+    cap : int
+        Most vertices listed.
+
+    Returns
+    -------
+    (V, proven) or None
+        As :func:`vertices_walk` (None also when the kernel is not built).
+    """
+    kern = _lines3._vkernel
+    m, n = A.shape
+    if kern is None or not 2 <= n <= PIVOT_MAX_DIM or not n < m <= WALK_MAX_ROWS:
+        return None
+    out = np.empty((min(cap, max_vertices(m, n)), n))
+    info = np.zeros(1, dtype=np.int64)
+    c = np.ascontiguousarray
+    k = kern.walk(c(A, dtype=np.float64), c(b, dtype=np.float64),
+                  c(x0, dtype=np.float64), walk_direction(n), out, info)
+    if k <= n:
+        return None
+    out.resize((k, n), refcheck=False)
+    return out, bool(info[0])

@@ -1109,6 +1109,7 @@ static PyObject *unit_rows(PyObject *self, PyObject *args) {
 #define PIV_INTERIOR 1e-9
 #define PIV_CONDITION 1e-6
 #define PIV_ACTIVE 1e-9
+#define WALK_TANGENT 1e-12
 
 /* LU with partial pivoting of the n x n row-major M in place; the determinant */
 static double lu_factor(double *M, int n, int *perm) {
@@ -1181,12 +1182,14 @@ static int first_vertex(const double *A, const double *b, int m, int n, const do
             double t = dotn(Q[q], d, n);
             for (int j = 0; j < n; j++) d[j] -= t * Q[q][j];
         }
-        if (!(sqrt(dotn(d, d, n)) > 1e-9)) return D_FLAT;
+        double nd = sqrt(dotn(d, d, n));
+        if (!(nd > 1e-9)) return D_FLAT;
         double best = INFINITY;
         int arg = -1;
         for (int i = 0; i < m; i++) {
             if (in_rows(hit, k, i)) continue;
             double ad = dotn(A + (size_t)i * n, d, n);
+            if (fabs(ad) <= WALK_TANGENT * nd) continue; /* parallel to the ray */
             if (ad > 0.0) {
                 double t = (b[i] - dotn(A + (size_t)i * n, x, n)) / ad;
                 if (t < best) { best = t; arg = i; }
@@ -1329,6 +1332,582 @@ static PyObject *pivot(PyObject *self, PyObject *args) {
     return PyLong_FromLong(code);
 }
 
+/* ------------------------------------------------------------------------------------
+ * walk: selftrig.sets._pivot.vertices_walk (the specification): the edge walk of pivot
+ * through degenerate vertices too. A basis (n rows) is solved; the other rows within its
+ * error bound are active; a vertex is listed once per active set (a 128-bit row mask)
+ * and, when degenerate, left along every edge of its cone (the null direction of each
+ * (n - 1)-subset of its active rows with every other active row on one side). An
+ * ill-conditioned basis is skipped (the list is then no longer proven). The ratio test
+ * takes the steepest row among those hit within WALK_TIE (1 + t) of the first.
+ * walk(A, b, x0, c, out, info) -> k vertices written (out: cap x n) or a negative code;
+ * info[0] = 1 when every basis was simple and verified (the list is proven).
+ */
+#define WALK_ROWS 128
+#define WALK_ACTIVE 16
+#define WALK_SUBSETS 128
+#define WALK_RAY_COND 1e-9
+#define WALK_TIE 1e-9
+
+typedef struct { uint64_t *lo, *hi; unsigned char *used; uint64_t mask; long count; } MaskSet;
+
+/* an open-addressing set of 128-bit row sets, grown by doubling (no large zeroed table
+ * up front: a few entries are the common case) */
+static int maskset_alloc(MaskSet *s, long size) {
+    s->lo = malloc((size_t)size * sizeof(uint64_t));
+    s->hi = malloc((size_t)size * sizeof(uint64_t));
+    s->used = calloc((size_t)size, 1);
+    s->mask = (uint64_t)(size - 1);
+    s->count = 0;
+    return s->lo && s->hi && s->used;
+}
+
+static int maskset_init(MaskSet *s) { return maskset_alloc(s, 64); }
+
+static void maskset_free(MaskSet *s) { free(s->lo); free(s->hi); free(s->used); }
+
+static uint64_t mask_hash(uint64_t lo, uint64_t hi) {
+    return ((lo * 0x9E3779B97F4A7C15ULL) ^ (hi * 0xC2B2AE3D27D4EB4FULL)) >> 17;
+}
+
+/* insert the row set (lo, hi): 1 if new, 0 if present, -1 when out of memory */
+static int maskset_insert(MaskSet *s, uint64_t lo, uint64_t hi) {
+    uint64_t i = mask_hash(lo, hi) & s->mask;
+    while (s->used[i]) {
+        if (s->lo[i] == lo && s->hi[i] == hi) return 0;
+        i = (i + 1) & s->mask;
+    }
+    s->used[i] = 1; s->lo[i] = lo; s->hi[i] = hi;
+    if (++s->count * 2 > (long)s->mask) { /* grow at half full */
+        MaskSet g;
+        if (!maskset_alloc(&g, 2 * ((long)s->mask + 1))) { maskset_free(&g); return -1; }
+        for (uint64_t t = 0; t <= s->mask; t++) {
+            if (!s->used[t]) continue;
+            uint64_t j = mask_hash(s->lo[t], s->hi[t]) & g.mask;
+            while (g.used[j]) j = (j + 1) & g.mask;
+            g.used[j] = 1; g.lo[j] = s->lo[t]; g.hi[j] = s->hi[t];
+        }
+        g.count = s->count;
+        maskset_free(s);
+        *s = g;
+    }
+    return 1;
+}
+
+static void rows_mask(const int *r, int q, uint64_t *lo, uint64_t *hi) {
+    *lo = 0; *hi = 0;
+    for (int t = 0; t < q; t++) {
+        if (r[t] < 64) *lo |= (uint64_t)1 << r[t];
+        else *hi |= (uint64_t)1 << (r[t] - 64);
+    }
+}
+
+/* _first_hit_steep: -1 when no row stops the ray. skip[i] marks the rows left out.
+ * A quotient slack / ad is formed only where it can matter: slack >= t ad (1 + 1e-14),
+ * as computed, gives a quotient >= t after rounding (relative errors below 3 eps), so
+ * the rows and ties found are those of the reference's full loops. */
+static int first_hit_steep(const double *A, const double *slack, int m, int n,
+                           const double *d, const unsigned char *skip, double *ad) {
+    double best = INFINITY;
+    int arg = -1;
+    for (int i = 0; i < m; i++) {
+        if (skip[i]) continue;
+        ad[i] = dotn(A + (size_t)i * n, d, n);
+        if (ad[i] > 0.0 && slack[i] < best * ad[i] * (1.0 + 1e-14) && slack[i] / ad[i] < best) {
+            best = slack[i] / ad[i];
+            arg = i;
+        }
+    }
+    if (arg < 0) return -1;
+    double reach = best + WALK_TIE * (1.0 + fabs(best));
+    for (int i = 0; i < m; i++) {
+        if (skip[i]) continue;
+        if (ad[i] > ad[arg] && slack[i] <= reach * ad[i] * (1.0 + 1e-14)
+            && slack[i] / ad[i] <= reach)
+            arg = i;
+    }
+    return arg;
+}
+
+typedef struct {
+    int *queue; long tail, size, qcap; MaskSet queued; int n;
+} WalkQueue;
+
+/* queue the sorted basis r unless queued before: 0, or D_CAP when full (D_MEMORY) */
+static int walk_push(WalkQueue *w, int *r) {
+    sort_small(r, w->n);
+    uint64_t lo, hi;
+    rows_mask(r, w->n, &lo, &hi);
+    int fresh = maskset_insert(&w->queued, lo, hi);
+    if (fresh <= 0) return fresh < 0 ? D_MEMORY : 0;
+    if (w->tail >= w->qcap) return D_CAP;
+    if (w->tail >= w->size) {
+        long ns = 2 * w->size;
+        int *g = realloc(w->queue, (size_t)ns * (size_t)w->n * sizeof(int));
+        if (!g) return D_MEMORY;
+        w->queue = g; w->size = ns;
+    }
+    memcpy(w->queue + w->tail * w->n, r, (size_t)w->n * sizeof(int));
+    w->tail++;
+    return 0;
+}
+
+/* the edges of a degenerate vertex (active rows act[0..q), sorted): 0 or a code */
+static int walk_cone(const double *A, const double *slack, int m, int n, const double *c,
+                     const int *act, int q, const unsigned char *skip, double *ad,
+                     WalkQueue *w) {
+    int S[PIV_DIM], pos[PIV_DIM], k = n - 1;
+    for (int t = 0; t < k; t++) pos[t] = t;
+    for (;;) {
+        double M[PIV_DIM * PIV_DIM], e[PIV_DIM] = {0}, d[PIV_DIM];
+        int perm[PIV_DIM];
+        double fro = 0.0;
+        for (int t = 0; t < k; t++) {
+            S[t] = act[pos[t]];
+            for (int j = 0; j < n; j++) M[t * n + j] = A[(size_t)S[t] * n + j];
+        }
+        for (int j = 0; j < n; j++) M[k * n + j] = c[j];
+        for (int t = 0; t < n * n; t++) fro += M[t] * M[t];
+        double det = lu_factor(M, n, perm);
+        double smin = fabs(det) / pow(fro, 0.5 * (n - 1));
+        if (smin >= WALK_RAY_COND) {
+            e[n - 1] = 1.0;
+            lu_solve(M, perm, n, e, d);
+            double nd = sqrt(dotn(d, d, n));
+            for (int j = 0; j < n; j++) d[j] /= nd;
+            int le = 1, ge = 1;
+            for (int t = 0; t < q; t++) {
+                if (in_rows(S, k, act[t])) continue;
+                double g = dotn(A + (size_t)act[t] * n, d, n);
+                le &= g <= WALK_TANGENT;
+                ge &= g >= -WALK_TANGENT;
+            }
+            if (le || ge) {
+                if (!le)
+                    for (int j = 0; j < n; j++) d[j] = -d[j];
+                int arg = first_hit_steep(A, slack, m, n, d, skip, ad);
+                if (arg < 0) return D_UNBOUNDED;
+                int nb[PIV_DIM];
+                memcpy(nb, S, (size_t)k * sizeof(int));
+                nb[k] = arg;
+                int code = walk_push(w, nb);
+                if (code) return code;
+            }
+        }
+        /* the next (n - 1)-subset in itertools.combinations order */
+        int t = k - 1;
+        while (t >= 0 && pos[t] == q - k + t) t--;
+        if (t < 0) return 0;
+        pos[t]++;
+        for (int u = t + 1; u < k; u++) pos[u] = pos[u - 1] + 1;
+    }
+}
+
+static long run_walk(const double *A, const double *b, int m, int n, const double *x0,
+                     const double *c, double *out, long cap, int64_t *proven) {
+    if (n < 2 || n > PIV_DIM || m <= n || m > WALK_ROWS || cap < 1) return D_SHAPE;
+    for (int i = 0; i < m; i++)
+        if (!(b[i] - dotn(A + (size_t)i * n, x0, n) > PIV_INTERIOR * (1.0 + fabs(b[i]))))
+            return D_EMPTY;
+    int start[PIV_DIM];
+    int first = first_vertex(A, b, m, n, x0, c, start);
+    if (first < 0) return first;
+    WalkQueue w = {0};
+    MaskSet done = {0};
+    w.n = n;
+    w.qcap = 4 * (long)n * cap;
+    w.size = 64;
+    w.queue = malloc((size_t)w.size * (size_t)n * sizeof(int));
+    double *slack = malloc((size_t)m * sizeof(double));
+    double *anorm = malloc((size_t)m * sizeof(double));
+    double *ad = malloc((size_t)m * sizeof(double));
+    int *act = malloc((size_t)m * sizeof(int));
+    unsigned char *skip = calloc((size_t)m, 1);
+    long code = D_MEMORY, k = 0;
+    int ok_q = maskset_init(&w.queued), ok_d = maskset_init(&done);
+    if (!w.queue || !slack || !anorm || !ad || !act || !skip || !ok_q || !ok_d) goto done;
+    for (int i = 0; i < m; i++) anorm[i] = sqrt(dotn(A + (size_t)i * n, A + (size_t)i * n, n));
+    *proven = 1;
+    if (walk_push(&w, start)) goto done;
+    for (long head = 0; head < w.tail; head++) {
+        int rows[PIV_DIM];
+        memcpy(rows, w.queue + head * n, (size_t)n * sizeof(int));
+        double M[PIV_DIM * PIV_DIM], bI[PIV_DIM], x[PIV_DIM], d[PIV_DIM];
+        int perm[PIV_DIM];
+        double fro = 0.0, xmax = 0.0, bmax = 0.0;
+        for (int t = 0; t < n; t++) {
+            for (int j = 0; j < n; j++) {
+                double a = A[(size_t)rows[t] * n + j];
+                M[t * n + j] = a;
+                fro += a * a;
+            }
+            bI[t] = b[rows[t]];
+            bmax = mx(bmax, fabs(bI[t]));
+        }
+        double det = lu_factor(M, n, perm);
+        double smin = fabs(det) / pow(fro, 0.5 * (n - 1));
+        if (!(smin >= PIV_CONDITION)) { *proven = 0; continue; }
+        lu_solve(M, perm, n, bI, x);
+        double rr = 0.0;
+        for (int t = 0; t < n; t++) {
+            double rt = dotn(A + (size_t)rows[t] * n, x, n) - bI[t];
+            rr += rt * rt;
+            xmax = mx(xmax, fabs(x[t]));
+        }
+        double err = (sqrt(rr) + 1e-14 * (1.0 + xmax + bmax)) / smin;
+        int q = 0, bad = 0;
+        for (int i = 0; i < m; i++) {
+            slack[i] = b[i] - dotn(A + (size_t)i * n, x, n);
+            if (in_rows(rows, n, i)) { act[q++] = i; continue; }
+            double need = mx(err * anorm[i] + 1e-14 * (1.0 + fabs(b[i])),
+                             PIV_ACTIVE * (1.0 + fabs(b[i])));
+            if (slack[i] <= need) {
+                act[q++] = i;
+                bad |= slack[i] < -need;
+            }
+        }
+        if (bad) { *proven = 0; continue; }
+        uint64_t lo, hi;
+        rows_mask(act, q, &lo, &hi);
+        int fresh = maskset_insert(&done, lo, hi);
+        if (fresh < 0) goto done;
+        if (!fresh) continue;
+        if (k >= cap) { code = D_CAP; goto done; }
+        memcpy(out + k * n, x, (size_t)n * sizeof(double));
+        k++;
+        for (int t = 0; t < q; t++) skip[act[t]] = 1;
+        if (q == n) {
+            for (int p = 0; p < n; p++) {
+                double e[PIV_DIM] = {0};
+                e[p] = -1.0;
+                lu_solve(M, perm, n, e, d);
+                int arg = first_hit_steep(A, slack, m, n, d, skip, ad);
+                if (arg < 0) { code = D_UNBOUNDED; goto done; }
+                int nb[PIV_DIM], u = 0;
+                for (int t = 0; t < n; t++)
+                    if (t != p) nb[u++] = rows[t];
+                nb[u] = arg;
+                int pc = walk_push(&w, nb);
+                if (pc) { code = pc; goto done; }
+            }
+        } else {
+            *proven = 0;
+            if (q > WALK_ACTIVE) { code = D_CAP; goto done; }
+            double subsets = 1.0; /* C(q, n - 1), exact in a double for q <= 16 */
+            for (int t = 0; t < n - 1; t++) subsets = subsets * (q - t) / (t + 1);
+            if (subsets > WALK_SUBSETS) { code = D_CAP; goto done; }
+            int cc = walk_cone(A, slack, m, n, c, act, q, skip, ad, &w);
+            if (cc) { code = cc; goto done; }
+        }
+        for (int t = 0; t < q; t++) skip[act[t]] = 0;
+    }
+    code = k;
+done:
+    free(w.queue); free(slack); free(anorm); free(ad); free(act); free(skip);
+    maskset_free(&w.queued); maskset_free(&done);
+    return code;
+}
+
+static PyObject *walk(PyObject *self, PyObject *args) {
+    Py_buffer Ab, bb, xb, cb, ob, ib;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "y*y*y*y*w*w*", &Ab, &bb, &xb, &cb, &ob, &ib)) return NULL;
+    long code = D_SHAPE;
+    Py_ssize_t n = xb.len / (Py_ssize_t)sizeof(double);
+    Py_ssize_t m = bb.len / (Py_ssize_t)sizeof(double);
+    if (n >= 1 && cb.len == xb.len && Ab.len == m * n * (Py_ssize_t)sizeof(double)
+        && ob.len % (n * (Py_ssize_t)sizeof(double)) == 0
+        && ib.len >= (Py_ssize_t)sizeof(int64_t))
+        code = run_walk((const double *)Ab.buf, (const double *)bb.buf, (int)m, (int)n,
+                        (const double *)xb.buf, (const double *)cb.buf, (double *)ob.buf,
+                        (long)(ob.len / (n * (Py_ssize_t)sizeof(double))),
+                        (int64_t *)ib.buf);
+    PyBuffer_Release(&Ab); PyBuffer_Release(&bb); PyBuffer_Release(&xb);
+    PyBuffer_Release(&cb); PyBuffer_Release(&ob); PyBuffer_Release(&ib);
+    return PyLong_FromLong(code);
+}
+
+/* ------------------------------------------------------------------------------------
+ * pulled: selftrig.sets._pulled.pulled_certificate (the specification): the radial
+ * proof on a pulling triangulation of the facets, built from the incidence. Point and
+ * row sets are bitsets; the same tests in the same order as the Python.
+ * pulled(V, A, b, n, tol_abs) -> whether V is proven to be the vertex set.
+ */
+#define PULLED_MAX 20000
+#define INC_CONDITION 1e-6
+
+typedef struct {
+    int k, m, n, kw;            /* points, rows, dimension, words per point set */
+    const uint64_t *on;         /* on[j * kw ..]: the points on row j */
+    int *F; long f, fcap;       /* simplices (f x n) */
+    int fail;
+} Pull;
+
+static int bit(const uint64_t *s, int i) { return (int)((s[i >> 6] >> (i & 63)) & 1); }
+
+static int pull_emit(Pull *P, const int *prefix, int plen, const int *pts, int p) {
+    if (P->f >= PULLED_MAX) return 0;
+    if (P->f >= P->fcap) {
+        long nc = P->fcap ? 2 * P->fcap : 256;
+        int *g = realloc(P->F, (size_t)nc * (size_t)P->n * sizeof(int));
+        if (!g) return 0;
+        P->F = g; P->fcap = nc;
+    }
+    int *dst = P->F + P->f * P->n;
+    memcpy(dst, prefix, (size_t)plen * sizeof(int));
+    memcpy(dst + plen, pts, (size_t)p * sizeof(int));
+    P->f++;
+    return 1;
+}
+
+/* the pulling triangulation of the d-face on pts (sorted, p points): _pulled._pull */
+static int pull_face(Pull *P, const int *pts, int p, int d, int *prefix, int plen) {
+    if (p < d + 1) return 0;
+    if (p == d + 1) return pull_emit(P, prefix, plen, pts, p);
+    if (d == 1) return 0;
+    int pw = (p + 63) / 64, m = P->m;
+    /* each row's points among pts, as a local bitset; the rows with d <= count < p */
+    uint64_t *sub = calloc((size_t)m * (size_t)pw, sizeof(uint64_t));
+    int *cnt = calloc((size_t)m, sizeof(int));
+    int *sel = malloc((size_t)m * sizeof(int));
+    int *loc = malloc((size_t)p * sizeof(int));
+    int ok = 0, r = 0;
+    if (!sub || !cnt || !sel || !loc) goto out;
+    for (int j = 0; j < m; j++) {
+        const uint64_t *row = P->on + (size_t)j * P->kw;
+        for (int t = 0; t < p; t++)
+            if (bit(row, pts[t])) { sub[(size_t)j * pw + (t >> 6)] |= (uint64_t)1 << (t & 63); cnt[j]++; }
+        if (cnt[j] >= d && cnt[j] < p) sel[r++] = j;
+    }
+    if (r == 0) goto out;
+    long start = P->f;
+    for (int a = 0; a < r; a++) {
+        const uint64_t *sa = sub + (size_t)sel[a] * pw;
+        int keep = 1;
+        for (int q = 0; q < r && keep; q++) {
+            if (q == a) continue;
+            const uint64_t *sq = sub + (size_t)sel[q] * pw;
+            int inside = 1, equal = 1;
+            for (int w = 0; w < pw; w++) {
+                inside &= (sa[w] & ~sq[w]) == 0;
+                equal &= sa[w] == sq[w];
+            }
+            /* drop a set inside another, and a repeat of an earlier set */
+            if (inside && (!equal || q < a)) keep = 0;
+        }
+        if (!keep || (sa[0] & 1)) continue; /* not maximal, or contains the apex */
+        int c = 0;
+        for (int t = 0; t < p; t++)
+            if ((sa[t >> 6] >> (t & 63)) & 1) loc[c++] = pts[t];
+        prefix[plen] = pts[0];
+        if (!pull_face(P, loc, c, d - 1, prefix, plen + 1)) goto out;
+        if (P->f > PULLED_MAX) goto out;
+    }
+    ok = P->f > start;
+out:
+    free(sub); free(cnt); free(sel); free(loc);
+    return ok;
+}
+
+/* _pulled._rank_n: Cholesky of G - INC_CONDITION^2 I */
+static int rank_n(const double *G, int n) {
+    double L[PIV_DIM * PIV_DIM] = {0};
+    for (int j = 0; j < n; j++) {
+        double s = G[j * n + j] - INC_CONDITION * INC_CONDITION;
+        for (int t = 0; t < j; t++) s -= L[j * n + t] * L[j * n + t];
+        if (!(s > 0.0)) return 0;
+        L[j * n + j] = sqrt(s);
+        for (int i = j + 1; i < n; i++) {
+            double u = G[i * n + j];
+            for (int t = 0; t < j; t++) u -= L[i * n + t] * L[j * n + t];
+            L[i * n + j] = u / L[j * n + j];
+        }
+    }
+    return 1;
+}
+
+static const uint64_t *g_masks; /* qsort keys (the GIL serialises the calls) */
+static int g_mw;
+static int cmp_mask(const void *pa, const void *pb) {
+    const uint64_t *a = g_masks + (size_t)(*(const int *)pa) * g_mw;
+    const uint64_t *b = g_masks + (size_t)(*(const int *)pb) * g_mw;
+    for (int w = 0; w < g_mw; w++)
+        if (a[w] != b[w]) return a[w] < b[w] ? -1 : 1;
+    return 0;
+}
+
+static int run_pulled(const double *V, int k, const double *A, int m, int n,
+                      const double *b, double tol_abs) {
+    if (n < 2 || n > PIV_DIM || k <= n || m <= n) return 0;
+    int ok = 0, kw = (k + 63) / 64, mw = (m + 63) / 64;
+    double *R = malloc(sizeof(double) * (size_t)k * m);
+    uint64_t *on = calloc((size_t)m * kw, sizeof(uint64_t));   /* points per row */
+    uint64_t *rw = calloc((size_t)k * mw, sizeof(uint64_t));   /* rows per point */
+    int *idx = malloc(sizeof(int) * (size_t)(k > m ? k : m));
+    int *pts = malloc(sizeof(int) * (size_t)k);
+    int *facet = malloc(sizeof(int) * (size_t)m);
+    int *frow = NULL, *sgn = NULL;
+    double *Y = malloc(sizeof(double) * (size_t)k * n);
+    uint64_t *code = NULL;
+    Pull P = {k, m, n, kw, on, NULL, 0, 0, 0};
+    if (!R || !on || !rw || !idx || !pts || !facet || !Y) goto out;
+    double bmax = 0.0, vmax = 0.0, rmax = -INFINITY;
+    for (int j = 0; j < m; j++) bmax = mx(bmax, fabs(b[j]));
+    for (int i = 0; i < k * n; i++) vmax = mx(vmax, fabs(V[i]));
+    for (int i = 0; i < k; i++)
+        for (int j = 0; j < m; j++) {
+            double r = 0.0;
+            for (int c = 0; c < n; c++) r += V[i * n + c] * A[j * n + c];
+            R[(size_t)i * m + j] = r - b[j];
+            rmax = mx(rmax, R[(size_t)i * m + j]);
+        }
+    if (!(rmax <= 1e-10)) goto out;
+    double thr = -INC_ACTIVE * (1.0 + bmax);
+    for (int i = 0; i < k; i++)
+        for (int j = 0; j < m; j++)
+            if (thr <= R[(size_t)i * m + j]) {
+                on[(size_t)j * kw + (i >> 6)] |= (uint64_t)1 << (i & 63);
+                rw[(size_t)i * mw + (j >> 6)] |= (uint64_t)1 << (j & 63);
+            }
+    /* every point on rows of rank n, no two points on the same rows */
+    for (int i = 0; i < k; i++) {
+        double G[PIV_DIM * PIV_DIM] = {0};
+        for (int j = 0; j < m; j++) {
+            if (!bit(rw + (size_t)i * mw, j)) continue;
+            for (int r = 0; r < n; r++)
+                for (int c = 0; c < n; c++) G[r * n + c] += A[j * n + r] * A[j * n + c];
+        }
+        if (!rank_n(G, n)) goto out;
+        idx[i] = i;
+    }
+    g_masks = rw; g_mw = mw;
+    qsort(idx, (size_t)k, sizeof(int), cmp_mask);
+    for (int i = 1; i < k; i++)
+        if (cmp_mask(idx + i - 1, idx + i) == 0) goto out;
+    /* facets: rows on >= n points whose set is not inside another's; the first row of
+     * a repeated set */
+    int nf = 0;
+    for (int j = 0; j < m; j++) {
+        int cnt = 0;
+        for (int i = 0; i < k; i++) cnt += bit(on + (size_t)j * kw, i);
+        if (cnt >= n) idx[nf++] = j;
+    }
+    if (nf <= n) goto out;
+    int nk = 0;
+    for (int a = 0; a < nf; a++) {
+        const uint64_t *sa = on + (size_t)idx[a] * kw;
+        int keep = 1;
+        for (int q = 0; q < nf && keep; q++) {
+            if (q == a) continue;
+            const uint64_t *sq = on + (size_t)idx[q] * kw;
+            int inside = 1, equal = 1;
+            for (int w = 0; w < kw; w++) {
+                inside &= (sa[w] & ~sq[w]) == 0;
+                equal &= sa[w] == sq[w];
+            }
+            if (inside && (!equal || q < a)) keep = 0;
+        }
+        if (keep) facet[nk++] = idx[a];
+    }
+    frow = malloc(sizeof(int) * (size_t)PULLED_MAX + sizeof(int));
+    if (!frow) goto out;
+    for (int a = 0; a < nk; a++) {
+        int j = facet[a], p = 0, prefix[PIV_DIM];
+        for (int i = 0; i < k; i++)
+            if (bit(on + (size_t)j * kw, i)) pts[p++] = i;
+        long mark = P.f;
+        if (!pull_face(&P, pts, p, n - 1, prefix, 0)) goto out;
+        if (P.f > PULLED_MAX) goto out;
+        for (long s2 = mark; s2 < P.f; s2++) frow[s2] = j;
+    }
+    long f = P.f;
+    if (f <= n) goto out;
+    /* the radial bound over the rows used */
+    double mean[PIV_DIM] = {0}, ymax = 0.0;
+    for (int i = 0; i < k; i++)
+        for (int c = 0; c < n; c++) mean[c] += V[i * n + c];
+    for (int c = 0; c < n; c++) mean[c] *= 1.0 / k;
+    for (int i = 0; i < k; i++)
+        for (int c = 0; c < n; c++) {
+            Y[i * n + c] = V[i * n + c] - mean[c];
+            ymax = mx(ymax, fabs(Y[i * n + c]));
+        }
+    double dmin = INFINITY, smin = INFINITY;
+    unsigned char *usedrow = calloc((size_t)m, 1);
+    if (!usedrow) goto out;
+    for (long q = 0; q < f; q++) {
+        usedrow[frow[q]] = 1;
+        for (int p = 0; p < n; p++) smin = mn(smin, R[(size_t)P.F[q * n + p] * m + frow[q]]);
+    }
+    for (int j = 0; j < m; j++) {
+        if (!usedrow[j]) continue;
+        double sum = 0.0;
+        for (int i = 0; i < k; i++) sum += R[(size_t)i * m + j];
+        dmin = mn(dmin, sum * (-1.0 / k));
+    }
+    free(usedrow);
+    double rv = sqrt((double)n) * ymax;
+    double delta = mx(-smin, 0.0) + 1e-15 * (1.0 + bmax + n * vmax);
+    double dlo = dmin - delta;
+    if (!(dlo > delta)) goto out;
+    double eta = delta / (dlo - delta);
+    if (!(eta * rv <= 0.5 * tol_abs)) goto out;
+    double rvn = pow(rv, n);
+    sgn = malloc(sizeof(int) * (size_t)f);
+    code = malloc(sizeof(uint64_t) * (size_t)f * n);
+    unsigned char *seen = calloc((size_t)k, 1);
+    if (!sgn || !code || !seen) { free(seen); goto out; }
+    for (long q = 0; q < f; q++) {
+        double M[PIV_DIM * PIV_DIM];
+        for (int p = 0; p < n; p++) {
+            seen[P.F[q * n + p]] = 1;
+            for (int c = 0; c < n; c++) M[p * n + c] = Y[P.F[q * n + p] * n + c];
+        }
+        double d = det_lu(M, n);
+        if (!(fabs(d) >= SIGN_DET * rvn)) { free(seen); goto out; }
+        sgn[q] = d > 0 ? 1 : -1;
+    }
+    int all = 1;
+    for (int i = 0; i < k; i++) all &= seen[i];
+    free(seen);
+    if (!all || (n - 1) * log2((double)(k > 2 ? k : 2)) > 62) goto out;
+    long nc = 0;
+    for (long q = 0; q < f; q++)
+        for (int p = 0; p < n; p++) {
+            uint64_t key = 0, w = 1;
+            for (int c = 0; c < n; c++) {
+                if (c == p) continue;
+                key += (uint64_t)P.F[q * n + c] * w;
+                w *= (uint64_t)k;
+            }
+            int sg = sgn[q] * ((p % 2) ? -1 : 1);
+            code[nc++] = 2 * key + (sg > 0);
+        }
+    qsort(code, (size_t)nc, sizeof(uint64_t), cmp_u64);
+    ok = nc % 2 == 0;
+    for (long q = 0; ok && q < nc; q += 2) ok = (code[q + 1] ^ 1) == code[q];
+out:
+    free(R); free(on); free(rw); free(idx); free(pts); free(facet); free(Y);
+    free(P.F); free(frow); free(sgn); free(code);
+    return ok;
+}
+
+static PyObject *pulled(PyObject *self, PyObject *args) {
+    Py_buffer Vb, Ab, bb;
+    int n;
+    double tol_abs;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "y*y*y*id", &Vb, &Ab, &bb, &n, &tol_abs)) return NULL;
+    int ok = 0;
+    Py_ssize_t m = bb.len / (Py_ssize_t)sizeof(double);
+    if (n >= 2 && n <= PIV_DIM && Ab.len == m * n * (Py_ssize_t)sizeof(double)
+        && Vb.len % (n * (Py_ssize_t)sizeof(double)) == 0)
+        ok = run_pulled((const double *)Vb.buf, (int)(Vb.len / (n * (Py_ssize_t)sizeof(double))),
+                        (const double *)Ab.buf, (int)m, n, (const double *)bb.buf, tol_abs);
+    PyBuffer_Release(&Vb); PyBuffer_Release(&Ab); PyBuffer_Release(&bb);
+    return PyBool_FromLong(ok);
+}
+
 static PyMethodDef methods[] = {
     {"lines3", lines3, METH_VARARGS,
      "lines3(A, b, tol_abs, out) -> vertex count (>= 4) or a negative decline code"},
@@ -1344,6 +1923,12 @@ static PyMethodDef methods[] = {
      "(negative code, 0)"},
     {"pivot", pivot, METH_VARARGS,
      "pivot(A, b, x0, c, out) -> vertex count of the proven edge walk, or a negative code"},
+    {"walk", walk, METH_VARARGS,
+     "walk(A, b, x0, c, out, info) -> vertex count of the edge walk through degenerate "
+     "vertices (info[0] = 1: proven), or a negative code"},
+    {"pulled", pulled, METH_VARARGS,
+     "pulled(V, A, b, n, tol_abs) -> whether the radial proof on a pulling triangulation "
+     "of the facets proves V to be the vertex set"},
     {"unit_rows", unit_rows, METH_VARARGS,
      "unit_rows(A, b, n, zero) -> whether every row was finite and non-zero (then A and b "
      "are scaled to unit rows in place)"},

@@ -21,7 +21,7 @@ from selftrig.errors import (
     SolverError,
     UnboundedSetError,
 )
-from selftrig.sets import _hv, _lines3, _pivot, _sum3
+from selftrig.sets import _hv, _lines3, _pivot, _pulled, _sum3
 from selftrig.sets._lp import (
     BASIS_MAX,
     Bases,
@@ -371,7 +371,7 @@ PIVOT_AFTER_LINES = 16
 BASIC_BEFORE_WALK = 256
 
 
-def _pivot_vertices(A: NDArray[np.float64], b: NDArray[np.float64]
+def _pivot_vertices(A: NDArray[np.float64], b: NDArray[np.float64], t: Tolerance
                     ) -> NDArray[np.float64] | None:
     """The vertices by the compiled edge walk from the origin, when it applies and proves
     them (``_pivot.vertices_pivot_fast``), else ``None``."""
@@ -380,7 +380,18 @@ def _pivot_vertices(A: NDArray[np.float64], b: NDArray[np.float64]
         return None
     # the kernel tests the origin itself first (declines when it is not inside, in
     # about 1 us: cheaper than a test here)
-    return _pivot.vertices_pivot_fast(A, b, _pivot.origin(n))
+    V = _pivot.vertices_pivot_fast(A, b, _pivot.origin(n))
+    if V is not None:
+        return V
+    # the simple walk declined (in a few us: a degenerate vertex, or the origin not
+    # inside): the walk through degenerate vertices (the sets of exact tubes, a hull's
+    # facets), its list proven by the radial certificate on a pulling triangulation of
+    # the facets (or by itself, when its bases were simple after all)
+    walk = _pivot.vertices_walk_fast(A, b, _pivot.origin(n))
+    if walk is None:
+        return None
+    W, proven = walk
+    return W if proven or _pulled.pulled_check(W, A, b, t) else None
 
 
 def _kernel_vertices(A: NDArray[np.float64], b: NDArray[np.float64], t: Tolerance
@@ -1276,14 +1287,14 @@ class Polytope:
         # basic solutions when they are few (a small subtrahend: 70 subsystems)
         walk_first = m > PIVOT_AFTER_LINES if n == 3 else math.comb(m, n) > BASIC_BEFORE_WALK
         if walk_first:
-            V = _pivot_vertices(A, b)
+            V = _pivot_vertices(A, b, t)
             if V is not None:
                 return V
         fast, V = _kernel_vertices(A, b, t)
         if V is not None:
             return V
         if not walk_first:
-            V = _pivot_vertices(A, b)
+            V = _pivot_vertices(A, b, t)
             if V is not None:
                 return V
         if fast and n == 3:
