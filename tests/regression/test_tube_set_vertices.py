@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from numpy.typing import NDArray
+from scipy.optimize import linprog
 
 from selftrig.sets import Polytope
 from selftrig.sets._lp import lp_support
@@ -33,6 +34,20 @@ def _rows(key: str) -> tuple[NDArray[np.float64], NDArray[np.float64], int]:
     return np.asarray(d[a]), np.asarray(d[b]), k
 
 
+def _distance_to_hull(q: NDArray[np.float64], V: NDArray[np.float64]) -> float:
+    """min |V' lam - q|_inf over lam >= 0, sum lam = 1 (one scipy HiGHS LP)."""
+    k, n = V.shape
+    c = np.zeros(k + 1)
+    c[-1] = 1.0
+    ones = np.ones((n, 1))
+    res = linprog(c, A_ub=np.vstack([np.hstack([V.T, -ones]), np.hstack([-V.T, -ones])]),
+                  b_ub=np.concatenate([q, -q]),
+                  A_eq=np.hstack([np.ones((1, k)), np.zeros((1, 1))]), b_eq=[1.0],
+                  bounds=[(0.0, None)] * k + [(None, None)], method="highs")
+    assert res.status == 0
+    return float(res.fun)
+
+
 @pytest.mark.parametrize("key", sorted(SETS))
 def test_vertices_equal_the_qhull_route_and_the_lp_supports(key: str) -> None:
     """The proven vertex list: the qhull route's points (its clusters once), every one
@@ -42,11 +57,14 @@ def test_vertices_equal_the_qhull_route_and_the_lp_supports(key: str) -> None:
     Q = np.asarray(Polytope(A, b).vertices(backend="qhull"))
     assert Q.shape[0] == k and V.shape[0] <= k
     gap = np.abs(V[:, None, :] - Q[None, :, :]).max(axis=2)
-    # every listed point is one of the qhull route's; each of those is listed or lies
-    # within 1e-7 of a listed point on the same rows (a degenerate vertex that the
-    # qhull route lists as a cluster: 3x2x10 X*_5 has four such pairs, 1e-9 to 1.6e-8
-    # apart, which the walk lists once)
-    assert gap.min(axis=1).max() <= 1e-9 and gap.min(axis=0).max() <= 1e-7
+    # every listed point is one of the qhull route's (to 1e-7: on 4x2x10 X*_7 a vertex of
+    # nearly dependent rows, singular value 2e-11, moves 1.2e-8 along them for a slack
+    # change of 1e-18; the walk solves it on well-conditioned rows), and each of those
+    # lies in conv(V) to 1e-9: the qhull route lists clusters of a degenerate vertex
+    # (3x2x10 X*_5: four second copies 1e-9 to 1.6e-8 away, on the same rows) and points
+    # of nearly dependent rows inside a face (4x2x10 X*_7: 175 points for 142 vertices)
+    assert gap.min(axis=1).max() <= 1e-7
+    assert max(_distance_to_hull(q, V) for q in Q) <= 1e-9
     P = Polytope(A, b)
     assert float((V @ np.asarray(P.A).T - np.asarray(P.b)).max()) <= 1e-9
     D = np.random.default_rng(3).normal(size=(60, A.shape[1]))

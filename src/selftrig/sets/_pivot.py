@@ -64,6 +64,13 @@ WALK_RAY_CONDITION = 1e-9
 WALK_TANGENT = 1e-12
 #: rows hit within this (relative) of the first one tie in the walk's ratio test
 WALK_TIE = 1e-9
+#: a listed point may violate a row by at most this (absolute: the certificate's test)
+WALK_FEAS = 1e-10
+#: an ill-conditioned basis is re-chosen among the rows this close (relative) to the
+#: point predicted for it
+WALK_POOL = 1e-8
+#: a greedy basis row must stand this far out of the span of those chosen before it
+WALK_BASIS_RESIDUAL = 1e-6
 
 
 @functools.lru_cache(maxsize=16)
@@ -111,9 +118,10 @@ def _first_hit_steep(slack: NDArray[np.float64], ad: NDArray[np.float64], skip: 
 
 
 def _first_vertex(A: NDArray[np.float64], b: NDArray[np.float64], x0: NDArray[np.float64],
-                  c: NDArray[np.float64]) -> list[int] | None:
+                  c: NDArray[np.float64]) -> tuple[list[int], NDArray[np.float64]] | None:
     """The rows of the vertex reached from x0 by n ray shots (each along c projected off
-    the rows hit so far), sorted; None on a ray or a degenerate step."""
+    the rows hit so far), sorted, and the point reached; None on a ray or a degenerate
+    step."""
     n = A.shape[1]
     x = x0.copy()
     hit: list[int] = []
@@ -140,7 +148,7 @@ def _first_vertex(A: NDArray[np.float64], b: NDArray[np.float64], x0: NDArray[np
             return None
         Q.append(u / nu)
         hit.append(arg)
-    return sorted(hit)
+    return sorted(hit), x
 
 
 def _verified(A: NDArray[np.float64], b: NDArray[np.float64], anorm: NDArray[np.float64],
@@ -200,9 +208,10 @@ def vertices_pivot(A: NDArray[np.float64], b: NDArray[np.float64], x0: NDArray[n
     if not np.all(b - A @ x0 > PIVOT_INTERIOR * (1.0 + np.abs(b))):
         return None
     cap = min(cap, max_vertices(m, n))
-    start = _first_vertex(A, b, x0, walk_direction(n))
-    if start is None:
+    first = _first_vertex(A, b, x0, walk_direction(n))
+    if first is None:
         return None
+    start = first[0]
     anorm = np.sqrt((A * A).sum(axis=1))
     queue = [start]
     seen = {_key(start, m)}
@@ -233,6 +242,15 @@ def vertices_pivot(A: NDArray[np.float64], b: NDArray[np.float64], x0: NDArray[n
     return np.array(out)
 
 
+def _top_product(fro2: float, n: int) -> float:
+    """An upper bound of the product of the n - 1 largest singular values of an n x n
+    matrix with squared Frobenius norm ``fro2``: their squares sum to at most fro2, so
+    by the AM-GM inequality the product is at most ``(fro2 / (n - 1))^((n - 1) / 2)``
+    (``|det| /`` this bounds s_min from below; ``fro2^((n - 1) / 2)``, the bound of
+    :func:`_verified`, is ``(n - 1)^((n - 1) / 2)`` times looser)."""
+    return float((fro2 / (n - 1)) ** (0.5 * (n - 1)))
+
+
 def _edge_rays(A: NDArray[np.float64], rows: list[int], c: NDArray[np.float64]
                ) -> list[tuple[list[int], NDArray[np.float64]]]:
     """The edge directions at a degenerate vertex with the active rows ``rows`` (more
@@ -246,7 +264,7 @@ def _edge_rays(A: NDArray[np.float64], rows: list[int], c: NDArray[np.float64]
     for S in combinations(rows, n - 1):
         M = np.vstack([A[list(S)], c])
         det = float(np.linalg.det(M))
-        smin = abs(det) / float((M * M).sum()) ** (0.5 * (n - 1))
+        smin = abs(det) / _top_product(float((M * M).sum()), n)
         if not smin >= WALK_RAY_CONDITION:
             continue
         d = np.linalg.solve(M, e)
@@ -259,18 +277,24 @@ def _edge_rays(A: NDArray[np.float64], rows: list[int], c: NDArray[np.float64]
     return out
 
 
-def _solved(A: NDArray[np.float64], b: NDArray[np.float64], anorm: NDArray[np.float64],
-            rows: list[int]
-            ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
-                       list[int]] | None:
-    """``(x, slack, A_B, active)`` of the basic solution on ``rows`` (n rows, s_min >=
-    INC_CONDITION), with ``active`` the other rows within the solve's error bound or
-    ``INC_ACTIVE (1 + |b_i|)``; None when ill-conditioned or a row is violated beyond
-    that bound."""
+def _solve_basis(A: NDArray[np.float64], b: NDArray[np.float64], anorm: NDArray[np.float64],
+                 rows: list[int]
+                 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
+                            list[int]] | None:
+    """``(x, slack, A_B, near)`` of the basic solution on ``rows`` (n rows, s_min >=
+    INC_CONDITION; None below), with ``near`` the other rows whose slack is below the
+    solve's error bound or ``INC_ACTIVE (1 + |b_i|)`` (violated rows included)."""
     n = A.shape[1]
     AI, bI = A[rows], b[rows]
-    det = float(np.linalg.det(AI))
-    smin = abs(det) / float((AI * AI).sum()) ** (0.5 * (n - 1))
+    if float(np.linalg.det(AI)) == 0.0:
+        return None
+    # s_min = 1 / |A_B^-1|_2 >= 1 / |A_B^-1|_F (within sqrt(n) of it, where the bound by
+    # the determinant can be off by the spread of the singular values); the computed
+    # inverse is the exact one of A_B + E, |E| <= n eps |A_B| (column by column), hence
+    # the relative 1e-12 and the absolute 1e-13 n |A_B|_F taken off
+    X = np.linalg.inv(AI)
+    smin = (1.0 / (float(np.sqrt((X * X).sum())) * (1.0 + 1e-12))
+            - 1e-13 * n * float(np.sqrt((AI * AI).sum())))
     if not smin >= INC_CONDITION:
         return None
     x = np.asarray(np.linalg.solve(AI, bI), dtype=np.float64)
@@ -281,9 +305,66 @@ def _solved(A: NDArray[np.float64], b: NDArray[np.float64], anorm: NDArray[np.fl
     need = np.maximum(err * anorm + 1e-14 * (1.0 + np.abs(b)), INC_ACTIVE * (1.0 + np.abs(b)))
     near = slack <= need
     near[rows] = False
-    if np.any(slack[near] < -need[near]):
-        return None
     return x, slack, AI, [int(i) for i in np.flatnonzero(near)]
+
+
+def _greedy_basis(A: NDArray[np.float64], pool: list[int], first: int) -> list[int] | None:
+    """n rows of ``pool`` (ascending), starting with ``first`` (when >= 0), each the one
+    farthest from the span of those chosen (Gram-Schmidt, first on ties); sorted, or None
+    when the farthest is within ``WALK_BASIS_RESIDUAL`` of the span."""
+    n = A.shape[1]
+    chosen: list[int] = []
+    Q: list[NDArray[np.float64]] = []
+    if first >= 0:
+        chosen.append(first)
+        Q.append(A[first] / float(np.sqrt(A[first] @ A[first])))
+    while len(chosen) < n:
+        best, arg, bu = 0.0, -1, np.zeros(n)
+        for i in pool:
+            if i in chosen:
+                continue
+            u = A[i].copy()
+            for q in Q:
+                u = u - (q @ u) * q
+            nu = float(np.sqrt(u @ u))
+            if nu > best:
+                best, arg, bu = nu, i, u
+        if not best >= WALK_BASIS_RESIDUAL:
+            return None
+        chosen.append(arg)
+        Q.append(bu / best)
+    return sorted(chosen)
+
+
+def _rebased(A: NDArray[np.float64], b: NDArray[np.float64], anorm: NDArray[np.float64],
+             rows: list[int], y: NDArray[np.float64]
+             ) -> tuple[list[int], tuple[NDArray[np.float64], NDArray[np.float64],
+                                         NDArray[np.float64], list[int]]] | None:
+    """The basis popped and its solution, re-chosen where it fails: an ill-conditioned
+    basis is replaced by a greedy one among the rows within ``WALK_POOL (1 + |b_i|)`` of
+    the point y predicted for it; a solution violating a row by more than ``WALK_FEAS``
+    by a greedy basis of its rows and near rows that starts with the most violated
+    (once each). None when that fails too."""
+    sol = _solve_basis(A, b, anorm, rows)
+    if sol is None:
+        sy = b - A @ y
+        pool = [int(i) for i in np.flatnonzero(sy <= WALK_POOL * (1.0 + np.abs(b)))]
+        nb = _greedy_basis(A, pool, -1)
+        if nb is None:
+            return None
+        rows, sol = nb, _solve_basis(A, b, anorm, nb)
+        if sol is None:
+            return None
+    slack, near = sol[1], sol[3]
+    if near and float(slack[near].min()) < -WALK_FEAS:
+        worst = near[int(np.argmin(slack[near]))]
+        nb = _greedy_basis(A, sorted(rows + near), worst)
+        if nb is None:
+            return None
+        rows, sol = nb, _solve_basis(A, b, anorm, nb)
+        if sol is None or (sol[3] and float(sol[1][sol[3]].min()) < -WALK_FEAS):
+            return None
+    return rows, sol
 
 
 def vertices_walk(A: NDArray[np.float64], b: NDArray[np.float64], x0: NDArray[np.float64],
@@ -311,8 +392,9 @@ def vertices_walk(A: NDArray[np.float64], b: NDArray[np.float64], x0: NDArray[np
         V are *candidates*: a degenerate vertex (rows within the bound of its basis
         beyond the n of it) is listed once per active set and left along every edge of its cone
         (:func:`_edge_rays`), and the caller proves the list
-        (:func:`selftrig.sets._pulled.pulled_certificate`); an ill-conditioned basis
-        (or one with a row violated beyond its bound) is skipped. None: x0 not inside,
+        (:func:`selftrig.sets._pulled.pulled_certificate`); an ill-conditioned basis,
+        or one whose solution violates a row by more than ``WALK_FEAS``, is re-chosen
+        once (:func:`_rebased`) or skipped. None: x0 not inside,
         a ray, a vertex with more than ``WALK_MAX_ACTIVE`` active rows or more than
         ``WALK_MAX_SUBSETS`` (n - 1)-subsets of them, more than ``cap`` vertices or
         ``4 n cap`` bases.
@@ -327,27 +409,28 @@ def vertices_walk(A: NDArray[np.float64], b: NDArray[np.float64], x0: NDArray[np
     if not np.all(b - A @ x0 > PIVOT_INTERIOR * (1.0 + np.abs(b))):
         return None
     cap = min(cap, max_vertices(m, n))
-    start = _first_vertex(A, b, x0, walk_direction(n))
-    if start is None:
+    first = _first_vertex(A, b, x0, walk_direction(n))
+    if first is None:
         return None
     c = walk_direction(n)
     anorm = np.sqrt((A * A).sum(axis=1))
-    queue = [start]
-    queued = {frozenset(start)}
+    queue = [first]
+    queued = {frozenset(first[0])}
     done: set[frozenset[int]] = set()
     out: list[NDArray[np.float64]] = []
     proven = True
     head = 0
     while head < len(queue):
-        rows = queue[head]
+        rows, y = queue[head]
         head += 1
-        sol = _solved(A, b, anorm, rows)
-        if sol is None:
-            # an ill-conditioned basis of a degenerate vertex (or a violated row): its
-            # vertex may come through another basis; no longer proven by the walk
+        again = _rebased(A, b, anorm, rows, y)
+        if again is None or again[0] != rows:
+            # an ill-conditioned basis or a violated row (a degenerate vertex reached
+            # on the wrong rows): re-chosen or skipped, no longer proven by the walk
             proven = False
+        if again is None:
             continue
-        x, slack, AI, near = sol
+        rows, (x, slack, AI, near) = again
         key = frozenset(rows + near)
         if key in done:
             continue
@@ -355,32 +438,35 @@ def vertices_walk(A: NDArray[np.float64], b: NDArray[np.float64], x0: NDArray[np
             return None
         done.add(key)
         out.append(x)
-        nxt: list[list[int]] = []
+        nxt: list[tuple[list[int], NDArray[np.float64]]] = []
         if not near:
             for p in range(n):
                 e = np.zeros(n)
                 e[p] = -1.0
                 d = np.linalg.solve(AI, e)  # along the rows I - {I[p]}, off row I[p]
-                arg = _first_hit_steep(slack, A @ d, rows)
+                ad = A @ d
+                arg = _first_hit_steep(slack, ad, rows)
                 if arg < 0:
                     return None  # a ray: unbounded
-                nxt.append(sorted(rows[:p] + rows[p + 1:] + [arg]))
+                nxt.append((sorted(rows[:p] + rows[p + 1:] + [arg]),
+                            x + (slack[arg] / ad[arg]) * d))
         else:
             proven = False
             active = sorted(rows + near)
             if len(active) > WALK_MAX_ACTIVE or math.comb(len(active), n - 1) > WALK_MAX_SUBSETS:
                 return None
             for S, d in _edge_rays(A, active, c):
-                arg = _first_hit_steep(slack, A @ d, active)
+                ad = A @ d
+                arg = _first_hit_steep(slack, ad, active)
                 if arg < 0:
                     return None
-                nxt.append(sorted([*S, arg]))
-        for r in nxt:
+                nxt.append((sorted([*S, arg]), x + (slack[arg] / ad[arg]) * d))
+        for r, yr in nxt:
             if frozenset(r) not in queued:
                 if len(queued) >= 4 * n * cap:
                     return None
                 queued.add(frozenset(r))
-                queue.append(r)
+                queue.append((r, yr))
     return np.array(out), proven
 
 

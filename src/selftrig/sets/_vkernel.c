@@ -1173,7 +1173,7 @@ static void sort_small(int *r, int n) { /* insertion sort of n <= PIV_DIM ints *
 
 /* the sorted rows of the first vertex reached from x0 (0), or a negative code */
 static int first_vertex(const double *A, const double *b, int m, int n, const double *x0,
-                        const double *c, int *hit) {
+                        const double *c, int *hit, double *xout) {
     double x[PIV_DIM], Q[PIV_DIM][PIV_DIM], d[PIV_DIM], u[PIV_DIM];
     memcpy(x, x0, (size_t)n * sizeof(double));
     for (int k = 0; k < n; k++) {
@@ -1208,6 +1208,7 @@ static int first_vertex(const double *A, const double *b, int m, int n, const do
         hit[k] = arg;
     }
     sort_small(hit, n);
+    if (xout) memcpy(xout, x, (size_t)n * sizeof(double));
     return 0;
 }
 
@@ -1236,7 +1237,7 @@ static long run_pivot(const double *A, const double *b, int m, int n, const doub
         if (!(b[i] - dotn(A + (size_t)i * n, x0, n) > PIV_INTERIOR * (1.0 + fabs(b[i]))))
             return D_EMPTY; /* x0 not inside */
     int start[PIV_DIM];
-    int walk = first_vertex(A, b, m, n, x0, c, start); /* before any allocation */
+    int walk = first_vertex(A, b, m, n, x0, c, start, NULL); /* before any allocation */
     if (walk < 0) return walk;
     long tsize = 16;
     while (tsize < 2 * cap) tsize *= 2;
@@ -1348,6 +1349,9 @@ static PyObject *pivot(PyObject *self, PyObject *args) {
 #define WALK_SUBSETS 128
 #define WALK_RAY_COND 1e-9
 #define WALK_TIE 1e-9
+#define WALK_FEAS 1e-10
+#define WALK_POOL 1e-8
+#define WALK_BASIS_RESIDUAL 1e-6
 
 typedef struct { uint64_t *lo, *hi; unsigned char *used; uint64_t mask; long count; } MaskSet;
 
@@ -1430,11 +1434,12 @@ static int first_hit_steep(const double *A, const double *slack, int m, int n,
 }
 
 typedef struct {
-    int *queue; long tail, size, qcap; MaskSet queued; int n;
+    int *queue; double *ys; long tail, size, qcap; MaskSet queued; int n;
 } WalkQueue;
 
-/* queue the sorted basis r unless queued before: 0, or D_CAP when full (D_MEMORY) */
-static int walk_push(WalkQueue *w, int *r) {
+/* queue the sorted basis r and its predicted point y unless queued before: 0, or
+ * D_CAP when full (D_MEMORY) */
+static int walk_push(WalkQueue *w, int *r, const double *y) {
     sort_small(r, w->n);
     uint64_t lo, hi;
     rows_mask(r, w->n, &lo, &hi);
@@ -1445,9 +1450,13 @@ static int walk_push(WalkQueue *w, int *r) {
         long ns = 2 * w->size;
         int *g = realloc(w->queue, (size_t)ns * (size_t)w->n * sizeof(int));
         if (!g) return D_MEMORY;
-        w->queue = g; w->size = ns;
+        w->queue = g;
+        double *gy = realloc(w->ys, (size_t)ns * (size_t)w->n * sizeof(double));
+        if (!gy) return D_MEMORY;
+        w->ys = gy; w->size = ns;
     }
     memcpy(w->queue + w->tail * w->n, r, (size_t)w->n * sizeof(int));
+    memcpy(w->ys + w->tail * w->n, y, (size_t)w->n * sizeof(double));
     w->tail++;
     return 0;
 }
@@ -1455,7 +1464,7 @@ static int walk_push(WalkQueue *w, int *r) {
 /* the edges of a degenerate vertex (active rows act[0..q), sorted): 0 or a code */
 static int walk_cone(const double *A, const double *slack, int m, int n, const double *c,
                      const int *act, int q, const unsigned char *skip, double *ad,
-                     WalkQueue *w) {
+                     const double *x, WalkQueue *w) {
     int S[PIV_DIM], pos[PIV_DIM], k = n - 1;
     for (int t = 0; t < k; t++) pos[t] = t;
     for (;;) {
@@ -1469,7 +1478,7 @@ static int walk_cone(const double *A, const double *slack, int m, int n, const d
         for (int j = 0; j < n; j++) M[k * n + j] = c[j];
         for (int t = 0; t < n * n; t++) fro += M[t] * M[t];
         double det = lu_factor(M, n, perm);
-        double smin = fabs(det) / pow(fro, 0.5 * (n - 1));
+        double smin = fabs(det) / pow(fro / (n - 1), 0.5 * (n - 1)); /* _top_product */
         if (smin >= WALK_RAY_COND) {
             e[n - 1] = 1.0;
             lu_solve(M, perm, n, e, d);
@@ -1488,9 +1497,11 @@ static int walk_cone(const double *A, const double *slack, int m, int n, const d
                 int arg = first_hit_steep(A, slack, m, n, d, skip, ad);
                 if (arg < 0) return D_UNBOUNDED;
                 int nb[PIV_DIM];
+                double yn[PIV_DIM], step = slack[arg] / ad[arg];
                 memcpy(nb, S, (size_t)k * sizeof(int));
                 nb[k] = arg;
-                int code = walk_push(w, nb);
+                for (int j = 0; j < n; j++) yn[j] = x[j] + step * d[j];
+                int code = walk_push(w, nb, yn);
                 if (code) return code;
             }
         }
@@ -1503,6 +1514,115 @@ static int walk_cone(const double *A, const double *slack, int m, int n, const d
     }
 }
 
+/* _solve_basis: 1 and (x, slack, near) when the basis is well conditioned, else 0; M and
+ * perm keep its LU factors */
+static int solve_basis(const double *A, const double *b, int m, int n, const double *anorm,
+                       const int *rows, double *M, int *perm, double *x, double *slack,
+                       int *near, int *nnear) {
+    double bI[PIV_DIM], fro = 0.0, xmax = 0.0, bmax = 0.0;
+    for (int t = 0; t < n; t++) {
+        for (int j = 0; j < n; j++) {
+            double a = A[(size_t)rows[t] * n + j];
+            M[t * n + j] = a;
+            fro += a * a;
+        }
+        bI[t] = b[rows[t]];
+        bmax = mx(bmax, fabs(bI[t]));
+    }
+    if (lu_factor(M, n, perm) == 0.0) return 0;
+    double inv2 = 0.0;
+    for (int j = 0; j < n; j++) { /* the inverse column by column */
+        double e[PIV_DIM] = {0}, col[PIV_DIM];
+        e[j] = 1.0;
+        lu_solve(M, perm, n, e, col);
+        for (int t = 0; t < n; t++) inv2 += col[t] * col[t];
+    }
+    double smin = 1.0 / (sqrt(inv2) * (1.0 + 1e-12)) - 1e-13 * n * sqrt(fro);
+    if (!(smin >= PIV_CONDITION)) return 0;
+    lu_solve(M, perm, n, bI, x);
+    double rr = 0.0;
+    for (int t = 0; t < n; t++) {
+        double rt = dotn(A + (size_t)rows[t] * n, x, n) - bI[t];
+        rr += rt * rt;
+        xmax = mx(xmax, fabs(x[t]));
+    }
+    double err = (sqrt(rr) + 1e-14 * (1.0 + xmax + bmax)) / smin;
+    int q = 0;
+    for (int i = 0; i < m; i++) {
+        slack[i] = b[i] - dotn(A + (size_t)i * n, x, n);
+        if (in_rows(rows, n, i)) continue;
+        double need = mx(err * anorm[i] + 1e-14 * (1.0 + fabs(b[i])),
+                         PIV_ACTIVE * (1.0 + fabs(b[i])));
+        if (slack[i] <= need) near[q++] = i;
+    }
+    *nnear = q;
+    return 1;
+}
+
+/* _greedy_basis: 1 and the sorted basis in out, or 0 */
+static int greedy_basis(const double *A, int n, const int *pool, int np, int first, int *out) {
+    double Q[PIV_DIM][PIV_DIM], u[PIV_DIM], bu[PIV_DIM];
+    int k = 0;
+    if (first >= 0) {
+        double nf = sqrt(dotn(A + (size_t)first * n, A + (size_t)first * n, n));
+        for (int j = 0; j < n; j++) Q[0][j] = A[(size_t)first * n + j] / nf;
+        out[k++] = first;
+    }
+    while (k < n) {
+        double best = 0.0;
+        int arg = -1;
+        for (int t = 0; t < np; t++) {
+            int i = pool[t];
+            if (in_rows(out, k, i)) continue;
+            memcpy(u, A + (size_t)i * n, (size_t)n * sizeof(double));
+            for (int q = 0; q < k; q++) {
+                double g = dotn(Q[q], u, n);
+                for (int j = 0; j < n; j++) u[j] -= g * Q[q][j];
+            }
+            double nu = sqrt(dotn(u, u, n));
+            if (nu > best) { best = nu; arg = i; memcpy(bu, u, (size_t)n * sizeof(double)); }
+        }
+        if (!(best >= WALK_BASIS_RESIDUAL)) return 0;
+        for (int j = 0; j < n; j++) Q[k][j] = bu[j] / best;
+        out[k++] = arg;
+    }
+    sort_small(out, n);
+    return 1;
+}
+
+/* the smallest slack among the near rows (first on ties), or -1 when none */
+static int most_violated(const double *slack, const int *near, int q) {
+    int arg = -1;
+    for (int t = 0; t < q; t++)
+        if (arg < 0 || slack[near[t]] < slack[arg]) arg = near[t];
+    return arg;
+}
+
+/* _rebased: 1 with rows (possibly re-chosen) solved, or 0; pool has m ints of room */
+static int rebased(const double *A, const double *b, int m, int n, const double *anorm,
+                   int *rows, const double *y, double *M, int *perm, double *x,
+                   double *slack, int *near, int *nnear, int *pool) {
+    if (!solve_basis(A, b, m, n, anorm, rows, M, perm, x, slack, near, nnear)) {
+        int np = 0;
+        for (int i = 0; i < m; i++)
+            if (b[i] - dotn(A + (size_t)i * n, y, n) <= WALK_POOL * (1.0 + fabs(b[i])))
+                pool[np++] = i;
+        if (!greedy_basis(A, n, pool, np, -1, rows)) return 0;
+        if (!solve_basis(A, b, m, n, anorm, rows, M, perm, x, slack, near, nnear)) return 0;
+    }
+    int worst = most_violated(slack, near, *nnear);
+    if (worst >= 0 && slack[worst] < -WALK_FEAS) {
+        int np = 0;
+        for (int i = 0; i < m; i++) /* rows + near, ascending */
+            if (in_rows(rows, n, i) || in_rows(near, *nnear, i)) pool[np++] = i;
+        if (!greedy_basis(A, n, pool, np, worst, rows)) return 0;
+        if (!solve_basis(A, b, m, n, anorm, rows, M, perm, x, slack, near, nnear)) return 0;
+        int w2 = most_violated(slack, near, *nnear);
+        if (w2 >= 0 && slack[w2] < -WALK_FEAS) return 0;
+    }
+    return 1;
+}
+
 static long run_walk(const double *A, const double *b, int m, int n, const double *x0,
                      const double *c, double *out, long cap, int64_t *proven) {
     if (n < 2 || n > PIV_DIM || m <= n || m > WALK_ROWS || cap < 1) return D_SHAPE;
@@ -1510,7 +1630,8 @@ static long run_walk(const double *A, const double *b, int m, int n, const doubl
         if (!(b[i] - dotn(A + (size_t)i * n, x0, n) > PIV_INTERIOR * (1.0 + fabs(b[i]))))
             return D_EMPTY;
     int start[PIV_DIM];
-    int first = first_vertex(A, b, m, n, x0, c, start);
+    double y0[PIV_DIM];
+    int first = first_vertex(A, b, m, n, x0, c, start, y0);
     if (first < 0) return first;
     WalkQueue w = {0};
     MaskSet done = {0};
@@ -1518,55 +1639,34 @@ static long run_walk(const double *A, const double *b, int m, int n, const doubl
     w.qcap = 4 * (long)n * cap;
     w.size = 64;
     w.queue = malloc((size_t)w.size * (size_t)n * sizeof(int));
+    w.ys = malloc((size_t)w.size * (size_t)n * sizeof(double));
     double *slack = malloc((size_t)m * sizeof(double));
     double *anorm = malloc((size_t)m * sizeof(double));
     double *ad = malloc((size_t)m * sizeof(double));
     int *act = malloc((size_t)m * sizeof(int));
+    int *near = malloc((size_t)m * sizeof(int));
+    int *pool = malloc((size_t)m * sizeof(int));
     unsigned char *skip = calloc((size_t)m, 1);
     long code = D_MEMORY, k = 0;
     int ok_q = maskset_init(&w.queued), ok_d = maskset_init(&done);
-    if (!w.queue || !slack || !anorm || !ad || !act || !skip || !ok_q || !ok_d) goto done;
+    if (!w.queue || !w.ys || !slack || !anorm || !ad || !act || !near || !pool || !skip
+        || !ok_q || !ok_d)
+        goto done;
     for (int i = 0; i < m; i++) anorm[i] = sqrt(dotn(A + (size_t)i * n, A + (size_t)i * n, n));
     *proven = 1;
-    if (walk_push(&w, start)) goto done;
+    if (walk_push(&w, start, y0)) goto done;
     for (long head = 0; head < w.tail; head++) {
-        int rows[PIV_DIM];
+        int rows[PIV_DIM], popped[PIV_DIM], perm[PIV_DIM], nnear = 0;
+        double M[PIV_DIM * PIV_DIM], x[PIV_DIM], d[PIV_DIM], y[PIV_DIM];
         memcpy(rows, w.queue + head * n, (size_t)n * sizeof(int));
-        double M[PIV_DIM * PIV_DIM], bI[PIV_DIM], x[PIV_DIM], d[PIV_DIM];
-        int perm[PIV_DIM];
-        double fro = 0.0, xmax = 0.0, bmax = 0.0;
-        for (int t = 0; t < n; t++) {
-            for (int j = 0; j < n; j++) {
-                double a = A[(size_t)rows[t] * n + j];
-                M[t * n + j] = a;
-                fro += a * a;
-            }
-            bI[t] = b[rows[t]];
-            bmax = mx(bmax, fabs(bI[t]));
-        }
-        double det = lu_factor(M, n, perm);
-        double smin = fabs(det) / pow(fro, 0.5 * (n - 1));
-        if (!(smin >= PIV_CONDITION)) { *proven = 0; continue; }
-        lu_solve(M, perm, n, bI, x);
-        double rr = 0.0;
-        for (int t = 0; t < n; t++) {
-            double rt = dotn(A + (size_t)rows[t] * n, x, n) - bI[t];
-            rr += rt * rt;
-            xmax = mx(xmax, fabs(x[t]));
-        }
-        double err = (sqrt(rr) + 1e-14 * (1.0 + xmax + bmax)) / smin;
-        int q = 0, bad = 0;
-        for (int i = 0; i < m; i++) {
-            slack[i] = b[i] - dotn(A + (size_t)i * n, x, n);
-            if (in_rows(rows, n, i)) { act[q++] = i; continue; }
-            double need = mx(err * anorm[i] + 1e-14 * (1.0 + fabs(b[i])),
-                             PIV_ACTIVE * (1.0 + fabs(b[i])));
-            if (slack[i] <= need) {
-                act[q++] = i;
-                bad |= slack[i] < -need;
-            }
-        }
-        if (bad) { *proven = 0; continue; }
+        memcpy(popped, rows, sizeof rows);
+        memcpy(y, w.ys + head * n, (size_t)n * sizeof(double));
+        int ok = rebased(A, b, m, n, anorm, rows, y, M, perm, x, slack, near, &nnear, pool);
+        if (!ok || memcmp(rows, popped, (size_t)n * sizeof(int)) != 0) *proven = 0;
+        if (!ok) continue;
+        int q = 0; /* the active rows rows + near, ascending */
+        for (int i = 0; i < m; i++)
+            if (in_rows(rows, n, i) || in_rows(near, nnear, i)) act[q++] = i;
         uint64_t lo, hi;
         rows_mask(act, q, &lo, &hi);
         int fresh = maskset_insert(&done, lo, hi);
@@ -1578,7 +1678,7 @@ static long run_walk(const double *A, const double *b, int m, int n, const doubl
         for (int t = 0; t < q; t++) skip[act[t]] = 1;
         if (q == n) {
             for (int p = 0; p < n; p++) {
-                double e[PIV_DIM] = {0};
+                double e[PIV_DIM] = {0}, yn[PIV_DIM];
                 e[p] = -1.0;
                 lu_solve(M, perm, n, e, d);
                 int arg = first_hit_steep(A, slack, m, n, d, skip, ad);
@@ -1587,7 +1687,9 @@ static long run_walk(const double *A, const double *b, int m, int n, const doubl
                 for (int t = 0; t < n; t++)
                     if (t != p) nb[u++] = rows[t];
                 nb[u] = arg;
-                int pc = walk_push(&w, nb);
+                double step = slack[arg] / ad[arg];
+                for (int j = 0; j < n; j++) yn[j] = x[j] + step * d[j];
+                int pc = walk_push(&w, nb, yn);
                 if (pc) { code = pc; goto done; }
             }
         } else {
@@ -1596,14 +1698,15 @@ static long run_walk(const double *A, const double *b, int m, int n, const doubl
             double subsets = 1.0; /* C(q, n - 1), exact in a double for q <= 16 */
             for (int t = 0; t < n - 1; t++) subsets = subsets * (q - t) / (t + 1);
             if (subsets > WALK_SUBSETS) { code = D_CAP; goto done; }
-            int cc = walk_cone(A, slack, m, n, c, act, q, skip, ad, &w);
+            int cc = walk_cone(A, slack, m, n, c, act, q, skip, ad, x, &w);
             if (cc) { code = cc; goto done; }
         }
         for (int t = 0; t < q; t++) skip[act[t]] = 0;
     }
     code = k;
 done:
-    free(w.queue); free(slack); free(anorm); free(ad); free(act); free(skip);
+    free(w.queue); free(w.ys); free(slack); free(anorm); free(ad); free(act); free(near);
+    free(pool); free(skip);
     maskset_free(&w.queued); maskset_free(&done);
     return code;
 }
