@@ -286,15 +286,19 @@ def _solve_basis(A: NDArray[np.float64], b: NDArray[np.float64], anorm: NDArray[
     solve's error bound or ``INC_ACTIVE (1 + |b_i|)`` (violated rows included)."""
     n = A.shape[1]
     AI, bI = A[rows], b[rows]
-    if float(np.linalg.det(AI)) == 0.0:
+    det = float(np.linalg.det(AI))
+    if det == 0.0:
         return None
-    # s_min = 1 / |A_B^-1|_2 >= 1 / |A_B^-1|_F (within sqrt(n) of it, where the bound by
-    # the determinant can be off by the spread of the singular values); the computed
-    # inverse is the exact one of A_B + E, |E| <= n eps |A_B| (column by column), hence
-    # the relative 1e-12 and the absolute 1e-13 n |A_B|_F taken off
-    X = np.linalg.inv(AI)
-    smin = (1.0 / (float(np.sqrt((X * X).sum())) * (1.0 + 1e-12))
-            - 1e-13 * n * float(np.sqrt((AI * AI).sum())))
+    fro2 = float((AI * AI).sum())
+    smin = abs(det) / _top_product(fro2, n)
+    if not smin >= INC_CONDITION:
+        # s_min = 1 / |A_B^-1|_2 >= 1 / |A_B^-1|_F (within sqrt(n) of it, where the bound
+        # by the determinant can be off by the spread of the singular values); the
+        # computed inverse is the exact one of A_B + E, |E| <= n eps |A_B| (column by
+        # column), hence the relative 1e-12 and the absolute 1e-13 n |A_B|_F taken off
+        X = np.linalg.inv(AI)
+        smin = (1.0 / (float(np.sqrt((X * X).sum())) * (1.0 + 1e-12))
+                - 1e-13 * n * math.sqrt(fro2))
     if not smin >= INC_CONDITION:
         return None
     x = np.asarray(np.linalg.solve(AI, bI), dtype=np.float64)
@@ -419,10 +423,14 @@ def vertices_walk(A: NDArray[np.float64], b: NDArray[np.float64], x0: NDArray[np
     done: set[frozenset[int]] = set()
     out: list[NDArray[np.float64]] = []
     proven = True
+    near_seen = False  # a degenerate vertex listed: bases inside its rows are skipped
     head = 0
+    listed: list[frozenset[int]] = []  # the active sets of the vertices listed, in order
     while head < len(queue):
         rows, y = queue[head]
         head += 1
+        if near_seen and any(frozenset(rows) <= act for act in listed):
+            continue  # a basis of a listed degenerate vertex: the same point
         again = _rebased(A, b, anorm, rows, y)
         if again is None or again[0] != rows:
             # an ill-conditioned basis or a violated row (a degenerate vertex reached
@@ -437,6 +445,7 @@ def vertices_walk(A: NDArray[np.float64], b: NDArray[np.float64], x0: NDArray[np
         if len(out) >= cap:
             return None
         done.add(key)
+        listed.append(key)
         out.append(x)
         nxt: list[tuple[list[int], NDArray[np.float64]]] = []
         if not near:
@@ -452,6 +461,7 @@ def vertices_walk(A: NDArray[np.float64], b: NDArray[np.float64], x0: NDArray[np
                             x + (slack[arg] / ad[arg]) * d))
         else:
             proven = False
+            near_seen = True
             active = sorted(rows + near)
             if len(active) > WALK_MAX_ACTIVE or math.comb(len(active), n - 1) > WALK_MAX_SUBSETS:
                 return None

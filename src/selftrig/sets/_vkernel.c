@@ -1406,30 +1406,27 @@ static void rows_mask(const int *r, int q, uint64_t *lo, uint64_t *hi) {
     }
 }
 
-/* _first_hit_steep: -1 when no row stops the ray. skip[i] marks the rows left out.
- * A quotient slack / ad is formed only where it can matter: slack >= t ad (1 + 1e-14),
- * as computed, gives a quotient >= t after rounding (relative errors below 3 eps), so
- * the rows and ties found are those of the reference's full loops. */
+/* _first_hit_steep: -1 when no row stops the ray. skip[i] marks the rows left out; ad and
+ * tt (m each) receive a_i'd and the step slack_i / ad_i of each row (inf when ad_i <= 0),
+ * the same quotients as the reference's. */
 static int first_hit_steep(const double *A, const double *slack, int m, int n,
-                           const double *d, const unsigned char *skip, double *ad) {
+                           const double *d, const unsigned char *skip, double *ad,
+                           double *tt) {
     double best = INFINITY;
     int arg = -1;
     for (int i = 0; i < m; i++) {
+        tt[i] = INFINITY;
         if (skip[i]) continue;
         ad[i] = dotn(A + (size_t)i * n, d, n);
-        if (ad[i] > 0.0 && slack[i] < best * ad[i] * (1.0 + 1e-14) && slack[i] / ad[i] < best) {
-            best = slack[i] / ad[i];
-            arg = i;
+        if (ad[i] > 0.0) {
+            tt[i] = slack[i] / ad[i];
+            if (tt[i] < best) { best = tt[i]; arg = i; }
         }
     }
     if (arg < 0) return -1;
     double reach = best + WALK_TIE * (1.0 + fabs(best));
-    for (int i = 0; i < m; i++) {
-        if (skip[i]) continue;
-        if (ad[i] > ad[arg] && slack[i] <= reach * ad[i] * (1.0 + 1e-14)
-            && slack[i] / ad[i] <= reach)
-            arg = i;
-    }
+    for (int i = 0; i < m; i++)
+        if (tt[i] <= reach && ad[i] > ad[arg]) arg = i;
     return arg;
 }
 
@@ -1464,7 +1461,7 @@ static int walk_push(WalkQueue *w, int *r, const double *y) {
 /* the edges of a degenerate vertex (active rows act[0..q), sorted): 0 or a code */
 static int walk_cone(const double *A, const double *slack, int m, int n, const double *c,
                      const int *act, int q, const unsigned char *skip, double *ad,
-                     const double *x, WalkQueue *w) {
+                     double *tt, const double *x, WalkQueue *w) {
     int S[PIV_DIM], pos[PIV_DIM], k = n - 1;
     for (int t = 0; t < k; t++) pos[t] = t;
     for (;;) {
@@ -1494,7 +1491,7 @@ static int walk_cone(const double *A, const double *slack, int m, int n, const d
             if (le || ge) {
                 if (!le)
                     for (int j = 0; j < n; j++) d[j] = -d[j];
-                int arg = first_hit_steep(A, slack, m, n, d, skip, ad);
+                int arg = first_hit_steep(A, slack, m, n, d, skip, ad, tt);
                 if (arg < 0) return D_UNBOUNDED;
                 int nb[PIV_DIM];
                 double yn[PIV_DIM], step = slack[arg] / ad[arg];
@@ -1529,15 +1526,19 @@ static int solve_basis(const double *A, const double *b, int m, int n, const dou
         bI[t] = b[rows[t]];
         bmax = mx(bmax, fabs(bI[t]));
     }
-    if (lu_factor(M, n, perm) == 0.0) return 0;
-    double inv2 = 0.0;
-    for (int j = 0; j < n; j++) { /* the inverse column by column */
-        double e[PIV_DIM] = {0}, col[PIV_DIM];
-        e[j] = 1.0;
-        lu_solve(M, perm, n, e, col);
-        for (int t = 0; t < n; t++) inv2 += col[t] * col[t];
+    double det = lu_factor(M, n, perm);
+    if (det == 0.0) return 0;
+    double smin = fabs(det) / pow(fro / (n - 1), 0.5 * (n - 1)); /* _top_product */
+    if (!(smin >= PIV_CONDITION)) {
+        double inv2 = 0.0;
+        for (int j = 0; j < n; j++) { /* the inverse column by column */
+            double e[PIV_DIM] = {0}, col[PIV_DIM];
+            e[j] = 1.0;
+            lu_solve(M, perm, n, e, col);
+            for (int t = 0; t < n; t++) inv2 += col[t] * col[t];
+        }
+        smin = 1.0 / (sqrt(inv2) * (1.0 + 1e-12)) - 1e-13 * n * sqrt(fro);
     }
-    double smin = 1.0 / (sqrt(inv2) * (1.0 + 1e-12)) - 1e-13 * n * sqrt(fro);
     if (!(smin >= PIV_CONDITION)) return 0;
     lu_solve(M, perm, n, bI, x);
     double rr = 0.0;
@@ -1547,16 +1548,24 @@ static int solve_basis(const double *A, const double *b, int m, int n, const dou
         xmax = mx(xmax, fabs(x[t]));
     }
     double err = (sqrt(rr) + 1e-14 * (1.0 + xmax + bmax)) / smin;
-    int q = 0;
+    int q = 0, r = 0; /* rows is sorted */
     for (int i = 0; i < m; i++) {
         slack[i] = b[i] - dotn(A + (size_t)i * n, x, n);
-        if (in_rows(rows, n, i)) continue;
+        if (r < n && rows[r] == i) { r++; continue; }
         double need = mx(err * anorm[i] + 1e-14 * (1.0 + fabs(b[i])),
                          PIV_ACTIVE * (1.0 + fabs(b[i])));
         if (slack[i] <= need) near[q++] = i;
     }
     *nnear = q;
     return 1;
+}
+
+/* the union of the sorted rows (n) and near (q) rows, ascending, into out: its size */
+static int merge_rows(const int *rows, int n, const int *near, int q, int *out) {
+    int a = 0, c = 0, k = 0;
+    while (a < n || c < q)
+        out[k++] = (c >= q || (a < n && rows[a] < near[c])) ? rows[a++] : near[c++];
+    return k;
 }
 
 /* _greedy_basis: 1 and the sorted basis in out, or 0 */
@@ -1612,9 +1621,7 @@ static int rebased(const double *A, const double *b, int m, int n, const double 
     }
     int worst = most_violated(slack, near, *nnear);
     if (worst >= 0 && slack[worst] < -WALK_FEAS) {
-        int np = 0;
-        for (int i = 0; i < m; i++) /* rows + near, ascending */
-            if (in_rows(rows, n, i) || in_rows(near, *nnear, i)) pool[np++] = i;
+        int np = merge_rows(rows, n, near, *nnear, pool); /* rows + near, ascending */
         if (!greedy_basis(A, n, pool, np, worst, rows)) return 0;
         if (!solve_basis(A, b, m, n, anorm, rows, M, perm, x, slack, near, nnear)) return 0;
         int w2 = most_violated(slack, near, *nnear);
@@ -1643,30 +1650,40 @@ static long run_walk(const double *A, const double *b, int m, int n, const doubl
     double *slack = malloc((size_t)m * sizeof(double));
     double *anorm = malloc((size_t)m * sizeof(double));
     double *ad = malloc((size_t)m * sizeof(double));
+    double *tt = malloc((size_t)m * sizeof(double));
     int *act = malloc((size_t)m * sizeof(int));
     int *near = malloc((size_t)m * sizeof(int));
     int *pool = malloc((size_t)m * sizeof(int));
     unsigned char *skip = calloc((size_t)m, 1);
+    uint64_t *listed_lo = malloc((size_t)cap * sizeof(uint64_t));
+    uint64_t *listed_hi = malloc((size_t)cap * sizeof(uint64_t));
     long code = D_MEMORY, k = 0;
     int ok_q = maskset_init(&w.queued), ok_d = maskset_init(&done);
-    if (!w.queue || !w.ys || !slack || !anorm || !ad || !act || !near || !pool || !skip
-        || !ok_q || !ok_d)
+    if (!w.queue || !w.ys || !slack || !anorm || !ad || !tt || !act || !near || !pool || !skip
+        || !listed_lo || !listed_hi || !ok_q || !ok_d)
         goto done;
     for (int i = 0; i < m; i++) anorm[i] = sqrt(dotn(A + (size_t)i * n, A + (size_t)i * n, n));
     *proven = 1;
     if (walk_push(&w, start, y0)) goto done;
+    int degenerate = 0; /* a degenerate vertex listed: bases inside its rows are skipped */
     for (long head = 0; head < w.tail; head++) {
         int rows[PIV_DIM], popped[PIV_DIM], perm[PIV_DIM], nnear = 0;
         double M[PIV_DIM * PIV_DIM], x[PIV_DIM], d[PIV_DIM], y[PIV_DIM];
         memcpy(rows, w.queue + head * n, (size_t)n * sizeof(int));
+        if (degenerate) {
+            uint64_t blo, bhi;
+            int inside = 0;
+            rows_mask(rows, n, &blo, &bhi);
+            for (long v = 0; v < k && !inside; v++)
+                inside = !(blo & ~listed_lo[v]) && !(bhi & ~listed_hi[v]);
+            if (inside) continue;
+        }
         memcpy(popped, rows, sizeof rows);
         memcpy(y, w.ys + head * n, (size_t)n * sizeof(double));
         int ok = rebased(A, b, m, n, anorm, rows, y, M, perm, x, slack, near, &nnear, pool);
         if (!ok || memcmp(rows, popped, (size_t)n * sizeof(int)) != 0) *proven = 0;
         if (!ok) continue;
-        int q = 0; /* the active rows rows + near, ascending */
-        for (int i = 0; i < m; i++)
-            if (in_rows(rows, n, i) || in_rows(near, nnear, i)) act[q++] = i;
+        int q = merge_rows(rows, n, near, nnear, act); /* the active rows, ascending */
         uint64_t lo, hi;
         rows_mask(act, q, &lo, &hi);
         int fresh = maskset_insert(&done, lo, hi);
@@ -1674,6 +1691,7 @@ static long run_walk(const double *A, const double *b, int m, int n, const doubl
         if (!fresh) continue;
         if (k >= cap) { code = D_CAP; goto done; }
         memcpy(out + k * n, x, (size_t)n * sizeof(double));
+        listed_lo[k] = lo; listed_hi[k] = hi;
         k++;
         for (int t = 0; t < q; t++) skip[act[t]] = 1;
         if (q == n) {
@@ -1681,7 +1699,7 @@ static long run_walk(const double *A, const double *b, int m, int n, const doubl
                 double e[PIV_DIM] = {0}, yn[PIV_DIM];
                 e[p] = -1.0;
                 lu_solve(M, perm, n, e, d);
-                int arg = first_hit_steep(A, slack, m, n, d, skip, ad);
+                int arg = first_hit_steep(A, slack, m, n, d, skip, ad, tt);
                 if (arg < 0) { code = D_UNBOUNDED; goto done; }
                 int nb[PIV_DIM], u = 0;
                 for (int t = 0; t < n; t++)
@@ -1694,19 +1712,21 @@ static long run_walk(const double *A, const double *b, int m, int n, const doubl
             }
         } else {
             *proven = 0;
+            degenerate = 1;
             if (q > WALK_ACTIVE) { code = D_CAP; goto done; }
             double subsets = 1.0; /* C(q, n - 1), exact in a double for q <= 16 */
             for (int t = 0; t < n - 1; t++) subsets = subsets * (q - t) / (t + 1);
             if (subsets > WALK_SUBSETS) { code = D_CAP; goto done; }
-            int cc = walk_cone(A, slack, m, n, c, act, q, skip, ad, x, &w);
+            int cc = walk_cone(A, slack, m, n, c, act, q, skip, ad, tt, x, &w);
             if (cc) { code = cc; goto done; }
         }
         for (int t = 0; t < q; t++) skip[act[t]] = 0;
     }
     code = k;
 done:
-    free(w.queue); free(w.ys); free(slack); free(anorm); free(ad); free(act); free(near);
-    free(pool); free(skip);
+    free(w.queue); free(w.ys); free(slack); free(anorm); free(ad); free(tt); free(act);
+    free(near);
+    free(pool); free(skip); free(listed_lo); free(listed_hi);
     maskset_free(&w.queued); maskset_free(&done);
     return code;
 }
@@ -1740,13 +1760,43 @@ static PyObject *walk(PyObject *self, PyObject *args) {
 #define INC_CONDITION 1e-6
 
 typedef struct {
-    int k, m, n, kw;            /* points, rows, dimension, words per point set */
+    int k, m, n, kw, mw;        /* points, rows, dimension, words per point / row set */
     const uint64_t *on;         /* on[j * kw ..]: the points on row j */
+    const uint64_t *rw;         /* rw[i * mw ..]: the rows of point i */
     int *F; long f, fcap;       /* simplices (f x n) */
-    int fail;
+    /* scratch per recursion level (allocated once): each row's points among the face's
+     * (m x kw words), their counts, the rows kept, the subface's points */
+    uint64_t *sub[PIV_DIM]; int *cnt[PIV_DIM], *sel[PIV_DIM], *loc[PIV_DIM];
 } Pull;
 
 static int bit(const uint64_t *s, int i) { return (int)((s[i >> 6] >> (i & 63)) & 1); }
+
+/* the index of the lowest set bit of x != 0 (de Bruijn; C99 has no builtin) */
+static int low_bit(uint64_t x) {
+    static const int table[64] = {
+        0, 1, 2, 53, 3, 7, 54, 27, 4, 38, 41, 8, 34, 55, 48, 28, 62, 5, 39, 46, 44, 42,
+        22, 9, 24, 35, 59, 56, 49, 18, 29, 11, 63, 52, 6, 26, 37, 40, 33, 47, 61, 45, 43,
+        21, 23, 58, 17, 10, 51, 25, 36, 32, 60, 20, 57, 16, 50, 31, 19, 15, 30, 14, 13, 12};
+    return table[((x & (~x + 1)) * 0x022FDD63CC95386DULL) >> 58];
+}
+
+static int pull_init(Pull *P) {
+    for (int d = 0; d < P->n; d++) {
+        P->sub[d] = malloc(sizeof(uint64_t) * (size_t)P->m * (size_t)P->kw);
+        P->cnt[d] = malloc(sizeof(int) * (size_t)P->m);
+        P->sel[d] = malloc(sizeof(int) * (size_t)P->m);
+        P->loc[d] = malloc(sizeof(int) * (size_t)P->k);
+        if (!P->sub[d] || !P->cnt[d] || !P->sel[d] || !P->loc[d]) return 0;
+    }
+    return 1;
+}
+
+static void pull_free(Pull *P) {
+    for (int d = 0; d < P->n; d++) {
+        free(P->sub[d]); free(P->cnt[d]); free(P->sel[d]); free(P->loc[d]);
+    }
+    free(P->F);
+}
 
 static int pull_emit(Pull *P, const int *prefix, int plen, const int *pts, int p) {
     if (P->f >= PULLED_MAX) return 0;
@@ -1768,27 +1818,31 @@ static int pull_face(Pull *P, const int *pts, int p, int d, int *prefix, int ple
     if (p < d + 1) return 0;
     if (p == d + 1) return pull_emit(P, prefix, plen, pts, p);
     if (d == 1) return 0;
-    int pw = (p + 63) / 64, m = P->m;
+    int pw = (p + 63) / 64, m = P->m, r = 0;
     /* each row's points among pts, as a local bitset; the rows with d <= count < p */
-    uint64_t *sub = calloc((size_t)m * (size_t)pw, sizeof(uint64_t));
-    int *cnt = calloc((size_t)m, sizeof(int));
-    int *sel = malloc((size_t)m * sizeof(int));
-    int *loc = malloc((size_t)p * sizeof(int));
-    int ok = 0, r = 0;
-    if (!sub || !cnt || !sel || !loc) goto out;
-    for (int j = 0; j < m; j++) {
-        const uint64_t *row = P->on + (size_t)j * P->kw;
-        for (int t = 0; t < p; t++)
-            if (bit(row, pts[t])) { sub[(size_t)j * pw + (t >> 6)] |= (uint64_t)1 << (t & 63); cnt[j]++; }
-        if (cnt[j] >= d && cnt[j] < p) sel[r++] = j;
+    uint64_t *sub = P->sub[d];
+    int *cnt = P->cnt[d], *sel = P->sel[d], *loc = P->loc[d];
+    memset(sub, 0, sizeof(uint64_t) * (size_t)m * (size_t)pw);
+    memset(cnt, 0, sizeof(int) * (size_t)m);
+    for (int t = 0; t < p; t++) { /* the rows of each point, by their set bits */
+        const uint64_t *rows = P->rw + (size_t)pts[t] * P->mw;
+        for (int w = 0; w < P->mw; w++)
+            for (uint64_t x = rows[w]; x; x &= x - 1) {
+                int j = 64 * w + low_bit(x);
+                sub[(size_t)j * pw + (t >> 6)] |= (uint64_t)1 << (t & 63);
+                cnt[j]++;
+            }
     }
-    if (r == 0) goto out;
+    for (int j = 0; j < m; j++)
+        if (cnt[j] >= d && cnt[j] < p) sel[r++] = j;
+    if (r == 0) return 0;
     long start = P->f;
     for (int a = 0; a < r; a++) {
         const uint64_t *sa = sub + (size_t)sel[a] * pw;
+        if (sa[0] & 1) continue; /* contains the apex: not in the cone */
         int keep = 1;
         for (int q = 0; q < r && keep; q++) {
-            if (q == a) continue;
+            if (q == a || cnt[sel[q]] < cnt[sel[a]]) continue; /* no room for sa */
             const uint64_t *sq = sub + (size_t)sel[q] * pw;
             int inside = 1, equal = 1;
             for (int w = 0; w < pw; w++) {
@@ -1798,18 +1852,15 @@ static int pull_face(Pull *P, const int *pts, int p, int d, int *prefix, int ple
             /* drop a set inside another, and a repeat of an earlier set */
             if (inside && (!equal || q < a)) keep = 0;
         }
-        if (!keep || (sa[0] & 1)) continue; /* not maximal, or contains the apex */
+        if (!keep) continue;
         int c = 0;
         for (int t = 0; t < p; t++)
             if ((sa[t >> 6] >> (t & 63)) & 1) loc[c++] = pts[t];
         prefix[plen] = pts[0];
-        if (!pull_face(P, loc, c, d - 1, prefix, plen + 1)) goto out;
-        if (P->f > PULLED_MAX) goto out;
+        if (!pull_face(P, loc, c, d - 1, prefix, plen + 1)) return 0;
+        if (P->f > PULLED_MAX) return 0;
     }
-    ok = P->f > start;
-out:
-    free(sub); free(cnt); free(sel); free(loc);
-    return ok;
+    return P->f > start;
 }
 
 /* _pulled._rank_n: Cholesky of G - INC_CONDITION^2 I */
@@ -1849,11 +1900,12 @@ static int run_pulled(const double *V, int k, const double *A, int m, int n,
     int *idx = malloc(sizeof(int) * (size_t)(k > m ? k : m));
     int *pts = malloc(sizeof(int) * (size_t)k);
     int *facet = malloc(sizeof(int) * (size_t)m);
+    int *rowcnt = calloc((size_t)m, sizeof(int));
     int *frow = NULL, *sgn = NULL;
     double *Y = malloc(sizeof(double) * (size_t)k * n);
-    uint64_t *code = NULL;
-    Pull P = {k, m, n, kw, on, NULL, 0, 0, 0};
-    if (!R || !on || !rw || !idx || !pts || !facet || !Y) goto out;
+    Pull P = {k, m, n, kw, mw, on, rw, NULL, 0, 0, {NULL}, {NULL}, {NULL}, {NULL}};
+    if (!R || !on || !rw || !idx || !pts || !facet || !rowcnt || !Y || !pull_init(&P))
+        goto out;
     double bmax = 0.0, vmax = 0.0, rmax = -INFINITY;
     for (int j = 0; j < m; j++) bmax = mx(bmax, fabs(b[j]));
     for (int i = 0; i < k * n; i++) vmax = mx(vmax, fabs(V[i]));
@@ -1871,15 +1923,17 @@ static int run_pulled(const double *V, int k, const double *A, int m, int n,
             if (thr <= R[(size_t)i * m + j]) {
                 on[(size_t)j * kw + (i >> 6)] |= (uint64_t)1 << (i & 63);
                 rw[(size_t)i * mw + (j >> 6)] |= (uint64_t)1 << (j & 63);
+                rowcnt[j]++;
             }
     /* every point on rows of rank n, no two points on the same rows */
     for (int i = 0; i < k; i++) {
         double G[PIV_DIM * PIV_DIM] = {0};
-        for (int j = 0; j < m; j++) {
-            if (!bit(rw + (size_t)i * mw, j)) continue;
-            for (int r = 0; r < n; r++)
-                for (int c = 0; c < n; c++) G[r * n + c] += A[j * n + r] * A[j * n + c];
-        }
+        for (int w = 0; w < mw; w++)
+            for (uint64_t x = rw[(size_t)i * mw + w]; x; x &= x - 1) {
+                int j = 64 * w + low_bit(x); /* ascending, as the reference's A_I */
+                for (int r = 0; r < n; r++)
+                    for (int c = 0; c < n; c++) G[r * n + c] += A[j * n + r] * A[j * n + c];
+            }
         if (!rank_n(G, n)) goto out;
         idx[i] = i;
     }
@@ -1891,9 +1945,7 @@ static int run_pulled(const double *V, int k, const double *A, int m, int n,
      * a repeated set */
     int nf = 0;
     for (int j = 0; j < m; j++) {
-        int cnt = 0;
-        for (int i = 0; i < k; i++) cnt += bit(on + (size_t)j * kw, i);
-        if (cnt >= n) idx[nf++] = j;
+        if (rowcnt[j] >= n) idx[nf++] = j;
     }
     if (nf <= n) goto out;
     int nk = 0;
@@ -1957,9 +2009,8 @@ static int run_pulled(const double *V, int k, const double *A, int m, int n,
     if (!(eta * rv <= 0.5 * tol_abs)) goto out;
     double rvn = pow(rv, n);
     sgn = malloc(sizeof(int) * (size_t)f);
-    code = malloc(sizeof(uint64_t) * (size_t)f * n);
     unsigned char *seen = calloc((size_t)k, 1);
-    if (!sgn || !code || !seen) { free(seen); goto out; }
+    if (!sgn || !seen) { free(seen); goto out; }
     for (long q = 0; q < f; q++) {
         double M[PIV_DIM * PIV_DIM];
         for (int p = 0; p < n; p++) {
@@ -1974,9 +2025,17 @@ static int run_pulled(const double *V, int k, const double *A, int m, int n,
     for (int i = 0; i < k; i++) all &= seen[i];
     free(seen);
     if (!all || (n - 1) * log2((double)(k > 2 ? k : 2)) > 62) goto out;
-    long nc = 0;
-    for (long q = 0; q < f; q++)
-        for (int p = 0; p < n; p++) {
+    /* every face twice with opposite signs (the sorted pairs (2c, 2c + 1) of the
+     * reference) by an open-addressing table of face codes: a slot holds 2c + s + 1
+     * once, then 0 is impossible, so a pairing is marked by the high bit */
+    long nc = (long)f * n, tsize = 16;
+    while (tsize < 2 * nc) tsize *= 2;
+    uint64_t *tab = calloc((size_t)tsize, sizeof(uint64_t)), tmask = (uint64_t)(tsize - 1);
+    if (!tab) goto out;
+    const uint64_t PAIRED = (uint64_t)1 << 63;
+    ok = nc % 2 == 0;
+    for (long q = 0; ok && q < f; q++)
+        for (int p = 0; ok && p < n; p++) {
             uint64_t key = 0, w = 1;
             for (int c = 0; c < n; c++) {
                 if (c == p) continue;
@@ -1984,14 +2043,25 @@ static int run_pulled(const double *V, int k, const double *A, int m, int n,
                 w *= (uint64_t)k;
             }
             int sg = sgn[q] * ((p % 2) ? -1 : 1);
-            code[nc++] = 2 * key + (sg > 0);
+            uint64_t cd = 2 * key + (sg > 0) + 1;
+            uint64_t h = ((key + 1) * 0x9E3779B97F4A7C15ULL >> 17) & tmask;
+            for (;;) {
+                uint64_t e = tab[h];
+                if (!e) { tab[h] = cd; break; }
+                if (((e & ~PAIRED) - 1) / 2 == key) {
+                    /* a second occurrence must carry the other sign, a third fails */
+                    ok = !(e & PAIRED) && ((e - 1) ^ 1) == cd - 1;
+                    tab[h] = e | PAIRED;
+                    break;
+                }
+                h = (h + 1) & tmask;
+            }
         }
-    qsort(code, (size_t)nc, sizeof(uint64_t), cmp_u64);
-    ok = nc % 2 == 0;
-    for (long q = 0; ok && q < nc; q += 2) ok = (code[q + 1] ^ 1) == code[q];
+    for (long t = 0; ok && t < tsize; t++) ok = !tab[t] || (tab[t] & PAIRED);
+    free(tab);
 out:
-    free(R); free(on); free(rw); free(idx); free(pts); free(facet); free(Y);
-    free(P.F); free(frow); free(sgn); free(code);
+    free(R); free(on); free(rw); free(idx); free(pts); free(facet); free(rowcnt); free(Y);
+    pull_free(&P); free(frow); free(sgn);
     return ok;
 }
 

@@ -373,20 +373,16 @@ BASIC_BEFORE_WALK = 256
 
 def _pivot_vertices(A: NDArray[np.float64], b: NDArray[np.float64], t: Tolerance
                     ) -> NDArray[np.float64] | None:
-    """The vertices by the compiled edge walk from the origin, when it applies and proves
-    them (``_pivot.vertices_pivot_fast``), else ``None``."""
+    """The vertices by the compiled edge walk from the origin, when it applies and they
+    are proven (``_pivot.vertices_walk_fast``, ``_pulled.pulled_check``), else ``None``."""
     m, n = A.shape
     if not _lines3.HAVE_KERNEL or n > _pivot.PIVOT_MAX_DIM or m > PIVOT_MAX_ROWS:
         return None
     # the kernel tests the origin itself first (declines when it is not inside, in
     # about 1 us: cheaper than a test here)
-    V = _pivot.vertices_pivot_fast(A, b, _pivot.origin(n))
-    if V is not None:
-        return V
-    # the simple walk declined (in a few us: a degenerate vertex, or the origin not
-    # inside): the walk through degenerate vertices (the sets of exact tubes, a hull's
-    # facets), its list proven by the radial certificate on a pulling triangulation of
-    # the facets (or by itself, when its bases were simple after all)
+    # the walk through degenerate vertices too (the sets of exact tubes, a hull's
+    # facets): proven by itself when every vertex was simple, else by the radial
+    # certificate on a pulling triangulation of the facets
     walk = _pivot.vertices_walk_fast(A, b, _pivot.origin(n))
     if walk is None:
         return None
