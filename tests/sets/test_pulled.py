@@ -5,6 +5,7 @@ references, both against cdd and qhull, and the proof refusing every broken list
 from __future__ import annotations
 
 import itertools
+import math
 
 import numpy as np
 import pytest
@@ -188,16 +189,16 @@ def test_walk_declines() -> None:
     assert _pivot.vertices_walk(cone, np.ones(4), np.zeros(3)) is None
     big = unit(rng.normal(size=(_pivot.WALK_MAX_ROWS + 1, 3)))
     assert _pivot.vertices_walk(big, np.ones(big.shape[0]), np.zeros(3)) is None
-    # the 5-D cross-polytope: 16 rows at each vertex, C(16, 4) subsets > WALK_MAX_SUBSETS
-    A5, b5 = cross_polytope(rng, 5)
-    assert _pivot.vertices_walk(A5, b5, np.zeros(5)) is None
+    # the 6-D cross-polytope: 32 rows at each vertex, more than WALK_MAX_ACTIVE
+    A5, b5 = cross_polytope(rng, 6)
+    assert _pivot.vertices_walk(A5, b5, np.zeros(6)) is None
     V, _ = _pivot.vertices_walk(A, b, np.zeros(4)) or (np.zeros((0, 4)), False)
     assert V.shape[0] == 8
     assert _pivot.vertices_walk(A, b, np.zeros(4), cap=7) is None
     if _lines3.HAVE_KERNEL:
         assert _pivot.vertices_walk_fast(A, b, np.full(4, 10.0)) is None
         assert _pivot.vertices_walk_fast(cone, np.ones(4), np.zeros(3)) is None
-        assert _pivot.vertices_walk_fast(A5, b5, np.zeros(5)) is None
+        assert _pivot.vertices_walk_fast(A5, b5, np.zeros(6)) is None
         assert _pivot.vertices_walk_fast(A, b, np.zeros(4), cap=7) is None
 
 
@@ -220,3 +221,37 @@ def test_kernels_refuse_bad_input() -> None:
     assert not _vkernel.pulled(V, A, b[:-1], 3, DEFAULT_TOL.abs)
     assert not _vkernel.pulled(V, A, b, 9, DEFAULT_TOL.abs)
     assert not _vkernel.pulled(np.ascontiguousarray(V[:, :2]), A, b, 3, DEFAULT_TOL.abs)
+
+
+def test_cone_sections() -> None:
+    """Vertices on more rows than ``WALK_MAX_SUBSETS`` subsets allow take the edges from
+    the cone's section (an inner walk in n - 1 dimensions): the 5-D cross-polytope (16
+    rows at each vertex) and 4-D hulls of points on a sphere (vertices on up to 20
+    facets); the list is qhull's, the certificate proves it, the kernel agrees."""
+    rng = np.random.default_rng(11)
+    cases = [cross_polytope(rng, 5)] + [sphere_hull_rows(rng, 4, 12) for _ in range(3)]
+    for A, b in cases:
+        n = A.shape[1]
+        R = np.asarray(Polytope(A, b).vertices(backend="qhull"))
+        on = (R @ A.T - b >= -1e-9).sum(axis=1)
+        walk = _pivot.vertices_walk(A, b, np.zeros(n))
+        if math.comb(int(on.max()), n - 1) <= _pivot.WALK_MAX_SUBSETS:
+            continue  # no section needed here
+        assert walk is not None
+        V, proven = walk
+        assert not proven and same_points(V, R, atol=1e-9)
+        assert _pulled.pulled_certificate(V, A, b, DEFAULT_TOL)
+        if _lines3.HAVE_KERNEL:
+            fast = _pivot.vertices_walk_fast(A, b, np.zeros(n))
+            assert fast is not None and fast[0].shape == V.shape
+            np.testing.assert_allclose(fast[0], V, rtol=0, atol=1e-12)
+            assert _pulled.pulled_check(V, A, b, DEFAULT_TOL)
+
+
+def test_householder_complement() -> None:
+    """An orthonormal basis of the plane orthogonal to x, for x along any sign."""
+    for x in (np.array([1.0, 2.0, -2.0]), np.array([-3.0, 0.0, 4.0, 1.0]),
+              np.array([0.0, 1.0])):
+        U = _pivot._householder_complement(x)
+        np.testing.assert_allclose(U.T @ U, np.eye(x.size - 1), atol=1e-14)
+        np.testing.assert_allclose(U.T @ x, 0.0, atol=1e-14)

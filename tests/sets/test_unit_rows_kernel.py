@@ -147,7 +147,7 @@ def test_direct_kernel_route_declined_once(monkeypatch: pytest.MonkeyPatch, n: i
     its chain without running that kernel again, and the vertices are still complete."""
     from scipy.spatial import ConvexHull
 
-    from selftrig.sets import _hv
+    from selftrig.sets import _hv, polytope
 
     rng = np.random.default_rng(40 + n)
     h = ConvexHull(rng.normal(size=(10, n)))
@@ -160,6 +160,8 @@ def test_direct_kernel_route_declined_once(monkeypatch: pytest.MonkeyPatch, n: i
         return None
 
     monkeypatch.setattr(owner, name, declined)
+    # the edge walk (through degenerate vertices too) would answer a hull's facets first
+    monkeypatch.setattr(polytope, "_pivot_vertices", lambda *args: None)
     V = Polytope(A, b).vertices()
     assert len(calls) == 1
     got = {tuple(np.round(v, 9)) for v in V}

@@ -50,12 +50,18 @@ PIVOT_CAP = 4096
 
 #: most rows the walk handles (its row sets are 128-bit masks)
 WALK_MAX_ROWS = 128
-#: most rows active at a degenerate vertex that the walk expands
-WALK_MAX_ACTIVE = 16
-#: most (n - 1)-subsets of a degenerate vertex's active rows that the walk tries (the
-#: vertices of a hull's facets lie on 14-40 rows: C(14, 3) = 364 subsets each in 4-D,
-#: where the walk would cost several cdd calls)
+#: the walk declines at a vertex on more rows (a hull's facets from 5-D: 33-44 rows at
+#: each vertex, where qhull's polar hull is cheaper than the cones' sections)
+WALK_MAX_ACTIVE = 24
+#: most (n - 1)-subsets of a degenerate vertex's active rows that the walk tries; with
+#: more, the edges come from the vertices of the cone's section (the vertices of a hull's
+#: facets lie on 14-40 rows: C(14, 3) = 364 subsets each in 4-D)
 WALK_MAX_SUBSETS = 128
+#: a row of the cone's section whose normal has a smaller part orthogonal to x is left
+#: out (it bounds nothing)
+WALK_SECTION_ROW = 1e-12
+#: an active row with ``a_j'd`` above minus this contains a section's edge d
+WALK_SECTION_TIGHT = 1e-9
 #: an edge direction (the null direction of n - 1 active rows) is taken only when the
 #: rows and the walk direction are this well conditioned (``s_min``)
 WALK_RAY_CONDITION = 1e-9
@@ -79,7 +85,9 @@ def walk_direction(n: int) -> NDArray[np.float64]:
     components, so that no axis-aligned or symmetric row set gives a tie; read-only,
     cached)."""
     c = np.sqrt(np.arange(2.0, n + 2.0)) % 1.0 + 0.1 * np.arange(1.0, n + 1.0)
-    c /= np.linalg.norm(c)
+    # the norm as a plain sum of squares in order (the kernel builds the direction of a
+    # cone's section the same way)
+    c /= math.sqrt(sum(float(v) * float(v) for v in c))
     c.setflags(write=False)
     return c
 
@@ -277,6 +285,56 @@ def _edge_rays(A: NDArray[np.float64], rows: list[int], c: NDArray[np.float64]
     return out
 
 
+def _householder_complement(x: NDArray[np.float64]) -> NDArray[np.float64]:
+    """An orthonormal basis (n, n - 1) of the plane orthogonal to x != 0: the last n - 1
+    columns of the Householder reflection that maps x to a multiple of e_1."""
+    n = x.size
+    v = [float(t) for t in x]
+    v[0] += math.copysign(math.sqrt(sum(t * t for t in x.tolist())), v[0])
+    f = 2.0 / sum(t * t for t in v)  # sums in order, as the kernel's
+    H = np.eye(n) - f * np.outer(v, v)
+    return np.asarray(H[:, 1:], dtype=np.float64)
+
+
+def _section_rays(A: NDArray[np.float64], rows: list[int], x: NDArray[np.float64]
+                  ) -> list[tuple[list[int], NDArray[np.float64]]] | None:
+    """The edge directions at a degenerate vertex x (n >= 3) with many active rows, from
+    the vertices of the cone's section.
+
+    ``w = sum_I a_i`` is negative on the cone ``C = {d : A_I d <= 0}`` but at 0 (the
+    rows have rank n), so ``{d in C : w'd = -1}`` is bounded; ``d0 = -x / (w'x)`` lies in
+    it strictly inside every row (``a_i'x = b_i > 0``: the origin is inside P). With U
+    an orthonormal basis of the plane orthogonal to w, ``d = d0 + U z`` is in C when
+    ``(A_I U) z <= b_I / (w'x)``: an (n - 1)-dimensional polytope around z = 0 (rows
+    scaled to unit norm; a row along w, which bounds nothing, left out) whose vertices
+    z are the edges. They come from the walk itself (candidates: the certificate judges
+    the outer list); each edge gets the n - 1 rows of I it lies on (within
+    ``WALK_SECTION_TIGHT``, greedily). None when the inner walk declines.
+    """
+    n = A.shape[1]
+    AI = A[rows]
+    w = AI.sum(axis=0)
+    wx = float(w @ x)
+    if not (float(np.sqrt(w @ w)) > WALK_SECTION_ROW and wx > 0.0):
+        return None
+    U = _householder_complement(w)
+    G, h = AI @ U, (AI @ x) / wx
+    norm = np.sqrt((G * G).sum(axis=1))
+    keep = norm > WALK_SECTION_ROW
+    inner = vertices_walk(G[keep] / norm[keep, None], h[keep] / norm[keep], np.zeros(n - 1))
+    if inner is None:
+        return None
+    out = []
+    for z in inner[0]:
+        d = U @ z - x / wx
+        d = d / float(np.sqrt(d @ d))
+        on = [j for j in rows if float(A[j] @ d) >= -WALK_SECTION_TIGHT]
+        S = _greedy_basis(A, on, -1, n - 1)
+        if S is not None:
+            out.append((S, d))
+    return out
+
+
 def _solve_basis(A: NDArray[np.float64], b: NDArray[np.float64], anorm: NDArray[np.float64],
                  rows: list[int]
                  ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
@@ -312,18 +370,20 @@ def _solve_basis(A: NDArray[np.float64], b: NDArray[np.float64], anorm: NDArray[
     return x, slack, AI, [int(i) for i in np.flatnonzero(near)]
 
 
-def _greedy_basis(A: NDArray[np.float64], pool: list[int], first: int) -> list[int] | None:
-    """n rows of ``pool`` (ascending), starting with ``first`` (when >= 0), each the one
-    farthest from the span of those chosen (Gram-Schmidt, first on ties); sorted, or None
-    when the farthest is within ``WALK_BASIS_RESIDUAL`` of the span."""
-    n = A.shape[1]
+def _greedy_basis(A: NDArray[np.float64], pool: list[int], first: int,
+                  count: int = 0) -> list[int] | None:
+    """``count`` (default n) rows of ``pool`` (ascending), starting with ``first`` (when
+    >= 0), each the one farthest from the span of those chosen (Gram-Schmidt, first on
+    ties); sorted, or None when the farthest is within ``WALK_BASIS_RESIDUAL`` of the
+    span."""
+    n = count or A.shape[1]
     chosen: list[int] = []
     Q: list[NDArray[np.float64]] = []
     if first >= 0:
         chosen.append(first)
         Q.append(A[first] / float(np.sqrt(A[first] @ A[first])))
     while len(chosen) < n:
-        best, arg, bu = 0.0, -1, np.zeros(n)
+        best, arg, bu = 0.0, -1, np.zeros(A.shape[1])
         for i in pool:
             if i in chosen:
                 continue
@@ -399,9 +459,10 @@ def vertices_walk(A: NDArray[np.float64], b: NDArray[np.float64], x0: NDArray[np
         (:func:`selftrig.sets._pulled.pulled_certificate`); an ill-conditioned basis,
         or one whose solution violates a row by more than ``WALK_FEAS``, is re-chosen
         once (:func:`_rebased`) or skipped. None: x0 not inside,
-        a ray, a vertex with more than ``WALK_MAX_ACTIVE`` active rows or more than
-        ``WALK_MAX_SUBSETS`` (n - 1)-subsets of them, more than ``cap`` vertices or
-        ``4 n cap`` bases.
+        a ray, a vertex on more than ``WALK_MAX_ACTIVE`` rows, a cone's section that
+        the inner walk declines (beyond
+        ``WALK_MAX_SUBSETS`` (n - 1)-subsets of the active rows; in 2-D there is none),
+        more than ``cap`` vertices or ``4 n cap`` bases.
 
     Notes
     -----
@@ -463,9 +524,18 @@ def vertices_walk(A: NDArray[np.float64], b: NDArray[np.float64], x0: NDArray[np
             proven = False
             near_seen = True
             active = sorted(rows + near)
-            if len(active) > WALK_MAX_ACTIVE or math.comb(len(active), n - 1) > WALK_MAX_SUBSETS:
+            if len(active) > WALK_MAX_ACTIVE:
                 return None
-            for S, d in _edge_rays(A, active, c):
+            if math.comb(len(active), n - 1) <= WALK_MAX_SUBSETS:
+                rays = _edge_rays(A, active, c)
+            elif n >= 3:
+                got = _section_rays(A, active, x)
+                if got is None:
+                    return None
+                rays = got
+            else:
+                return None
+            for S, d in rays:
                 ad = A @ d
                 arg = _first_hit_steep(slack, ad, active)
                 if arg < 0:

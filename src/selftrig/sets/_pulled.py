@@ -174,19 +174,23 @@ def pulled_certificate(V: NDArray[np.float64], A: NDArray[np.float64], b: NDArra
     -------
     bool
         True when proven: every listed point is feasible to ``1e-10``, is a vertex (rank-n
-        rows, no repeat), and ``P ⊆ c + (1 + η) (conv(V) - c)`` with
-        ``η max |v - c| <= tol.abs / 2``, c the mean of V. False when the proof does not
-        apply; the caller then takes another route.
+        rows, no repeat), and every point of P lies within ``tol.abs / 2`` of conv(V).
+        False when the proof does not apply; the caller then takes another route.
 
     Notes
     -----
     The proof of :func:`selftrig.sets._hv.radial_certificate` (see its Notes) on the
-    simplices of :func:`facet_simplices` instead of the simplex rows: each simplex lies
-    on its row within ``δ`` (the largest slack of its points), its orientation
-    ``sign det(V_F - c)`` must be known (``|det| >= SIGN_DET rv^n``, every simplex: a
-    sliver declines), and the oriented simplices must form a cycle. Direction: as there,
-    P may reach ``η max |v - c| <= tol.abs / 2`` beyond conv(V); the listed points are
-    inside P up to ``1e-10``.
+    simplices of :func:`facet_simplices` instead of the simplex rows, with the bounds
+    taken per simplex s: it lies on its row j within ``δ_s`` (the largest slack of its
+    points), its orientation ``sign det(V_s - c)`` must be known (``|det| >= SIGN_DET
+    r_s^n``, r_s the largest ``|v - c|`` of its points, which bounds the determinant's
+    rounding as ``rv`` does there; every simplex: a sliver declines), and the oriented
+    simplices must form a cycle. A ray from c meets some simplex s at q (in conv(V),
+    ``|q - c| <= r_s``) and leaves P before ``c + (1 + η_s)(q - c)``, ``η_s = δ_s /
+    (D_j - 2 δ_s)`` (``D_j = b_j - a_j'c``, lowered by δ_s for its rounding), so every
+    point of P lies within ``max_s η_s r_s`` of conv(V); that must be at most
+    ``tol.abs / 2``. Direction: P may reach ``tol.abs / 2`` beyond conv(V) (unsafe
+    side); the listed points are inside P up to ``1e-10``.
     """
     k, n = V.shape
     m = A.shape[0]
@@ -205,20 +209,21 @@ def pulled_certificate(V: NDArray[np.float64], A: NDArray[np.float64], b: NDArra
         return False
     F, rows = tri
     Y = V - V.sum(axis=0) * (1.0 / k)
-    used = np.unique(rows)
-    D = R[:, used].sum(axis=0) * (-1.0 / k)
-    rv = math.sqrt(n) * float(np.abs(Y).max())
-    delta = (max(-float(R[F, rows[:, None]].min()), 0.0)
-             + 1e-15 * (1.0 + bmax + n * vmax))
-    dlo = float(D.min()) - delta
-    if not dlo > delta:
+    # D_j = b_j - a_j'c per row, delta_s the largest slack of simplex s's points on its
+    # row, r_s the largest |v - c| of its points (each rounded up)
+    D = R.sum(axis=0) * (-1.0 / k)
+    margin = 1e-15 * (1.0 + bmax + n * vmax)
+    delta = np.maximum(-R[F, rows[:, None]].min(axis=1), 0.0) + margin
+    dlo = D[rows] - delta
+    if not np.all(dlo > delta):
         return False
-    eta = delta / (dlo - delta)
-    if not eta * rv <= 0.5 * tol.abs:
+    radius = np.sqrt((Y * Y).sum(axis=1)) * (1.0 + 1e-12) + margin
+    r = radius[F].max(axis=1)
+    if not float((delta / (dlo - delta) * r).max()) <= 0.5 * tol.abs:
         return False
     X = Y[F]
     det = np.linalg.det(X) if F.shape[0] <= 64 else _hv._dets(X)
-    if not np.all(np.abs(det) >= _hv.SIGN_DET * rv ** n):
+    if not np.all(np.abs(det) >= _hv.SIGN_DET * r ** n):
         return False
     if not np.bincount(F.ravel(), minlength=k).all():
         return False

@@ -1345,8 +1345,10 @@ static PyObject *pivot(PyObject *self, PyObject *args) {
  * info[0] = 1 when every basis was simple and verified (the list is proven).
  */
 #define WALK_ROWS 128
-#define WALK_ACTIVE 16
+#define WALK_ACTIVE 24
 #define WALK_SUBSETS 128
+#define WALK_SECTION_ROW 1e-12
+#define WALK_SECTION_TIGHT 1e-9
 #define WALK_RAY_COND 1e-9
 #define WALK_TIE 1e-9
 #define WALK_FEAS 1e-10
@@ -1568,8 +1570,9 @@ static int merge_rows(const int *rows, int n, const int *near, int q, int *out) 
     return k;
 }
 
-/* _greedy_basis: 1 and the sorted basis in out, or 0 */
-static int greedy_basis(const double *A, int n, const int *pool, int np, int first, int *out) {
+/* _greedy_basis: 1 and count sorted rows (of dimension n) in out, or 0 */
+static int greedy_basis(const double *A, int n, const int *pool, int np, int first,
+                        int count, int *out) {
     double Q[PIV_DIM][PIV_DIM], u[PIV_DIM], bu[PIV_DIM];
     int k = 0;
     if (first >= 0) {
@@ -1577,7 +1580,7 @@ static int greedy_basis(const double *A, int n, const int *pool, int np, int fir
         for (int j = 0; j < n; j++) Q[0][j] = A[(size_t)first * n + j] / nf;
         out[k++] = first;
     }
-    while (k < n) {
+    while (k < count) {
         double best = 0.0;
         int arg = -1;
         for (int t = 0; t < np; t++) {
@@ -1595,7 +1598,7 @@ static int greedy_basis(const double *A, int n, const int *pool, int np, int fir
         for (int j = 0; j < n; j++) Q[k][j] = bu[j] / best;
         out[k++] = arg;
     }
-    sort_small(out, n);
+    sort_small(out, count);
     return 1;
 }
 
@@ -1616,18 +1619,117 @@ static int rebased(const double *A, const double *b, int m, int n, const double 
         for (int i = 0; i < m; i++)
             if (b[i] - dotn(A + (size_t)i * n, y, n) <= WALK_POOL * (1.0 + fabs(b[i])))
                 pool[np++] = i;
-        if (!greedy_basis(A, n, pool, np, -1, rows)) return 0;
+        if (!greedy_basis(A, n, pool, np, -1, n, rows)) return 0;
         if (!solve_basis(A, b, m, n, anorm, rows, M, perm, x, slack, near, nnear)) return 0;
     }
     int worst = most_violated(slack, near, *nnear);
     if (worst >= 0 && slack[worst] < -WALK_FEAS) {
         int np = merge_rows(rows, n, near, *nnear, pool); /* rows + near, ascending */
-        if (!greedy_basis(A, n, pool, np, worst, rows)) return 0;
+        if (!greedy_basis(A, n, pool, np, worst, n, rows)) return 0;
         if (!solve_basis(A, b, m, n, anorm, rows, M, perm, x, slack, near, nnear)) return 0;
         int w2 = most_violated(slack, near, *nnear);
         if (w2 >= 0 && slack[w2] < -WALK_FEAS) return 0;
     }
     return 1;
+}
+
+static long run_walk(const double *A, const double *b, int m, int n, const double *x0,
+                     const double *c, double *out, long cap, int64_t *proven);
+
+/* _pivot.walk_direction */
+static void walk_direction(int n, double *c) {
+    double s = 0.0;
+    for (int j = 0; j < n; j++) {
+        c[j] = fmod(sqrt(j + 2.0), 1.0) + 0.1 * (j + 1.0);
+        s += c[j] * c[j];
+    }
+    s = sqrt(s);
+    for (int j = 0; j < n; j++) c[j] /= s;
+}
+
+/* _pivot.max_vertices (McMullen's bound) */
+static long max_vertices_c(int m, int n) {
+    int h = (n + 1) / 2, f = n / 2;
+    double a = 1.0, b2 = 1.0;
+    for (int t = 0; t < f; t++) a = a * (m - h - t) / (t + 1);
+    for (int t = 0; t < h - 1; t++) b2 = b2 * (m - f - 1 - t) / (t + 1);
+    double v = floor(a + 0.5) + floor(b2 + 0.5);
+    return v > 1e9 ? 1000000000L : (long)v;
+}
+
+/* _section_rays: the edges of a degenerate vertex x from the vertices of its cone's
+ * section (the walk in n - 1 dimensions), each ratio-tested and queued; 0 or a code */
+static int walk_section(const double *A, const double *slack, int m, int n,
+                        const int *act, int q, const unsigned char *skip, double *ad,
+                        double *tt, const double *x, WalkQueue *w) {
+    double wv[PIV_DIM] = {0}, v[PIV_DIM], U[PIV_DIM][PIV_DIM], wx = 0.0, ww = 0.0;
+    for (int t = 0; t < q; t++)
+        for (int j = 0; j < n; j++) wv[j] += A[(size_t)act[t] * n + j];
+    for (int j = 0; j < n; j++) { wx += wv[j] * x[j]; ww += wv[j] * wv[j]; }
+    if (!(sqrt(ww) > WALK_SECTION_ROW && wx > 0.0)) return D_FLAT;
+    /* the Householder complement of w: columns 1..n-1 of I - f v v' */
+    memcpy(v, wv, sizeof v);
+    v[0] += copysign(sqrt(ww), wv[0]);
+    double vv = 0.0;
+    for (int j = 0; j < n; j++) vv += v[j] * v[j];
+    double f = 2.0 / vv;
+    for (int i = 0; i < n; i++)
+        for (int j = 1; j < n; j++) U[i][j - 1] = (i == j ? 1.0 : 0.0) - f * (v[i] * v[j]);
+    int k = n - 1, qk = 0;
+    double *G = malloc(sizeof(double) * (size_t)q * k);
+    double *h = malloc(sizeof(double) * (size_t)q);
+    long cap = max_vertices_c(q, k);
+    if (cap > 4096) cap = 4096;
+    double *Z = malloc(sizeof(double) * (size_t)(cap > 0 ? cap : 1) * k);
+    int code = D_MEMORY;
+    if (!G || !h || !Z) goto out;
+    for (int t = 0; t < q; t++) {
+        const double *a = A + (size_t)act[t] * n;
+        double g[PIV_DIM], g2 = 0.0, ax = 0.0;
+        for (int j = 0; j < k; j++) {
+            g[j] = 0.0;
+            for (int i = 0; i < n; i++) g[j] += a[i] * U[i][j];
+            g2 += g[j] * g[j];
+        }
+        for (int i = 0; i < n; i++) ax += a[i] * x[i];
+        double nrm = sqrt(g2);
+        if (!(nrm > WALK_SECTION_ROW)) continue; /* along w: bounds nothing */
+        for (int j = 0; j < k; j++) G[(size_t)qk * k + j] = g[j] / nrm;
+        h[qk++] = ax / wx / nrm;
+    }
+    double zero[PIV_DIM] = {0}, cin[PIV_DIM];
+    int64_t inner_proven = 0;
+    walk_direction(k, cin);
+    long nz = qk > k ? run_walk(G, h, qk, k, zero, cin, Z, cap, &inner_proven) : D_SHAPE;
+    if (nz <= 0) { code = nz < 0 ? (int)nz : D_FEW; goto out; }
+    for (long r = 0; r < nz; r++) {
+        double d[PIV_DIM], dn = 0.0;
+        for (int i = 0; i < n; i++) { /* d = U z - x / wx, as the reference's */
+            double uz = 0.0;
+            for (int j = 0; j < k; j++) uz += U[i][j] * Z[r * k + j];
+            d[i] = uz - x[i] / wx;
+            dn += d[i] * d[i];
+        }
+        dn = sqrt(dn);
+        for (int i = 0; i < n; i++) d[i] /= dn;
+        int on[WALK_ROWS], non = 0, S[PIV_DIM];
+        for (int t = 0; t < q; t++)
+            if (dotn(A + (size_t)act[t] * n, d, n) >= -WALK_SECTION_TIGHT) on[non++] = act[t];
+        if (!greedy_basis(A, n, on, non, -1, k, S)) continue;
+        int arg = first_hit_steep(A, slack, m, n, d, skip, ad, tt);
+        if (arg < 0) { code = D_UNBOUNDED; goto out; }
+        int nb[PIV_DIM];
+        double yn[PIV_DIM], step = slack[arg] / ad[arg];
+        memcpy(nb, S, (size_t)k * sizeof(int));
+        nb[k] = arg;
+        for (int j = 0; j < n; j++) yn[j] = x[j] + step * d[j];
+        int pc = walk_push(w, nb, yn);
+        if (pc) { code = pc; goto out; }
+    }
+    code = 0;
+out:
+    free(G); free(h); free(Z);
+    return code;
 }
 
 static long run_walk(const double *A, const double *b, int m, int n, const double *x0,
@@ -1714,10 +1816,15 @@ static long run_walk(const double *A, const double *b, int m, int n, const doubl
             *proven = 0;
             degenerate = 1;
             if (q > WALK_ACTIVE) { code = D_CAP; goto done; }
-            double subsets = 1.0; /* C(q, n - 1), exact in a double for q <= 16 */
+            double subsets = 1.0; /* C(q, n - 1), exact in a double here */
             for (int t = 0; t < n - 1; t++) subsets = subsets * (q - t) / (t + 1);
-            if (subsets > WALK_SUBSETS) { code = D_CAP; goto done; }
-            int cc = walk_cone(A, slack, m, n, c, act, q, skip, ad, tt, x, &w);
+            int cc;
+            if (subsets <= WALK_SUBSETS + 0.5)
+                cc = walk_cone(A, slack, m, n, c, act, q, skip, ad, tt, x, &w);
+            else if (n >= 3)
+                cc = walk_section(A, slack, m, n, act, q, skip, ad, tt, x, &w);
+            else
+                cc = D_CAP;
             if (cc) { code = cc; goto done; }
         }
         for (int t = 0; t < q; t++) skip[act[t]] = 0;
@@ -1977,50 +2084,51 @@ static int run_pulled(const double *V, int k, const double *A, int m, int n,
     }
     long f = P.f;
     if (f <= n) goto out;
-    /* the radial bound over the rows used */
-    double mean[PIV_DIM] = {0}, ymax = 0.0;
+    /* the radial bound per simplex s on row j: delta_s its points' largest slack, r_s
+     * their largest |v - c|, D_j = b_j - a_j'c (each rounded as the reference's) */
+    double mean[PIV_DIM] = {0};
     for (int i = 0; i < k; i++)
         for (int c = 0; c < n; c++) mean[c] += V[i * n + c];
     for (int c = 0; c < n; c++) mean[c] *= 1.0 / k;
-    for (int i = 0; i < k; i++)
+    double margin = 1e-15 * (1.0 + bmax + n * vmax);
+    double *radius = malloc(sizeof(double) * (size_t)k);
+    double *D = malloc(sizeof(double) * (size_t)m);
+    if (!radius || !D) { free(radius); free(D); goto out; }
+    for (int i = 0; i < k; i++) {
+        double y2 = 0.0;
         for (int c = 0; c < n; c++) {
             Y[i * n + c] = V[i * n + c] - mean[c];
-            ymax = mx(ymax, fabs(Y[i * n + c]));
+            y2 += Y[i * n + c] * Y[i * n + c];
         }
-    double dmin = INFINITY, smin = INFINITY;
-    unsigned char *usedrow = calloc((size_t)m, 1);
-    if (!usedrow) goto out;
-    for (long q = 0; q < f; q++) {
-        usedrow[frow[q]] = 1;
-        for (int p = 0; p < n; p++) smin = mn(smin, R[(size_t)P.F[q * n + p] * m + frow[q]]);
+        radius[i] = sqrt(y2) * (1.0 + 1e-12) + margin;
     }
     for (int j = 0; j < m; j++) {
-        if (!usedrow[j]) continue;
         double sum = 0.0;
         for (int i = 0; i < k; i++) sum += R[(size_t)i * m + j];
-        dmin = mn(dmin, sum * (-1.0 / k));
+        D[j] = sum * (-1.0 / k);
     }
-    free(usedrow);
-    double rv = sqrt((double)n) * ymax;
-    double delta = mx(-smin, 0.0) + 1e-15 * (1.0 + bmax + n * vmax);
-    double dlo = dmin - delta;
-    if (!(dlo > delta)) goto out;
-    double eta = delta / (dlo - delta);
-    if (!(eta * rv <= 0.5 * tol_abs)) goto out;
-    double rvn = pow(rv, n);
     sgn = malloc(sizeof(int) * (size_t)f);
     unsigned char *seen = calloc((size_t)k, 1);
-    if (!sgn || !seen) { free(seen); goto out; }
-    for (long q = 0; q < f; q++) {
-        double M[PIV_DIM * PIV_DIM];
+    int fine = sgn && seen;
+    double worst = 0.0;
+    for (long q = 0; fine && q < f; q++) {
+        double M[PIV_DIM * PIV_DIM], rmin = INFINITY, r = 0.0;
         for (int p = 0; p < n; p++) {
-            seen[P.F[q * n + p]] = 1;
-            for (int c = 0; c < n; c++) M[p * n + c] = Y[P.F[q * n + p] * n + c];
+            int i = P.F[q * n + p];
+            seen[i] = 1;
+            rmin = mn(rmin, R[(size_t)i * m + frow[q]]);
+            r = mx(r, radius[i]);
+            for (int c = 0; c < n; c++) M[p * n + c] = Y[i * n + c];
         }
+        double delta = mx(-rmin, 0.0) + margin, dlo = D[frow[q]] - delta;
+        if (!(dlo > delta)) { fine = 0; break; }
+        worst = mx(worst, delta / (dlo - delta) * r);
         double d = det_lu(M, n);
-        if (!(fabs(d) >= SIGN_DET * rvn)) { free(seen); goto out; }
+        if (!(fabs(d) >= SIGN_DET * pow(r, n))) { fine = 0; break; }
         sgn[q] = d > 0 ? 1 : -1;
     }
+    free(radius); free(D);
+    if (!fine || !(worst <= 0.5 * tol_abs)) { free(seen); goto out; }
     int all = 1;
     for (int i = 0; i < k; i++) all &= seen[i];
     free(seen);
