@@ -1461,6 +1461,22 @@ static int walk_push(WalkQueue *w, int *r, const double *y) {
 }
 
 /* the edges of a degenerate vertex (active rows act[0..q), sorted): 0 or a code */
+/* the cofactors g of the last row of an n x n matrix whose first n - 1 rows are M (n = 3,
+ * 4): rows' g = 0 and det([M; c]) = c'g (an LU per subset cost most of a hull's walk) */
+static void cofactor_row(const double *M, int n, double *g) {
+    if (n == 3) {
+        cross(M, M + 3, g);
+        return;
+    }
+    for (int j = 0; j < 4; j++) {
+        int c0 = j == 0 ? 1 : 0, c1 = j <= 1 ? 2 : 1, c2 = j <= 2 ? 3 : 2;
+        double d3 = M[c0] * (M[4 + c1] * M[8 + c2] - M[4 + c2] * M[8 + c1])
+                    - M[c1] * (M[4 + c0] * M[8 + c2] - M[4 + c2] * M[8 + c0])
+                    + M[c2] * (M[4 + c0] * M[8 + c1] - M[4 + c1] * M[8 + c0]);
+        g[j] = (j % 2) ? d3 : -d3; /* (-1)^(3 + j) */
+    }
+}
+
 static int walk_cone(const double *A, const double *slack, int m, int n, const double *c,
                      const int *act, int q, const unsigned char *skip, double *ad,
                      double *tt, const double *x, WalkQueue *w) {
@@ -1476,11 +1492,21 @@ static int walk_cone(const double *A, const double *slack, int m, int n, const d
         }
         for (int j = 0; j < n; j++) M[k * n + j] = c[j];
         for (int t = 0; t < n * n; t++) fro += M[t] * M[t];
-        double det = lu_factor(M, n, perm);
+        double det;
+        if (n <= 4) { /* the same direction as the solve's, by cofactors */
+            cofactor_row(M, n, d);
+            det = dotn(c, d, n);
+        } else {
+            det = lu_factor(M, n, perm);
+        }
         double smin = fabs(det) / pow(fro / (n - 1), 0.5 * (n - 1)); /* _top_product */
         if (smin >= WALK_RAY_COND) {
-            e[n - 1] = 1.0;
-            lu_solve(M, perm, n, e, d);
+            if (n > 4) {
+                e[n - 1] = 1.0;
+                lu_solve(M, perm, n, e, d);
+            } else if (det < 0.0) {
+                for (int j = 0; j < n; j++) d[j] = -d[j]; /* c'd > 0, as the solve's */
+            }
             double nd = sqrt(dotn(d, d, n));
             for (int j = 0; j < n; j++) d[j] /= nd;
             int le = 1, ge = 1;
