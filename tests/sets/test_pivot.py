@@ -1,5 +1,5 @@
-"""The proven edge walk (``sets._pivot``): the kernel against its reference, both against
-cdd and qhull, and every decline (#16)."""
+"""The proven edge walk (``sets._pivot``, the walk's proven results): the kernel against
+its reference, both against cdd and qhull, and every decline (#16)."""
 
 from __future__ import annotations
 
@@ -164,16 +164,19 @@ def test_max_vertices_closed_forms() -> None:
 
 @needs_kernel
 def test_kernel_refuses_bad_input() -> None:
-    """Wrong buffer sizes, a dimension above 8, m^n beyond the key range: negative codes."""
+    """Wrong buffer sizes, a dimension above 8, more than 128 rows: negative codes."""
     from selftrig.sets import _vkernel
 
     A, b = random_set(np.random.default_rng(0), 3, 6)
     out = np.empty((64, 3))
+    info = np.zeros(1, dtype=np.int64)
     c = _pivot.walk_direction(3)
-    assert _vkernel.pivot(A, b, np.zeros(3), c, out) > 3
-    assert _vkernel.pivot(A, b[:-1], np.zeros(3), c, out) < 0
-    assert _vkernel.pivot(A, b, np.zeros(3), c[:2], out) < 0
-    assert _vkernel.pivot(A, b, np.zeros(3), c, np.empty(7)) < 0
+    assert _vkernel.walk(A, b, np.zeros(3), c, out, info) > 3 and info[0] == 1
+    assert _vkernel.walk(A, b[:-1], np.zeros(3), c, out, info) < 0
+    assert _vkernel.walk(A, b, np.zeros(3), c[:2], out, info) < 0
+    assert _vkernel.walk(A, b, np.zeros(3), c, np.empty(7), info) < 0
     A9 = unit(np.random.default_rng(1).normal(size=(30, 9)))
-    assert _vkernel.pivot(A9, np.ones(30), np.zeros(9), _pivot.walk_direction(9),
-                          np.empty((10, 9))) < 0
+    assert _vkernel.walk(A9, np.ones(30), np.zeros(9), _pivot.walk_direction(9),
+                         np.empty((10, 9)), info) < 0
+    big = unit(np.random.default_rng(2).normal(size=(129, 3)))
+    assert _vkernel.walk(big, np.ones(129), np.zeros(3), c, out, info) < 0

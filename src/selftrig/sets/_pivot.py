@@ -1,29 +1,38 @@
-"""Vertices of a simple polytope by a walk on its edge graph, proven as it goes (#16).
+"""Vertices by a walk on the edge graph of ``P = {x : A x <= b}`` (#16).
 
-From a point strictly inside ``P = {x : A x <= b}``, a walk of n ray shots reaches a
-vertex; from there a breadth-first search follows every edge: at a vertex with active
-rows ``I`` (exactly n), leaving row ``j`` moves along the direction ``d`` with
-``A_I d = -e_j``, and the first row hit (the ratio test) closes the edge at the
-neighbour with rows ``I - {j} + {i*}``. Each vertex popped from the queue is re-solved on
-its rows and *verified*: well conditioned (``s_min >= INC_CONDITION``) and every other
-row strictly slack beyond the solve's error bound and the incidence window
-``INC_ACTIVE (1 + |b_i|)``. That is the simple-vertex proof of
-:func:`selftrig.sets._hv.certify_complete`: a verified vertex is a non-degenerate vertex
-of P, each of its edges ends at a verified listed vertex (which shares the n - 1 rows of
-the edge, so it is that edge's other end), and a list closed under edges holds every
-vertex (a simplex path from a listed vertex to any vertex, the unique maximiser of some
-c, never leaves it). The ratio test only guides the search; a wrong guess (a near tie)
-fails the verification, and the walk declines (``None``): degenerate vertices, rays
-(unbounded sets), ill-conditioned rows, more than ``cap`` vertices.
+From a point strictly inside P (the origin: tube sets contain the equilibrium), n ray
+shots reach a vertex; from there a breadth-first search follows every edge. A vertex is
+reached on a basis (n rows), re-solved on it and classified: the other rows within the
+solve's error bound or the incidence window ``INC_ACTIVE (1 + |b_i|)`` are *active*.
 
-Cost: O(k n (n^2 + m)) for k vertices, no LP, no hull: ``Polytope.vertices()`` by this
-route on the random 4-D sets of ``benchmarks/bench_zoo.py`` (16-24 rows, 40-52 vertices)
-takes 44-69 us, raw cdd (unchecked) 210-315 us.
+*Simple vertices* (exactly n active rows): leaving row ``j`` moves along the direction
+``d`` with ``A_I d = -e_j``; the first row hit (the ratio test) closes the edge at the
+neighbour with rows ``I - {j} + {i*}``. When every vertex met is simple and well
+conditioned (``s_min >= INC_CONDITION``), that is the simple-vertex proof of
+:func:`selftrig.sets._hv.certify_complete`: each verified vertex is a non-degenerate
+vertex of P, each of its edges ends at a verified listed vertex, and a list closed under
+edges holds every vertex (a simplex path from a listed vertex to any vertex, the unique
+maximiser of some c, never leaves it). The walk then returns the list as *proven*.
 
-:func:`vertices_pivot` is the plain reference (the specification); the compiled kernel
-``_vkernel.pivot`` follows it step by step on the same input record (A, b, the inside
-point x0, the walk direction c, cap) and :func:`vertices_pivot_fast` calls it
-(``tests/sets/test_pivot.py`` holds the two together).
+*Degenerate vertices* (more active rows, as in the sets of exact tubes and the facets of
+a hull): listed once per active set, left along every edge of the cone ``{d : A_I d <=
+0}`` (the null direction of each (n - 1)-subset of the active rows with every other one
+on one side, or with many rows the vertices of the cone's section, an inner walk in
+n - 1 dimensions); an ill-conditioned basis, or one whose solution violates a row, is
+re-chosen greedily among the rows near its point. The list is then a *candidate* list,
+which :func:`selftrig.sets._pulled.pulled_certificate` proves or refuses. The ratio
+test only guides the search: a wrong guess fails the verification or the certificate.
+
+Cost: O(k n (n^2 + m)) for k simple vertices, no LP, no hull: ``Polytope.vertices()``
+by this route on the random 4-D sets of ``benchmarks/bench_zoo.py`` (16-24 rows, 40-52
+vertices) takes 50-90 us, raw cdd (unchecked) 220-310 us.
+
+:func:`vertices_walk` is the plain reference (the specification); the compiled kernel
+``_vkernel.walk`` follows it step by step on the same input record (A, b, the inside
+point x0, the walk direction c, cap) and :func:`vertices_walk_fast` calls it
+(``tests/sets/test_pulled.py`` and ``tests/sets/test_pivot.py`` hold the two
+together). :func:`vertices_pivot` and :func:`vertices_pivot_fast` are their proven
+results only (None unless every vertex was simple).
 """
 
 from __future__ import annotations
@@ -92,11 +101,6 @@ def walk_direction(n: int) -> NDArray[np.float64]:
     return c
 
 
-def _key(rows: list[int], m: int) -> int:
-    """The sorted rows as digits in base m (Python ints: no overflow in the reference)."""
-    return sum(r * m ** t for t, r in enumerate(rows))
-
-
 def _first_hit(slack: NDArray[np.float64], ad: NDArray[np.float64], skip: list[int]
                ) -> tuple[float, int]:
     """The ratio test: the least ``slack_i / ad_i`` over the rows not in ``skip`` with
@@ -159,30 +163,6 @@ def _first_vertex(A: NDArray[np.float64], b: NDArray[np.float64], x0: NDArray[np
     return sorted(hit), x
 
 
-def _verified(A: NDArray[np.float64], b: NDArray[np.float64], anorm: NDArray[np.float64],
-              rows: list[int]
-              ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None:
-    """``(x, slack, A_I)`` of the vertex on ``rows`` if it is verified (see the module
-    docstring), else None; ``anorm`` holds the row norms (computed once per set)."""
-    n = A.shape[1]
-    AI, bI = A[rows], b[rows]
-    det = float(np.linalg.det(AI))
-    smin = abs(det) / float((AI * AI).sum()) ** (0.5 * (n - 1))
-    if not smin >= INC_CONDITION:
-        return None
-    x = np.asarray(np.linalg.solve(AI, bI), dtype=np.float64)
-    r = AI @ x - bI
-    err = (float(np.sqrt(r @ r)) + 1e-14 * (1.0 + float(np.abs(x).max())
-                                            + float(np.abs(bI).max()))) / smin
-    slack = b - A @ x
-    need = np.maximum(err * anorm + 1e-14 * (1.0 + np.abs(b)), INC_ACTIVE * (1.0 + np.abs(b)))
-    ok = slack > need
-    ok[rows] = True
-    if not ok.all():
-        return None
-    return x, slack, AI
-
-
 def vertices_pivot(A: NDArray[np.float64], b: NDArray[np.float64], x0: NDArray[np.float64],
                    cap: int = PIVOT_CAP) -> NDArray[np.float64] | None:
     """Every vertex of the simple polytope ``{A x <= b}`` by the proven edge walk, or None.
@@ -190,7 +170,8 @@ def vertices_pivot(A: NDArray[np.float64], b: NDArray[np.float64], x0: NDArray[n
     Parameters
     ----------
     A : ndarray, shape (m, n)
-        Constraint rows (unit rows expected), ``2 <= n <= PIVOT_MAX_DIM``.
+        Constraint rows (unit rows expected), ``2 <= n <= PIVOT_MAX_DIM``,
+        ``m <= WALK_MAX_ROWS``.
     b : ndarray, shape (m,)
         Finite right-hand sides.
     x0 : ndarray, shape (n,)
@@ -207,47 +188,11 @@ def vertices_pivot(A: NDArray[np.float64], b: NDArray[np.float64], x0: NDArray[n
 
     Notes
     -----
-    The plain specification of ``_vkernel.pivot`` (module docstring). Direction: each
-    vertex is exact up to ``|A_I x - b_I| / s_min`` plus ``1e-14`` relative.
+    :func:`vertices_walk` when it returns a proven list (module docstring). Direction:
+    each vertex is exact up to ``|A_I x - b_I| / s_min`` plus ``1e-14`` relative.
     """
-    m, n = A.shape
-    if not 2 <= n <= PIVOT_MAX_DIM or m <= n:
-        return None
-    if not np.all(b - A @ x0 > PIVOT_INTERIOR * (1.0 + np.abs(b))):
-        return None
-    cap = min(cap, max_vertices(m, n))
-    first = _first_vertex(A, b, x0, walk_direction(n))
-    if first is None:
-        return None
-    start = first[0]
-    anorm = np.sqrt((A * A).sum(axis=1))
-    queue = [start]
-    seen = {_key(start, m)}
-    out: list[NDArray[np.float64]] = []
-    head = 0
-    while head < len(queue):
-        rows = queue[head]
-        head += 1
-        ver = _verified(A, b, anorm, rows)
-        if ver is None:
-            return None
-        x, slack, AI = ver
-        out.append(x)
-        for p in range(n):
-            e = np.zeros(n)
-            e[p] = -1.0
-            d = np.linalg.solve(AI, e)  # along the rows I - {I[p]}, off row I[p]
-            arg = _first_hit(slack, A @ d, rows)[1]
-            if arg < 0:
-                return None  # a ray: unbounded
-            nxt = sorted(rows[:p] + rows[p + 1:] + [arg])
-            key = _key(nxt, m)
-            if key not in seen:
-                if len(seen) >= cap:
-                    return None
-                seen.add(key)
-                queue.append(nxt)
-    return np.array(out)
+    walk = vertices_walk(A, b, x0, cap)
+    return walk[0] if walk is not None and walk[1] else None
 
 
 def _top_product(fro2: float, n: int) -> float:
@@ -255,7 +200,7 @@ def _top_product(fro2: float, n: int) -> float:
     matrix with squared Frobenius norm ``fro2``: their squares sum to at most fro2, so
     by the AM-GM inequality the product is at most ``(fro2 / (n - 1))^((n - 1) / 2)``
     (``|det| /`` this bounds s_min from below; ``fro2^((n - 1) / 2)``, the bound of
-    :func:`_verified`, is ``(n - 1)^((n - 1) / 2)`` times looser)."""
+    ``_hv._simple_certificate``, is ``(n - 1)^((n - 1) / 2)`` times looser)."""
     return float((fro2 / (n - 1)) ** (0.5 * (n - 1)))
 
 
@@ -570,7 +515,7 @@ def origin(n: int) -> NDArray[np.float64]:
 def vertices_pivot_fast(A: NDArray[np.float64], b: NDArray[np.float64],
                         x0: NDArray[np.float64], cap: int = PIVOT_CAP
                         ) -> NDArray[np.float64] | None:
-    """:func:`vertices_pivot` by the compiled kernel (``_vkernel.pivot``), or None.
+    """:func:`vertices_pivot` by the compiled walk (``_vkernel.walk``), or None.
 
     Parameters
     ----------
@@ -586,21 +531,10 @@ def vertices_pivot_fast(A: NDArray[np.float64], b: NDArray[np.float64],
     Returns
     -------
     ndarray or None
-        As :func:`vertices_pivot` (the kernel also declines when ``m^n`` exceeds 2^62,
-        its key range, or the kernel is not built).
+        As :func:`vertices_pivot` (None also when the kernel is not built).
     """
-    kern = _lines3._vkernel
-    m, n = A.shape
-    if kern is None or not 2 <= n <= PIVOT_MAX_DIM or m <= n:
-        return None
-    out = np.empty((min(cap, max_vertices(m, n)), n))
-    c = np.ascontiguousarray
-    k = kern.pivot(c(A, dtype=np.float64), c(b, dtype=np.float64),
-                   c(x0, dtype=np.float64), walk_direction(n), out)
-    if k <= n:
-        return None
-    out.resize((k, n), refcheck=False)
-    return out
+    walk = vertices_walk_fast(A, b, x0, cap)
+    return walk[0] if walk is not None and walk[1] else None
 
 
 def vertices_walk_fast(A: NDArray[np.float64], b: NDArray[np.float64],

@@ -1096,14 +1096,9 @@ static PyObject *unit_rows(PyObject *self, PyObject *args) {
 }
 
 /* ------------------------------------------------------------------------------------
- * pivot: selftrig.sets._pivot.vertices_pivot (the specification): the vertices of a
- * simple polytope by a walk from the inside point x0 to a vertex (n ray shots along c
- * projected off the rows hit), then a breadth-first search over the edges (leave row
- * I[p] along A_I d = -e_p, the first row hit closes the edge), each vertex re-solved on
- * its rows and verified (s_min >= 1e-6; every other row slack beyond the solve's error
- * bound and 1e-9 (1 + |b_i|)). Same steps in the same order as the Python; the LU here
- * and LAPACK's may differ in the last bits (tests/sets/test_pivot.py compares the sets).
- * pivot(A, b, x0, c, out) -> k vertices written (out: cap x n), or a negative code.
+ * Helpers of the edge walk (walk, below): LU with partial pivoting, small dot products and
+ * row sets, and the walk to the first vertex (n ray shots along c projected off the rows
+ * hit; selftrig.sets._pivot._first_vertex).
  */
 #define PIV_DIM 8
 #define PIV_INTERIOR 1e-9
@@ -1212,135 +1207,17 @@ static int first_vertex(const double *A, const double *b, int m, int n, const do
     return 0;
 }
 
-static uint64_t rows_key(const int *r, int n, int m) {
-    uint64_t key = 0, w = 1;
-    for (int t = 0; t < n; t++) { key += (uint64_t)r[t] * w; w *= (uint64_t)m; }
-    return key;
-}
-
-/* insert key into the open-addressing set (size a power of two, 0 = free): 1 if new */
-static int set_insert(uint64_t *tab, uint64_t mask, uint64_t key) {
-    uint64_t h = (key + 1) * 0x9E3779B97F4A7C15ULL, i = (h >> 17) & mask;
-    while (tab[i]) {
-        if (tab[i] == key + 1) return 0;
-        i = (i + 1) & mask;
-    }
-    tab[i] = key + 1;
-    return 1;
-}
-
-static long run_pivot(const double *A, const double *b, int m, int n, const double *x0,
-                      const double *c, double *out, long cap) {
-    if (n < 2 || n > PIV_DIM || m <= n || cap < 1) return D_SHAPE;
-    if ((double)n * log2((double)m) > 62.0) return D_CAP;
-    for (int i = 0; i < m; i++)
-        if (!(b[i] - dotn(A + (size_t)i * n, x0, n) > PIV_INTERIOR * (1.0 + fabs(b[i]))))
-            return D_EMPTY; /* x0 not inside */
-    int start[PIV_DIM];
-    int walk = first_vertex(A, b, m, n, x0, c, start, NULL); /* before any allocation */
-    if (walk < 0) return walk;
-    long tsize = 16;
-    while (tsize < 2 * cap) tsize *= 2;
-    int *queue = malloc((size_t)cap * (size_t)n * sizeof(int));
-    uint64_t *tab = calloc((size_t)tsize, sizeof(uint64_t));
-    double *slack = malloc((size_t)m * sizeof(double));
-    double *anorm = malloc((size_t)m * sizeof(double));
-    long code = D_MEMORY;
-    if (!queue || !tab || !slack || !anorm) goto done;
-    for (int i = 0; i < m; i++) anorm[i] = sqrt(dotn(A + (size_t)i * n, A + (size_t)i * n, n));
-    memcpy(queue, start, (size_t)n * sizeof(int));
-    set_insert(tab, (uint64_t)(tsize - 1), rows_key(queue, n, m));
-    long head = 0, tail = 1;
-    while (head < tail) {
-        const int *rows = queue + head * n;
-        double M[PIV_DIM * PIV_DIM], bI[PIV_DIM], x[PIV_DIM], d[PIV_DIM];
-        int perm[PIV_DIM];
-        double fro = 0.0, xmax = 0.0, bmax = 0.0;
-        for (int t = 0; t < n; t++) {
-            for (int j = 0; j < n; j++) {
-                double a = A[(size_t)rows[t] * n + j];
-                M[t * n + j] = a;
-                fro += a * a;
-            }
-            bI[t] = b[rows[t]];
-            bmax = mx(bmax, fabs(bI[t]));
-        }
-        double det = lu_factor(M, n, perm);
-        double smin = fabs(det) / pow(fro, 0.5 * (n - 1));
-        if (!(smin >= PIV_CONDITION)) { code = D_SOLVE; goto done; }
-        lu_solve(M, perm, n, bI, x);
-        double rr = 0.0;
-        for (int t = 0; t < n; t++) {
-            double rt = dotn(A + (size_t)rows[t] * n, x, n) - bI[t];
-            rr += rt * rt;
-            xmax = mx(xmax, fabs(x[t]));
-        }
-        double err = (sqrt(rr) + 1e-14 * (1.0 + xmax + bmax)) / smin;
-        for (int i = 0; i < m; i++) {
-            slack[i] = b[i] - dotn(A + (size_t)i * n, x, n);
-            if (in_rows(rows, n, i)) continue;
-            double need = mx(err * anorm[i] + 1e-14 * (1.0 + fabs(b[i])),
-                             PIV_ACTIVE * (1.0 + fabs(b[i])));
-            if (!(slack[i] > need)) { code = D_GRAY; goto done; }
-        }
-        memcpy(out + head * n, x, (size_t)n * sizeof(double));
-        for (int p = 0; p < n; p++) {
-            double e[PIV_DIM] = {0};
-            e[p] = -1.0;
-            /* lu_solve permutes the right-hand side: e in the rows' order */
-            lu_solve(M, perm, n, e, d);
-            double best = INFINITY;
-            int arg = -1;
-            for (int i = 0; i < m; i++) {
-                if (in_rows(rows, n, i)) continue;
-                double ad = dotn(A + (size_t)i * n, d, n);
-                if (ad > 0.0 && slack[i] / ad < best) { best = slack[i] / ad; arg = i; }
-            }
-            if (arg < 0) { code = D_UNBOUNDED; goto done; }
-            int nxt[PIV_DIM], k = 0;
-            for (int t = 0; t < n; t++)
-                if (t != p) nxt[k++] = rows[t];
-            nxt[k] = arg;
-            sort_small(nxt, n);
-            if (set_insert(tab, (uint64_t)(tsize - 1), rows_key(nxt, n, m))) {
-                if (tail >= cap) { code = D_CAP; goto done; }
-                memcpy(queue + tail * n, nxt, (size_t)n * sizeof(int));
-                tail++;
-            }
-        }
-        head++;
-    }
-    code = head;
-done:
-    free(queue); free(tab); free(slack); free(anorm);
-    return code;
-}
-
-static PyObject *pivot(PyObject *self, PyObject *args) {
-    Py_buffer Ab, bb, xb, cb, ob;
-    (void)self;
-    if (!PyArg_ParseTuple(args, "y*y*y*y*w*", &Ab, &bb, &xb, &cb, &ob)) return NULL;
-    long code = D_SHAPE;
-    Py_ssize_t n = xb.len / (Py_ssize_t)sizeof(double);
-    Py_ssize_t m = bb.len / (Py_ssize_t)sizeof(double);
-    if (n >= 1 && cb.len == xb.len && Ab.len == m * n * (Py_ssize_t)sizeof(double)
-        && ob.len % (n * (Py_ssize_t)sizeof(double)) == 0)
-        code = run_pivot((const double *)Ab.buf, (const double *)bb.buf, (int)m, (int)n,
-                         (const double *)xb.buf, (const double *)cb.buf, (double *)ob.buf,
-                         (long)(ob.len / (n * (Py_ssize_t)sizeof(double))));
-    PyBuffer_Release(&Ab); PyBuffer_Release(&bb); PyBuffer_Release(&xb);
-    PyBuffer_Release(&cb); PyBuffer_Release(&ob);
-    return PyLong_FromLong(code);
-}
-
 /* ------------------------------------------------------------------------------------
- * walk: selftrig.sets._pivot.vertices_walk (the specification): the edge walk of pivot
- * through degenerate vertices too. A basis (n rows) is solved; the other rows within its
- * error bound are active; a vertex is listed once per active set (a 128-bit row mask)
- * and, when degenerate, left along every edge of its cone (the null direction of each
- * (n - 1)-subset of its active rows with every other active row on one side). An
- * ill-conditioned basis is skipped (the list is then no longer proven). The ratio test
- * takes the steepest row among those hit within WALK_TIE (1 + t) of the first.
+ * walk: selftrig.sets._pivot.vertices_walk (the specification): the edge walk, through
+ * degenerate vertices too. A basis (n rows) is solved; the other rows within its error
+ * bound are active; a vertex is listed once per active set (a 128-bit row mask) and,
+ * when degenerate, left along every edge of its cone (the null direction of each
+ * (n - 1)-subset of its active rows with every other active row on one side, or with
+ * many rows the vertices of the cone's section, the walk in n - 1 dimensions). An
+ * ill-conditioned or violating basis is re-chosen greedily near its predicted point,
+ * or skipped (the list is then no longer proven). The ratio test takes the steepest
+ * row among those hit within WALK_TIE (1 + t) of the first. Same steps in the same
+ * order as the Python; the LU here and LAPACK's may differ in the last bits.
  * walk(A, b, x0, c, out, info) -> k vertices written (out: cap x n) or a negative code;
  * info[0] = 1 when every basis was simple and verified (the list is proven).
  */
@@ -2228,8 +2105,6 @@ static PyMethodDef methods[] = {
     {"sum3", sum3, METH_VARARGS,
      "sum3(A1, V1, A2, V2, G, g, W) -> (rows, vertices) of the 3-D Minkowski sum, or "
      "(negative code, 0)"},
-    {"pivot", pivot, METH_VARARGS,
-     "pivot(A, b, x0, c, out) -> vertex count of the proven edge walk, or a negative code"},
     {"walk", walk, METH_VARARGS,
      "walk(A, b, x0, c, out, info) -> vertex count of the edge walk through degenerate "
      "vertices (info[0] = 1: proven), or a negative code"},

@@ -13,6 +13,12 @@ def radial(V: object, A: object, b: object, n: int, tol_abs: float, /) -> bool:
 def basic(A: object, b: object, n: int, out: object, /) -> int:
     """Merged feasible basic solutions of every n-row subsystem written into out, or < 0."""
 
+def walk(A: object, b: object, x0: object, c: object, out: object, info: object, /) -> int:
+    """Vertices of the edge walk written into out (info[0] = 1: proven), or < 0."""
+
+def pulled(V: object, A: object, b: object, n: int, tol_abs: float, /) -> bool:
+    """Whether the radial proof on a pulling triangulation proves V the vertex set."""
+
 def polygon(A: object, b: object, V: object, order: object, /) -> int:
     """m when every row of the 2-D set is a proven edge (V and order written), else -1."""
 
