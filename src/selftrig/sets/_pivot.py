@@ -169,15 +169,8 @@ def vertices_pivot(A: NDArray[np.float64], b: NDArray[np.float64], x0: NDArray[n
 
     Parameters
     ----------
-    A : ndarray, shape (m, n)
-        Constraint rows (unit rows expected), ``2 <= n <= PIVOT_MAX_DIM``,
-        ``m <= WALK_MAX_ROWS``.
-    b : ndarray, shape (m,)
-        Finite right-hand sides.
-    x0 : ndarray, shape (n,)
-        A point inside every row by ``PIVOT_INTERIOR (1 + |b_i|)``.
-    cap : int
-        Most vertices listed (more: None); at most :func:`max_vertices` ``(m, n)``.
+    A, b, x0, cap
+        As in :func:`vertices_walk`.
 
     Returns
     -------
@@ -519,14 +512,8 @@ def vertices_pivot_fast(A: NDArray[np.float64], b: NDArray[np.float64],
 
     Parameters
     ----------
-    A : ndarray, shape (m, n)
-        Unit constraint rows.
-    b : ndarray, shape (m,)
-        Finite right-hand sides.
-    x0 : ndarray, shape (n,)
-        A point strictly inside (see :func:`vertices_pivot`).
-    cap : int
-        Most vertices listed.
+    A, b, x0, cap
+        As in :func:`vertices_walk_fast`.
 
     Returns
     -------

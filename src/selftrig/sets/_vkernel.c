@@ -652,6 +652,24 @@ static int cmp_u64(const void *pa, const void *pb) {
     return (a > b) - (a < b);
 }
 
+/* R = V A' - b (k x m, row-major), max |b| and max |V|: the largest residual */
+static double residuals(const double *V, int k, const double *A, int m, int n,
+                        const double *b, double *R, double *bmax, double *vmax) {
+    double rmax = -INFINITY;
+    *bmax = 0.0;
+    *vmax = 0.0;
+    for (int j = 0; j < m; j++) *bmax = mx(*bmax, fabs(b[j]));
+    for (int i = 0; i < k * n; i++) *vmax = mx(*vmax, fabs(V[i]));
+    for (int i = 0; i < k; i++)
+        for (int j = 0; j < m; j++) {
+            double r = 0.0;
+            for (int c = 0; c < n; c++) r += V[i * n + c] * A[j * n + c];
+            R[(size_t)i * m + j] = r - b[j];
+            rmax = mx(rmax, R[(size_t)i * m + j]);
+        }
+    return rmax;
+}
+
 static int run_radial(const double *V, int k, const double *A, int m, int n,
                       const double *b, double tol_abs) {
     if (n < 2 || n > RMAX_N || k <= n || m <= n) return 0;
@@ -662,17 +680,8 @@ static int run_radial(const double *V, int k, const double *A, int m, int n,
     double *D = (double *)malloc(sizeof(double) * (size_t)m);
     double *Y = (double *)malloc(sizeof(double) * (size_t)k * n);
     if (!R || !F || !rows || !D || !Y) goto out;
-    double bmax = 0.0, vmax = 0.0, rmax = -INFINITY;
-    for (int j = 0; j < m; j++) bmax = mx(bmax, fabs(b[j]));
-    for (int i = 0; i < k * n; i++) vmax = mx(vmax, fabs(V[i]));
-    for (int i = 0; i < k; i++)
-        for (int j = 0; j < m; j++) {
-            double r = 0.0;
-            for (int c = 0; c < n; c++) r += V[i * n + c] * A[j * n + c];
-            R[(size_t)i * m + j] = r - b[j];
-            rmax = mx(rmax, R[(size_t)i * m + j]);
-        }
-    if (!(rmax <= 1e-10)) goto out;
+    double bmax, vmax;
+    if (!(residuals(V, k, A, m, n, b, R, &bmax, &vmax) <= 1e-10)) goto out;
     double thr = -INC_ACTIVE * (1.0 + bmax);
     int f = 0;
     for (int j = 0; j < m; j++) {
@@ -755,20 +764,28 @@ out:
     return ok;
 }
 
-static PyObject *radial(PyObject *self, PyObject *args) {
+typedef int (*CertificateRun)(const double *, int, const double *, int, int, const double *,
+                              double);
+
+/* (V, A, b, n, tol_abs) -> bool: the buffer parsing shared by the two certificates */
+static PyObject *certificate_call(PyObject *args, CertificateRun run, int nmax) {
     Py_buffer Vb, Ab, bb;
     int n;
     double tol_abs;
-    (void)self;
     if (!PyArg_ParseTuple(args, "y*y*y*id", &Vb, &Ab, &bb, &n, &tol_abs)) return NULL;
     int ok = 0;
     Py_ssize_t row = (Py_ssize_t)n * (Py_ssize_t)sizeof(double);
-    if (n >= 1 && Vb.len % row == 0 && Ab.len % row == 0
+    if (n >= 1 && n <= nmax && Vb.len % row == 0 && Ab.len % row == 0
         && bb.len * n == Ab.len)
-        ok = run_radial((const double *)Vb.buf, (int)(Vb.len / row), (const double *)Ab.buf,
-                        (int)(Ab.len / row), n, (const double *)bb.buf, tol_abs);
+        ok = run((const double *)Vb.buf, (int)(Vb.len / row), (const double *)Ab.buf,
+                 (int)(Ab.len / row), n, (const double *)bb.buf, tol_abs);
     PyBuffer_Release(&Vb); PyBuffer_Release(&Ab); PyBuffer_Release(&bb);
     return PyBool_FromLong(ok);
+}
+
+static PyObject *radial(PyObject *self, PyObject *args) {
+    (void)self;
+    return certificate_call(args, run_radial, RMAX_N);
 }
 
 /* ------------------------------------------------------------------------------------
@@ -1916,17 +1933,8 @@ static int run_pulled(const double *V, int k, const double *A, int m, int n,
     Pull P = {k, m, n, kw, mw, on, rw, NULL, 0, 0, {NULL}, {NULL}, {NULL}, {NULL}};
     if (!R || !on || !rw || !idx || !pts || !facet || !rowcnt || !Y || !pull_init(&P))
         goto out;
-    double bmax = 0.0, vmax = 0.0, rmax = -INFINITY;
-    for (int j = 0; j < m; j++) bmax = mx(bmax, fabs(b[j]));
-    for (int i = 0; i < k * n; i++) vmax = mx(vmax, fabs(V[i]));
-    for (int i = 0; i < k; i++)
-        for (int j = 0; j < m; j++) {
-            double r = 0.0;
-            for (int c = 0; c < n; c++) r += V[i * n + c] * A[j * n + c];
-            R[(size_t)i * m + j] = r - b[j];
-            rmax = mx(rmax, R[(size_t)i * m + j]);
-        }
-    if (!(rmax <= 1e-10)) goto out;
+    double bmax, vmax;
+    if (!(residuals(V, k, A, m, n, b, R, &bmax, &vmax) <= 1e-10)) goto out;
     double thr = -INC_ACTIVE * (1.0 + bmax);
     for (int i = 0; i < k; i++)
         for (int j = 0; j < m; j++)
@@ -2077,19 +2085,8 @@ out:
 }
 
 static PyObject *pulled(PyObject *self, PyObject *args) {
-    Py_buffer Vb, Ab, bb;
-    int n;
-    double tol_abs;
     (void)self;
-    if (!PyArg_ParseTuple(args, "y*y*y*id", &Vb, &Ab, &bb, &n, &tol_abs)) return NULL;
-    int ok = 0;
-    Py_ssize_t m = bb.len / (Py_ssize_t)sizeof(double);
-    if (n >= 2 && n <= PIV_DIM && Ab.len == m * n * (Py_ssize_t)sizeof(double)
-        && Vb.len % (n * (Py_ssize_t)sizeof(double)) == 0)
-        ok = run_pulled((const double *)Vb.buf, (int)(Vb.len / (n * (Py_ssize_t)sizeof(double))),
-                        (const double *)Ab.buf, (int)m, n, (const double *)bb.buf, tol_abs);
-    PyBuffer_Release(&Vb); PyBuffer_Release(&Ab); PyBuffer_Release(&bb);
-    return PyBool_FromLong(ok);
+    return certificate_call(args, run_pulled, PIV_DIM);
 }
 
 static PyMethodDef methods[] = {
