@@ -54,6 +54,10 @@ PIVOT_INTERIOR = 1e-9
 INC_CONDITION = 1e-6
 #: an inactive row must be slack by more than this (relative), as the proof's incidence
 INC_ACTIVE = 1e-9
+#: the window of the second attempt of the certificate (then of the walk), when a listed
+#: point lay within INC_ACTIVE (1 + |b_i|) of a row it is not on: 1,000x tighter, still
+#: 100x above the rounding of an exact vertex's slacks
+WALK_FINE_WINDOW = 1e-12
 #: the walk declines when more vertices are found
 PIVOT_CAP = 4096
 
@@ -234,8 +238,8 @@ def _householder_complement(x: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.asarray(H[:, 1:], dtype=np.float64)
 
 
-def _section_rays(A: NDArray[np.float64], rows: list[int], x: NDArray[np.float64]
-                  ) -> list[tuple[list[int], NDArray[np.float64]]] | None:
+def _section_rays(A: NDArray[np.float64], rows: list[int], x: NDArray[np.float64],
+                  window: float) -> list[tuple[list[int], NDArray[np.float64]]] | None:
     """The edge directions at a degenerate vertex x (n >= 3) with many active rows, from
     the vertices of the cone's section.
 
@@ -259,7 +263,8 @@ def _section_rays(A: NDArray[np.float64], rows: list[int], x: NDArray[np.float64
     G, h = AI @ U, (AI @ x) / wx
     norm = np.sqrt((G * G).sum(axis=1))
     keep = norm > WALK_SECTION_ROW
-    inner = vertices_walk(G[keep] / norm[keep, None], h[keep] / norm[keep], np.zeros(n - 1))
+    inner = vertices_walk(G[keep] / norm[keep, None], h[keep] / norm[keep], np.zeros(n - 1),
+                          window=window)
     if inner is None:
         return None
     out = []
@@ -274,12 +279,12 @@ def _section_rays(A: NDArray[np.float64], rows: list[int], x: NDArray[np.float64
 
 
 def _solve_basis(A: NDArray[np.float64], b: NDArray[np.float64], anorm: NDArray[np.float64],
-                 rows: list[int]
+                 rows: list[int], window: float = INC_ACTIVE
                  ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
                             list[int]] | None:
     """``(x, slack, A_B, near)`` of the basic solution on ``rows`` (n rows, s_min >=
     INC_CONDITION; None below), with ``near`` the other rows whose slack is below the
-    solve's error bound or ``INC_ACTIVE (1 + |b_i|)`` (violated rows included)."""
+    solve's error bound or ``window (1 + |b_i|)`` (violated rows included)."""
     n = A.shape[1]
     AI, bI = A[rows], b[rows]
     det = float(np.linalg.det(AI))
@@ -302,7 +307,7 @@ def _solve_basis(A: NDArray[np.float64], b: NDArray[np.float64], anorm: NDArray[
     err = (float(np.sqrt(r @ r)) + 1e-14 * (1.0 + float(np.abs(x).max())
                                             + float(np.abs(bI).max()))) / smin
     slack = b - A @ x
-    need = np.maximum(err * anorm + 1e-14 * (1.0 + np.abs(b)), INC_ACTIVE * (1.0 + np.abs(b)))
+    need = np.maximum(err * anorm + 1e-14 * (1.0 + np.abs(b)), window * (1.0 + np.abs(b)))
     near = slack <= need
     near[rows] = False
     return x, slack, AI, [int(i) for i in np.flatnonzero(near)]
@@ -339,7 +344,7 @@ def _greedy_basis(A: NDArray[np.float64], pool: list[int], first: int,
 
 
 def _rebased(A: NDArray[np.float64], b: NDArray[np.float64], anorm: NDArray[np.float64],
-             rows: list[int], y: NDArray[np.float64]
+             rows: list[int], y: NDArray[np.float64], *, window: float
              ) -> tuple[list[int], tuple[NDArray[np.float64], NDArray[np.float64],
                                          NDArray[np.float64], list[int]]] | None:
     """The basis popped and its solution, re-chosen where it fails: an ill-conditioned
@@ -347,14 +352,14 @@ def _rebased(A: NDArray[np.float64], b: NDArray[np.float64], anorm: NDArray[np.f
     the point y predicted for it; a solution violating a row by more than ``WALK_FEAS``
     by a greedy basis of its rows and near rows that starts with the most violated
     (once each). None when that fails too."""
-    sol = _solve_basis(A, b, anorm, rows)
+    sol = _solve_basis(A, b, anorm, rows, window)
     if sol is None:
         sy = b - A @ y
         pool = [int(i) for i in np.flatnonzero(sy <= WALK_POOL * (1.0 + np.abs(b)))]
         nb = _greedy_basis(A, pool, -1)
         if nb is None:
             return None
-        rows, sol = nb, _solve_basis(A, b, anorm, nb)
+        rows, sol = nb, _solve_basis(A, b, anorm, nb, window)
         if sol is None:
             return None
     slack, near = sol[1], sol[3]
@@ -363,14 +368,14 @@ def _rebased(A: NDArray[np.float64], b: NDArray[np.float64], anorm: NDArray[np.f
         nb = _greedy_basis(A, sorted(rows + near), worst)
         if nb is None:
             return None
-        rows, sol = nb, _solve_basis(A, b, anorm, nb)
+        rows, sol = nb, _solve_basis(A, b, anorm, nb, window)
         if sol is None or (sol[3] and float(sol[1][sol[3]].min()) < -WALK_FEAS):
             return None
     return rows, sol
 
 
 def vertices_walk(A: NDArray[np.float64], b: NDArray[np.float64], x0: NDArray[np.float64],
-                  cap: int = PIVOT_CAP
+                  cap: int = PIVOT_CAP, *, window: float = INC_ACTIVE
                   ) -> tuple[NDArray[np.float64], bool] | None:
     """The vertices of ``{A x <= b}`` by the edge walk through degenerate vertices too.
 
@@ -384,6 +389,9 @@ def vertices_walk(A: NDArray[np.float64], b: NDArray[np.float64], x0: NDArray[np
         A point inside every row by ``PIVOT_INTERIOR (1 + |b_i|)``.
     cap : int
         Most vertices listed (more: None); at most :func:`max_vertices` ``(m, n)``.
+    window : float
+        A row within ``window (1 + |b_i|)`` (or the solve's error bound) of a basic
+        solution is active there.
 
     Returns
     -------
@@ -430,7 +438,7 @@ def vertices_walk(A: NDArray[np.float64], b: NDArray[np.float64], x0: NDArray[np
         head += 1
         if near_seen and any(frozenset(rows) <= act for act in listed):
             continue  # a basis of a listed degenerate vertex: the same point
-        again = _rebased(A, b, anorm, rows, y)
+        again = _rebased(A, b, anorm, rows, y, window=window)
         if again is None or again[0] != rows:
             # an ill-conditioned basis or a violated row (a degenerate vertex reached
             # on the wrong rows): re-chosen or skipped, no longer proven by the walk
@@ -467,7 +475,7 @@ def vertices_walk(A: NDArray[np.float64], b: NDArray[np.float64], x0: NDArray[np
             if math.comb(len(active), n - 1) <= WALK_MAX_SUBSETS:
                 rays = _edge_rays(A, active, c)
             elif n >= 3:
-                got = _section_rays(A, active, x)
+                got = _section_rays(A, active, x, window)
                 if got is None:
                     return None
                 rays = got
@@ -525,7 +533,8 @@ def vertices_pivot_fast(A: NDArray[np.float64], b: NDArray[np.float64],
 
 
 def vertices_walk_fast(A: NDArray[np.float64], b: NDArray[np.float64],
-                       x0: NDArray[np.float64], cap: int = PIVOT_CAP
+                       x0: NDArray[np.float64], cap: int = PIVOT_CAP, *,
+                       window: float = INC_ACTIVE
                        ) -> tuple[NDArray[np.float64], bool] | None:
     """:func:`vertices_walk` by the compiled kernel (``_vkernel.walk``), or None.
 
@@ -539,6 +548,8 @@ def vertices_walk_fast(A: NDArray[np.float64], b: NDArray[np.float64],
         A point strictly inside (see :func:`vertices_walk`).
     cap : int
         Most vertices listed.
+    window : float
+        As in :func:`vertices_walk`.
 
     Returns
     -------
@@ -553,7 +564,7 @@ def vertices_walk_fast(A: NDArray[np.float64], b: NDArray[np.float64],
     info = np.zeros(1, dtype=np.int64)
     c = np.ascontiguousarray
     k = kern.walk(c(A, dtype=np.float64), c(b, dtype=np.float64),
-                  c(x0, dtype=np.float64), walk_direction(n), out, info)
+                  c(x0, dtype=np.float64), walk_direction(n), out, info, float(window))
     if k <= n:
         return None
     out.resize((k, n), refcheck=False)

@@ -156,7 +156,7 @@ def _distinct_vertices(inc: NDArray[np.bool_], A: NDArray[np.float64]) -> bool:
 
 
 def pulled_certificate(V: NDArray[np.float64], A: NDArray[np.float64], b: NDArray[np.float64],
-                       tol: Tolerance) -> bool:
+                       tol: Tolerance, window: float = _hv.INC_ACTIVE) -> bool:
     """Prove without LP or hull that ``V`` is the vertex set of ``P = {A x <= b}``.
 
     Parameters
@@ -169,6 +169,9 @@ def pulled_certificate(V: NDArray[np.float64], A: NDArray[np.float64], b: NDArra
         Right-hand sides.
     tol : Tolerance
         ``tol.abs`` bounds how far P may reach beyond conv(V).
+    window : float
+        A point within ``window (1 + max |b|)`` of a row lies on it (the incidence; the
+        proof holds for any, its bounds use the slacks themselves).
 
     Returns
     -------
@@ -201,7 +204,7 @@ def pulled_certificate(V: NDArray[np.float64], A: NDArray[np.float64], b: NDArra
         return False
     bmax = float(np.abs(b).max())
     vmax = float(np.abs(V).max())
-    inc = -_hv.INC_ACTIVE * (1.0 + bmax) <= R
+    inc = -window * (1.0 + bmax) <= R
     if not _distinct_vertices(inc, A):
         return False
     tri = facet_simplices(inc, n)
@@ -231,12 +234,12 @@ def pulled_certificate(V: NDArray[np.float64], A: NDArray[np.float64], b: NDArra
 
 
 def pulled_check(V: NDArray[np.float64], A: NDArray[np.float64], b: NDArray[np.float64],
-                 tol: Tolerance) -> bool:
+                 tol: Tolerance, window: float = _hv.INC_ACTIVE) -> bool:
     """:func:`pulled_certificate` by the compiled kernel when it is built, else numpy.
 
     Parameters
     ----------
-    V, A, b, tol
+    V, A, b, tol, window
         As in :func:`pulled_certificate`.
 
     Returns
@@ -248,7 +251,7 @@ def pulled_check(V: NDArray[np.float64], A: NDArray[np.float64], b: NDArray[np.f
     kern = _lines3._vkernel
     n = V.shape[1]
     if kern is None or n > 8:
-        return pulled_certificate(V, A, b, tol)
+        return pulled_certificate(V, A, b, tol, window)
     c = np.ascontiguousarray
     return bool(kern.pulled(c(V, dtype=np.float64), c(A, dtype=np.float64),
-                            c(b, dtype=np.float64), n, float(tol.abs)))
+                            c(b, dtype=np.float64), n, float(tol.abs), float(window)))

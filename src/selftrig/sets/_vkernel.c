@@ -671,7 +671,7 @@ static double residuals(const double *V, int k, const double *A, int m, int n,
 }
 
 static int run_radial(const double *V, int k, const double *A, int m, int n,
-                      const double *b, double tol_abs) {
+                      const double *b, double tol_abs, double window) {
     if (n < 2 || n > RMAX_N || k <= n || m <= n) return 0;
     int ok = 0;
     double *R = (double *)malloc(sizeof(double) * (size_t)k * m);
@@ -682,7 +682,7 @@ static int run_radial(const double *V, int k, const double *A, int m, int n,
     if (!R || !F || !rows || !D || !Y) goto out;
     double bmax, vmax;
     if (!(residuals(V, k, A, m, n, b, R, &bmax, &vmax) <= 1e-10)) goto out;
-    double thr = -INC_ACTIVE * (1.0 + bmax);
+    double thr = -window * (1.0 + bmax);
     int f = 0;
     for (int j = 0; j < m; j++) {
         int cnt = 0;
@@ -765,20 +765,21 @@ out:
 }
 
 typedef int (*CertificateRun)(const double *, int, const double *, int, int, const double *,
-                              double);
+                              double, double);
 
 /* (V, A, b, n, tol_abs) -> bool: the buffer parsing shared by the two certificates */
 static PyObject *certificate_call(PyObject *args, CertificateRun run, int nmax) {
     Py_buffer Vb, Ab, bb;
     int n;
-    double tol_abs;
-    if (!PyArg_ParseTuple(args, "y*y*y*id", &Vb, &Ab, &bb, &n, &tol_abs)) return NULL;
+    double tol_abs, window = INC_ACTIVE;
+    if (!PyArg_ParseTuple(args, "y*y*y*id|d", &Vb, &Ab, &bb, &n, &tol_abs, &window))
+        return NULL;
     int ok = 0;
     Py_ssize_t row = (Py_ssize_t)n * (Py_ssize_t)sizeof(double);
     if (n >= 1 && n <= nmax && Vb.len % row == 0 && Ab.len % row == 0
         && bb.len * n == Ab.len)
         ok = run((const double *)Vb.buf, (int)(Vb.len / row), (const double *)Ab.buf,
-                 (int)(Ab.len / row), n, (const double *)bb.buf, tol_abs);
+                 (int)(Ab.len / row), n, (const double *)bb.buf, tol_abs, window);
     PyBuffer_Release(&Vb); PyBuffer_Release(&Ab); PyBuffer_Release(&bb);
     return PyBool_FromLong(ok);
 }
@@ -1436,8 +1437,8 @@ static int walk_cone(const double *A, const double *slack, int m, int n, const d
 /* _solve_basis: 1 and (x, slack, near) when the basis is well conditioned, else 0; M and
  * perm keep its LU factors */
 static int solve_basis(const double *A, const double *b, int m, int n, const double *anorm,
-                       const int *rows, double *M, int *perm, double *x, double *slack,
-                       int *near, int *nnear) {
+                       const int *rows, double window, double *M, int *perm, double *x,
+                       double *slack, int *near, int *nnear) {
     double bI[PIV_DIM], fro = 0.0, xmax = 0.0, bmax = 0.0;
     for (int t = 0; t < n; t++) {
         for (int j = 0; j < n; j++) {
@@ -1475,7 +1476,7 @@ static int solve_basis(const double *A, const double *b, int m, int n, const dou
         slack[i] = b[i] - dotn(A + (size_t)i * n, x, n);
         if (r < n && rows[r] == i) { r++; continue; }
         double need = mx(err * anorm[i] + 1e-14 * (1.0 + fabs(b[i])),
-                         PIV_ACTIVE * (1.0 + fabs(b[i])));
+                         window * (1.0 + fabs(b[i])));
         if (slack[i] <= need) near[q++] = i;
     }
     *nnear = q;
@@ -1532,21 +1533,21 @@ static int most_violated(const double *slack, const int *near, int q) {
 
 /* _rebased: 1 with rows (possibly re-chosen) solved, or 0; pool has m ints of room */
 static int rebased(const double *A, const double *b, int m, int n, const double *anorm,
-                   int *rows, const double *y, double *M, int *perm, double *x,
-                   double *slack, int *near, int *nnear, int *pool) {
-    if (!solve_basis(A, b, m, n, anorm, rows, M, perm, x, slack, near, nnear)) {
+                   int *rows, const double *y, double window, double *M, int *perm,
+                   double *x, double *slack, int *near, int *nnear, int *pool) {
+    if (!solve_basis(A, b, m, n, anorm, rows, window, M, perm, x, slack, near, nnear)) {
         int np = 0;
         for (int i = 0; i < m; i++)
             if (b[i] - dotn(A + (size_t)i * n, y, n) <= WALK_POOL * (1.0 + fabs(b[i])))
                 pool[np++] = i;
         if (!greedy_basis(A, n, pool, np, -1, n, rows)) return 0;
-        if (!solve_basis(A, b, m, n, anorm, rows, M, perm, x, slack, near, nnear)) return 0;
+        if (!solve_basis(A, b, m, n, anorm, rows, window, M, perm, x, slack, near, nnear)) return 0;
     }
     int worst = most_violated(slack, near, *nnear);
     if (worst >= 0 && slack[worst] < -WALK_FEAS) {
         int np = merge_rows(rows, n, near, *nnear, pool); /* rows + near, ascending */
         if (!greedy_basis(A, n, pool, np, worst, n, rows)) return 0;
-        if (!solve_basis(A, b, m, n, anorm, rows, M, perm, x, slack, near, nnear)) return 0;
+        if (!solve_basis(A, b, m, n, anorm, rows, window, M, perm, x, slack, near, nnear)) return 0;
         int w2 = most_violated(slack, near, *nnear);
         if (w2 >= 0 && slack[w2] < -WALK_FEAS) return 0;
     }
@@ -1554,7 +1555,8 @@ static int rebased(const double *A, const double *b, int m, int n, const double 
 }
 
 static long run_walk(const double *A, const double *b, int m, int n, const double *x0,
-                     const double *c, double *out, long cap, int64_t *proven);
+                     const double *c, double window, double *out, long cap,
+                     int64_t *proven);
 
 /* _pivot.walk_direction */
 static void walk_direction(int n, double *c) {
@@ -1581,7 +1583,7 @@ static long max_vertices_c(int m, int n) {
  * section (the walk in n - 1 dimensions), each ratio-tested and queued; 0 or a code */
 static int walk_section(const double *A, const double *slack, int m, int n,
                         const int *act, int q, const unsigned char *skip, double *ad,
-                        double *tt, const double *x, WalkQueue *w) {
+                        double *tt, const double *x, double window, WalkQueue *w) {
     double wv[PIV_DIM] = {0}, v[PIV_DIM], U[PIV_DIM][PIV_DIM], wx = 0.0, ww = 0.0;
     for (int t = 0; t < q; t++)
         for (int j = 0; j < n; j++) wv[j] += A[(size_t)act[t] * n + j];
@@ -1620,7 +1622,8 @@ static int walk_section(const double *A, const double *slack, int m, int n,
     double zero[PIV_DIM] = {0}, cin[PIV_DIM];
     int64_t inner_proven = 0;
     walk_direction(k, cin);
-    long nz = qk > k ? run_walk(G, h, qk, k, zero, cin, Z, cap, &inner_proven) : D_SHAPE;
+    long nz = qk > k ? run_walk(G, h, qk, k, zero, cin, window, Z, cap, &inner_proven)
+                     : D_SHAPE;
     if (nz <= 0) { code = nz < 0 ? (int)nz : D_FEW; goto out; }
     for (long r = 0; r < nz; r++) {
         double d[PIV_DIM], dn = 0.0;
@@ -1653,7 +1656,8 @@ out:
 }
 
 static long run_walk(const double *A, const double *b, int m, int n, const double *x0,
-                     const double *c, double *out, long cap, int64_t *proven) {
+                     const double *c, double window, double *out, long cap,
+                     int64_t *proven) {
     if (n < 2 || n > PIV_DIM || m <= n || m > WALK_ROWS || cap < 1) return D_SHAPE;
     for (int i = 0; i < m; i++)
         if (!(b[i] - dotn(A + (size_t)i * n, x0, n) > PIV_INTERIOR * (1.0 + fabs(b[i]))))
@@ -1702,7 +1706,8 @@ static long run_walk(const double *A, const double *b, int m, int n, const doubl
         }
         memcpy(popped, rows, sizeof rows);
         memcpy(y, w.ys + head * n, (size_t)n * sizeof(double));
-        int ok = rebased(A, b, m, n, anorm, rows, y, M, perm, x, slack, near, &nnear, pool);
+        int ok = rebased(A, b, m, n, anorm, rows, y, window, M, perm, x, slack, near, &nnear,
+                         pool);
         if (!ok || memcmp(rows, popped, (size_t)n * sizeof(int)) != 0) *proven = 0;
         if (!ok) continue;
         int q = merge_rows(rows, n, near, nnear, act); /* the active rows, ascending */
@@ -1742,7 +1747,7 @@ static long run_walk(const double *A, const double *b, int m, int n, const doubl
             if (subsets <= WALK_SUBSETS + 0.5)
                 cc = walk_cone(A, slack, m, n, c, act, q, skip, ad, tt, x, &w);
             else if (n >= 3)
-                cc = walk_section(A, slack, m, n, act, q, skip, ad, tt, x, &w);
+                cc = walk_section(A, slack, m, n, act, q, skip, ad, tt, x, window, &w);
             else
                 cc = D_CAP;
             if (cc) { code = cc; goto done; }
@@ -1760,8 +1765,10 @@ done:
 
 static PyObject *walk(PyObject *self, PyObject *args) {
     Py_buffer Ab, bb, xb, cb, ob, ib;
+    double window = PIV_ACTIVE;
     (void)self;
-    if (!PyArg_ParseTuple(args, "y*y*y*y*w*w*", &Ab, &bb, &xb, &cb, &ob, &ib)) return NULL;
+    if (!PyArg_ParseTuple(args, "y*y*y*y*w*w*|d", &Ab, &bb, &xb, &cb, &ob, &ib, &window))
+        return NULL;
     long code = D_SHAPE;
     Py_ssize_t n = xb.len / (Py_ssize_t)sizeof(double);
     Py_ssize_t m = bb.len / (Py_ssize_t)sizeof(double);
@@ -1769,7 +1776,8 @@ static PyObject *walk(PyObject *self, PyObject *args) {
         && ob.len % (n * (Py_ssize_t)sizeof(double)) == 0
         && ib.len >= (Py_ssize_t)sizeof(int64_t))
         code = run_walk((const double *)Ab.buf, (const double *)bb.buf, (int)m, (int)n,
-                        (const double *)xb.buf, (const double *)cb.buf, (double *)ob.buf,
+                        (const double *)xb.buf, (const double *)cb.buf, window,
+                        (double *)ob.buf,
                         (long)(ob.len / (n * (Py_ssize_t)sizeof(double))),
                         (int64_t *)ib.buf);
     PyBuffer_Release(&Ab); PyBuffer_Release(&bb); PyBuffer_Release(&xb);
@@ -1918,7 +1926,7 @@ static int cmp_mask(const void *pa, const void *pb) {
 }
 
 static int run_pulled(const double *V, int k, const double *A, int m, int n,
-                      const double *b, double tol_abs) {
+                      const double *b, double tol_abs, double window) {
     if (n < 2 || n > PIV_DIM || k <= n || m <= n) return 0;
     int ok = 0, kw = (k + 63) / 64, mw = (m + 63) / 64;
     double *R = malloc(sizeof(double) * (size_t)k * m);
@@ -1935,7 +1943,7 @@ static int run_pulled(const double *V, int k, const double *A, int m, int n,
         goto out;
     double bmax, vmax;
     if (!(residuals(V, k, A, m, n, b, R, &bmax, &vmax) <= 1e-10)) goto out;
-    double thr = -INC_ACTIVE * (1.0 + bmax);
+    double thr = -window * (1.0 + bmax);
     for (int i = 0; i < k; i++)
         for (int j = 0; j < m; j++)
             if (thr <= R[(size_t)i * m + j]) {

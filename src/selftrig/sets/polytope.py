@@ -387,7 +387,19 @@ def _pivot_vertices(A: NDArray[np.float64], b: NDArray[np.float64], t: Tolerance
     if walk is None:
         return None
     W, proven = walk
-    return W if proven or _pulled.pulled_check(W, A, b, t) else None
+    if proven or _pulled.pulled_check(W, A, b, t):
+        return W
+    # a listed point within the incidence window of a row it is not on bounds P only to
+    # a few times that window beyond conv(W): the proof once more with a window 1,000x
+    # tighter (the point then off that row), then the walk too (its bases then re-solved
+    # where such a row was taken as active)
+    fine = _pivot.WALK_FINE_WINDOW
+    if _pulled.pulled_check(W, A, b, t, window=fine):
+        return W
+    walk = _pivot.vertices_walk_fast(A, b, _pivot.origin(n), window=fine)
+    if walk is not None and _pulled.pulled_check(walk[0], A, b, t, window=fine):
+        return walk[0]
+    return None
 
 
 def _kernel_vertices(A: NDArray[np.float64], b: NDArray[np.float64], t: Tolerance
