@@ -364,10 +364,11 @@ def _box_implies(lo: list[float], hi: list[float], G: list[list[float]], g: list
 #: the edge walk (:mod:`selftrig.sets._pivot`) is tried on sets with at most this many rows
 PIVOT_MAX_ROWS = 128
 #: in 3-D the lines kernel comes first up to this many rows (12 rows: 8 against 16 us;
-#: 20 rows: 27 against 20 us; the walk declines degenerate sets, the lines kernel not)
+#: 20 rows: 27 against 20 us, session 8's simple walk; the lines kernel needs no
+#: certificate at degenerate vertices, the walk does)
 PIVOT_AFTER_LINES = 16
 #: from 4-D the basic solutions come first when there are at most this many subsystems
-#: (a few us, and they also prove simplicial sets, which the walk declines)
+#: (a few us, and they prove simplicial sets with the cheaper radial certificate)
 BASIC_BEFORE_WALK = 256
 
 
@@ -1289,8 +1290,8 @@ class Polytope:
             V = self._row_box_corners() if n <= 12 else None
             if V is not None:
                 return V
-        # the proven edge walk: generic (simple) sets around the origin; degenerate ones
-        # (a hull's facets) decline at their first vertex, in about 4 us. First, unless
+        # the edge walk around the origin: simple sets proven by the walk, degenerate ones
+        # (tube sets, a hull's facets) by the pulled certificate. First, unless
         # a kernel is cheaper: the lines kernel up to PIVOT_AFTER_LINES rows in 3-D, the
         # basic solutions when they are few (a small subtrahend: 70 subsystems)
         walk_first = m > PIVOT_AFTER_LINES if n == 3 else math.comb(m, n) > BASIC_BEFORE_WALK
