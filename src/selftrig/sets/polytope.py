@@ -379,11 +379,9 @@ def _pivot_vertices(A: NDArray[np.float64], b: NDArray[np.float64], t: Tolerance
     m, n = A.shape
     if not _lines3.HAVE_KERNEL or n > _pivot.PIVOT_MAX_DIM or m > PIVOT_MAX_ROWS:
         return None
-    # the kernel tests the origin itself first (declines when it is not inside, in
-    # about 1 us: cheaper than a test here)
-    # the walk through degenerate vertices too (the sets of exact tubes, a hull's
-    # facets): proven by itself when every vertex was simple, else by the radial
-    # certificate on a pulling triangulation of the facets
+    # from the origin (the kernel tests it first and declines in about 1 us when it is
+    # not inside); the list is proven by the walk itself when every vertex was simple,
+    # else by the radial certificate on a pulling triangulation of the facets
     walk = _pivot.vertices_walk_fast(A, b, _pivot.origin(n))
     if walk is None:
         return None
